@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.0.2)
+project(borfeo)
+
+find_package(catkin REQUIRED COMPONENTS
+  message_generation
+  std_msgs
+  sensor_msgs
+  actionlib_msgs
+)
+
+catkin_python_setup()
+
+add_message_files(FILES
+  ActuatorCommand.msg
+  ActuatorState.msg
+  EmotionScores.msg
+  Trial.msg
+)
+add_service_files(FILES
+  ScoreImage.srv
+  SetExpression.srv
+)
+add_action_files(FILES
+  Optimize.action
+)
+generate_messages(DEPENDENCIES std_msgs sensor_msgs actionlib_msgs)
+
+catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs actionlib_msgs)
+
+# Nodes and tools; in devel space catkin writes relays that run them with
+# PYTHON_EXECUTABLE (the venv's interpreter).
+file(GLOB BORFEO_NODES ${PROJECT_SOURCE_DIR}/nodes/*)
+file(GLOB BORFEO_TOOLS ${PROJECT_SOURCE_DIR}/scripts/*)
+catkin_install_python(PROGRAMS ${BORFEO_NODES} ${BORFEO_TOOLS}
+  DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
+install(DIRECTORY config launch
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+if(EXISTS ${PROJECT_SOURCE_DIR}/data)
+  install(DIRECTORY data DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+endif()
+
+if(CATKIN_ENABLE_TESTING)
+  find_package(rostest REQUIRED)
+  find_package(roslaunch REQUIRED)
+
+  # Every launch file must parse and name existing packages and nodes.
+  roslaunch_add_file_check(launch)
+
+  # The ROS-free core, with pytest (catkin 0.8 has no pytest macro).
+  catkin_run_tests_target("pytest" "core" "pytest-core.xml"
+    COMMAND "${PYTHON_EXECUTABLE} -m pytest ${PROJECT_SOURCE_DIR}/test/unit -p no:cacheprovider --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-core.xml"
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+
+  # The wiring, against a real roscore.
+  file(GLOB BORFEO_ROSTESTS ${PROJECT_SOURCE_DIR}/test/rostest/*.test)
+  foreach(T ${BORFEO_ROSTESTS})
+    add_rostest(${T})
+  endforeach()
+endif()

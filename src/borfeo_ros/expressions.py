@@ -1,0 +1,142 @@
+"""The expression library: named poses, from the robot's expression file and
+from the optimized bests that runs save.
+
+Names: `neutral`, single action units (`AU12`), `prototype_<emotion>` and
+`prototype_<emotion>_open`, optimized `borfeo_<emotion>` (best) and
+`borfeo_<emotion>_<k>` (the k-th of the dissimilar top set). A bare emotion
+name resolves to the optimized best when one is saved, else the prototype.
+Every pose is checked against the safety rules when it is loaded.
+"""
+
+import datetime
+import os
+import tempfile
+
+import yaml
+
+from .emotions import EMOTIONS
+from .safety import describe, validate
+
+
+class ExpressionError(ValueError):
+    """An expression file is malformed or a pose breaks the safety rules."""
+
+
+def _pose(robot, changes, key):
+    values = list(robot.neutral)
+    if not isinstance(changes, dict):
+        raise ExpressionError("%s: expected a mapping axis id -> value" % key)
+    for axis_id, v in changes.items():
+        if not isinstance(axis_id, int) or not 1 <= axis_id <= robot.n_axes:
+            raise ExpressionError("%s: unknown axis %r (axes are 1..%d)" % (key, axis_id, robot.n_axes))
+        values[axis_id - 1] = v
+    return values
+
+
+def _checked(robot, values, key):
+    problems = validate(robot, values)
+    if problems:
+        raise ExpressionError("%s: unsafe pose: %s" % (key, describe(problems)))
+    return [int(v) for v in values]
+
+
+def load_expression_file(robot, path):
+    """Named poses from an expression file (prototypes, open variants, single AUs)."""
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f) or {}
+    except (OSError, yaml.YAMLError) as e:
+        raise ExpressionError("expression file %s: %s" % (path, e)) from None
+    if data.get("robot") not in (None, robot.name):
+        raise ExpressionError("expression file %s is for robot %r, not %r" % (path, data["robot"], robot.name))
+    poses = {}
+    mouth_open = data.get("mouth_open") or {}
+    extra = data.get("open_variant_extra") or {}
+    for emotion, changes in (data.get("prototypes") or {}).items():
+        if emotion not in EMOTIONS:
+            raise ExpressionError("%s: prototypes.%s: not one of %s" % (path, emotion, ", ".join(EMOTIONS)))
+        key = "%s: prototypes.%s" % (path, emotion)
+        if emotion == "neutral":
+            poses["neutral"] = _checked(robot, _pose(robot, changes, key), key)
+            continue
+        poses["prototype_" + emotion] = _checked(robot, _pose(robot, changes, key), key)
+        if mouth_open:
+            merged = dict(changes)
+            merged.update(mouth_open)
+            merged.update(extra.get(emotion) or {})
+            poses["prototype_%s_open" % emotion] = _checked(robot, _pose(robot, merged, key), key + " (open)")
+    for name, changes in (data.get("single_au") or {}).items():
+        key = "%s: single_au.%s" % (path, name)
+        poses[str(name)] = _checked(robot, _pose(robot, changes, key), key)
+    poses.setdefault("neutral", list(robot.neutral))
+    return poses
+
+
+class ExpressionLibrary:
+    """Poses by name; optimized bests live in a YAML file that runs append to."""
+
+    def __init__(self, robot, expression_file=None, saved_file=None):
+        self.robot = robot
+        self.expression_file = expression_file
+        self.saved_file = saved_file
+        self._static = load_expression_file(robot, expression_file) if expression_file else {
+            "neutral": list(robot.neutral)}
+        self._saved = {}
+        self.reload()
+
+    def reload(self):
+        """Re-read the saved bests (another process may have added some)."""
+        self._saved = {}
+        if not self.saved_file or not os.path.exists(self.saved_file):
+            return
+        try:
+            with open(self.saved_file) as f:
+                data = yaml.safe_load(f) or {}
+        except (OSError, yaml.YAMLError) as e:
+            raise ExpressionError("saved expressions %s: %s" % (self.saved_file, e)) from None
+        for name, entry in (data.get("expressions") or {}).items():
+            key = "%s: %s" % (self.saved_file, name)
+            if not isinstance(entry, dict) or "values" not in entry:
+                raise ExpressionError("%s: expected a mapping with 'values'" % key)
+            self._saved[str(name)] = _checked(self.robot, entry["values"], key)
+
+    def names(self):
+        aliases = [e for e in EMOTIONS if e != "neutral" and self._resolve(e) is not None]
+        return sorted(set(self._static) | set(self._saved) | set(aliases))
+
+    def _resolve(self, name):
+        if name in self._saved:
+            return self._saved[name]
+        if name in self._static:
+            return self._static[name]
+        if name in EMOTIONS:
+            return self._saved.get("borfeo_" + name, self._static.get("prototype_" + name))
+        return None
+
+    def get(self, name):
+        """The 35 values of a named pose; KeyError lists the known names."""
+        values = self._resolve(name)
+        if values is None:
+            raise KeyError("unknown expression %r; known: %s" % (name, ", ".join(self.names())))
+        return list(values)
+
+    def save(self, name, values, **info):
+        """Add or replace an optimized pose; the file is replaced atomically."""
+        values = _checked(self.robot, values, "expression %s" % name)
+        data = {"robot": self.robot.name, "expressions": {}}
+        if os.path.exists(self.saved_file):
+            with open(self.saved_file) as f:
+                data = yaml.safe_load(f) or data
+        entry = {"values": values,
+                 "saved": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
+        entry.update(info)
+        data.setdefault("expressions", {})[name] = entry
+        directory = os.path.dirname(os.path.abspath(self.saved_file))
+        os.makedirs(directory, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".expressions.", suffix=".yaml")
+        with os.fdopen(fd, "w") as f:
+            yaml.safe_dump(data, f, sort_keys=True, default_flow_style=None)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, self.saved_file)
+        self._saved[name] = values

@@ -1,0 +1,276 @@
+"""A face robot described by data: axes, mirrors, antagonists, limits.
+
+The robot file (YAML) is the only place that knows a robot; loading checks
+it and fails with a message naming the key and the problem.
+"""
+
+import hashlib
+import os
+from dataclasses import dataclass, field
+from typing import Dict, List, Optional, Tuple
+
+import yaml
+
+ACTUATOR_MIN = 0
+ACTUATOR_MAX = 255
+SIDES = ("L", "R", "C")
+
+
+class RobotFileError(ValueError):
+    """The robot file is malformed; the message names the key and problem."""
+
+
+@dataclass(frozen=True)
+class Axis:
+    id: int
+    name: str
+    au: Optional[str]
+    side: str
+    neutral: int
+    min: int
+    max: int
+    au_below_neutral: Optional[str] = None
+
+
+@dataclass(frozen=True)
+class LinearLimit:
+    axes: Tuple[int, ...]
+    max: int
+
+    def describe(self):
+        return "%s <= %d" % (" + ".join("x%d" % a for a in self.axes), self.max)
+
+
+@dataclass(frozen=True)
+class SpaceSpec:
+    name: str
+    axes: Tuple[int, ...]
+    mirror: bool
+    description: str = ""
+
+
+@dataclass
+class RobotModel:
+    name: str
+    axes: List[Axis]
+    mirrors: List[Tuple[int, int]]
+    antagonists: List[Tuple[int, int]]
+    linear_limits: List[LinearLimit]
+    fixed: Tuple[int, ...]
+    speed_limits: Dict[int, float]
+    spaces: Dict[str, SpaceSpec]
+    search_bounds: Dict[int, Tuple[int, int]]
+    controller: dict = field(default_factory=dict)
+    description: str = ""
+    source: Optional[str] = None
+    sha256: Optional[str] = None
+
+    @property
+    def n_axes(self):
+        return len(self.axes)
+
+    def axis(self, axis_id):
+        return self.axes[axis_id - 1]
+
+    @property
+    def neutral(self):
+        return [a.neutral for a in self.axes]
+
+    def mirror_of(self, axis_id):
+        """The right-side partner of a left axis (None when it has none)."""
+        for left, right in self.mirrors:
+            if left == axis_id:
+                return right
+        return None
+
+    def search_range(self, axis_id):
+        """Bounds the optimizer searches within (inside the safe range)."""
+        axis = self.axis(axis_id)
+        return self.search_bounds.get(axis_id, (axis.min, axis.max))
+
+
+def _fail(key, problem):
+    raise RobotFileError("robot file: %s: %s" % (key, problem))
+
+
+def _int(value, key):
+    if isinstance(value, bool) or not isinstance(value, int):
+        _fail(key, "expected an integer, got %r" % (value,))
+    return value
+
+
+def _axis_ref(value, key, ids):
+    _int(value, key)
+    if value not in ids:
+        _fail(key, "unknown axis %r (axes are 1..%d)" % (value, len(ids)))
+    return value
+
+
+def _pairs(raw, key, ids):
+    if not isinstance(raw, list):
+        _fail(key, "expected a list of [axis, axis] pairs")
+    pairs = []
+    for i, pair in enumerate(raw):
+        k = "%s[%d]" % (key, i)
+        if not isinstance(pair, (list, tuple)) or len(pair) != 2:
+            _fail(k, "expected a pair [axis, axis], got %r" % (pair,))
+        a, b = (_axis_ref(v, k, ids) for v in pair)
+        if a == b:
+            _fail(k, "an axis cannot pair with itself (x%d)" % a)
+        pairs.append((a, b))
+    return pairs
+
+
+def _parse_axes(raw):
+    if not isinstance(raw, list) or not raw:
+        _fail("axes", "expected a non-empty list of axes")
+    axes, names = [], set()
+    for i, entry in enumerate(raw):
+        key = "axes[%d]" % i
+        if not isinstance(entry, dict):
+            _fail(key, "expected a mapping")
+        for required in ("id", "name", "neutral"):
+            if required not in entry:
+                _fail(key, "missing key %r" % required)
+        axis_id = _int(entry["id"], key + ".id")
+        if axis_id != i + 1:
+            _fail(key + ".id", "ids must be 1..N in order (a command is positional); "
+                  "expected %d, got %d (duplicate or missing id?)" % (i + 1, axis_id))
+        name = str(entry["name"])
+        if name in names:
+            _fail(key + ".name", "duplicate axis name %r" % name)
+        names.add(name)
+        lo = _int(entry.get("min", ACTUATOR_MIN), key + ".min")
+        hi = _int(entry.get("max", ACTUATOR_MAX), key + ".max")
+        if not ACTUATOR_MIN <= lo <= hi <= ACTUATOR_MAX:
+            _fail(key, "need %d <= min <= max <= %d, got min=%d max=%d"
+                  % (ACTUATOR_MIN, ACTUATOR_MAX, lo, hi))
+        neutral = _int(entry["neutral"], key + ".neutral")
+        if not lo <= neutral <= hi:
+            _fail(key + ".neutral", "neutral %d is outside its bounds %d..%d" % (neutral, lo, hi))
+        side = entry.get("side", "C")
+        if side not in SIDES:
+            _fail(key + ".side", "expected one of %s, got %r" % ("/".join(SIDES), side))
+        axes.append(Axis(axis_id, name, entry.get("au"), side, neutral, lo, hi,
+                         entry.get("au_below_neutral")))
+    return axes
+
+
+def _parse_spaces(raw, ids, fixed):
+    spaces = {}
+    if not isinstance(raw, dict):
+        _fail("spaces", "expected a mapping of space name -> {axes, mirror}")
+    for name, spec in raw.items():
+        key = "spaces.%s" % name
+        if not isinstance(spec, dict) or "axes" not in spec:
+            _fail(key, "expected a mapping with 'axes'")
+        axes = tuple(_axis_ref(a, key + ".axes", ids) for a in spec["axes"])
+        if len(set(axes)) != len(axes):
+            _fail(key + ".axes", "an axis is listed twice")
+        for a in axes:
+            if a in fixed:
+                _fail(key + ".axes", "x%d is fixed and cannot be optimized" % a)
+        spaces[name] = SpaceSpec(name, axes, bool(spec.get("mirror", False)),
+                                 str(spec.get("description", "")))
+    return spaces
+
+
+def robot_from_dict(data, source=None, sha256=None):
+    """Build and check a RobotModel from parsed YAML."""
+    if not isinstance(data, dict):
+        _fail("<top>", "expected a mapping")
+    if "name" not in data:
+        _fail("name", "missing")
+    axes = _parse_axes(data.get("axes"))
+    ids = set(a.id for a in axes)
+
+    mirrors = _pairs(data.get("mirrors", []), "mirrors", ids)
+    seen = set()
+    for i, (left, right) in enumerate(mirrors):
+        for a in (left, right):
+            if a in seen:
+                _fail("mirrors[%d]" % i, "x%d is in more than one mirror pair" % a)
+            seen.add(a)
+        la, ra = axes[left - 1], axes[right - 1]
+        if (la.neutral, la.min, la.max) != (ra.neutral, ra.min, ra.max):
+            _fail("mirrors[%d]" % i, "x%d and x%d must share neutral and bounds to mirror" % (left, right))
+
+    antagonists = _pairs(data.get("antagonists", []), "antagonists", ids)
+
+    limits = []
+    for i, raw in enumerate(data.get("linear_limits", []) or []):
+        key = "linear_limits[%d]" % i
+        if not isinstance(raw, dict) or "axes" not in raw or "max" not in raw:
+            _fail(key, "expected {axes: [...], max: N}")
+        limit_axes = tuple(_axis_ref(a, key + ".axes", ids) for a in raw["axes"])
+        limits.append(LinearLimit(limit_axes, _int(raw["max"], key + ".max")))
+
+    fixed = tuple(_axis_ref(a, "fixed", ids) for a in data.get("fixed", []) or [])
+
+    speed_limits = {}
+    for a, v in (data.get("speed_limits") or {}).items():
+        _axis_ref(a, "speed_limits", ids)
+        if not isinstance(v, (int, float)) or v <= 0:
+            _fail("speed_limits.%s" % a, "expected a positive number (units per second)")
+        speed_limits[a] = float(v)
+
+    search_bounds = {}
+    for a, bounds in (data.get("search_bounds") or {}).items():
+        key = "search_bounds.%s" % a
+        _axis_ref(a, key, ids)
+        if not isinstance(bounds, (list, tuple)) or len(bounds) != 2:
+            _fail(key, "expected [low, high]")
+        lo, hi = (_int(b, key) for b in bounds)
+        axis = axes[a - 1]
+        if not axis.min <= lo <= hi <= axis.max:
+            _fail(key, "[%d, %d] is not inside the axis range %d..%d" % (lo, hi, axis.min, axis.max))
+        search_bounds[a] = (lo, hi)
+
+    spaces = _parse_spaces(data.get("spaces", {}) or {}, ids, fixed)
+
+    robot = RobotModel(
+        name=str(data["name"]), axes=axes, mirrors=mirrors, antagonists=antagonists,
+        linear_limits=limits, fixed=fixed, speed_limits=speed_limits, spaces=spaces,
+        search_bounds=search_bounds, controller=dict(data.get("controller") or {}),
+        description=str(data.get("description", "")), source=source, sha256=sha256)
+
+    # The neutral pose is where the face rests and returns to: it must be safe.
+    from .safety import validate
+    problems = validate(robot, robot.neutral)
+    if problems:
+        _fail("axes[*].neutral", "the neutral pose breaks the safety rules: "
+              + "; ".join(p.message for p in problems))
+    return robot
+
+
+def load_robot(path):
+    """Load and check a robot file."""
+    if not os.path.isfile(path):
+        raise RobotFileError("robot file: %s: no such file" % path)
+    with open(path, "rb") as f:
+        raw = f.read()
+    try:
+        data = yaml.safe_load(raw)
+    except yaml.YAMLError as e:
+        raise RobotFileError("robot file: %s: not valid YAML: %s" % (path, e)) from None
+    return robot_from_dict(data, source=os.path.abspath(path), sha256=hashlib.sha256(raw).hexdigest())
+
+
+def package_dir():
+    """The borfeo package root (holds config/), from this file's location.
+
+    Works from the source tree and from a catkin devel space, where the
+    package's Python is a symlinked or __init__-forwarded copy of src/.
+    """
+    here = os.path.dirname(os.path.realpath(__file__))
+    root = os.path.dirname(os.path.dirname(here))
+    if os.path.isdir(os.path.join(root, "config")):
+        return root
+    env = os.environ.get("BORFEO_PACKAGE_DIR")
+    if env:
+        return env
+    raise RuntimeError("cannot find the borfeo package directory; set BORFEO_PACKAGE_DIR")
+
+
+def default_robot_file():
+    return os.path.join(package_dir(), "config", "nikola.yaml")

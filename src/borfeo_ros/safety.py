@@ -1,0 +1,96 @@
+"""The safety rules a command must pass before it may reach the robot.
+
+`validate` returns every violation (not just the first) so that an error
+message tells the caller everything that is wrong with a command.
+"""
+
+import math
+import numbers
+from dataclasses import dataclass
+from typing import Tuple
+
+from .robot import ACTUATOR_MAX, ACTUATOR_MIN
+
+
+@dataclass(frozen=True)
+class Violation:
+    kind: str               # length | type | range | bounds | antagonist | linear_limit | speed
+    axes: Tuple[int, ...]   # 1-based axis ids involved (empty for length)
+    message: str
+
+
+class UnsafeCommand(ValueError):
+    """A command broke the robot's safety rules; nothing of it was sent."""
+
+    def __init__(self, violations):
+        self.violations = list(violations)
+        super().__init__(describe(self.violations))
+
+
+def describe(violations):
+    return "; ".join(v.message for v in violations)
+
+
+def _is_int(v):
+    if isinstance(v, bool):
+        return False
+    if isinstance(v, numbers.Integral):
+        return True
+    return isinstance(v, numbers.Real) and math.isfinite(v) and float(v).is_integer()
+
+
+def validate(robot, values):
+    """All violations of `values` (one per axis, axis 1 first) for `robot`."""
+    values = list(values)
+    if len(values) != robot.n_axes:
+        return [Violation("length", (), "expected %d values (one per axis), got %d"
+                          % (robot.n_axes, len(values)))]
+    out = []
+    for axis, v in zip(robot.axes, values):
+        if not _is_int(v):
+            out.append(Violation("type", (axis.id,), "x%d (%s): %r is not an integer"
+                                 % (axis.id, axis.name, v)))
+        elif not ACTUATOR_MIN <= v <= ACTUATOR_MAX:
+            out.append(Violation("range", (axis.id,), "x%d (%s): %s is outside %d..%d"
+                                 % (axis.id, axis.name, v, ACTUATOR_MIN, ACTUATOR_MAX)))
+        elif not axis.min <= v <= axis.max:
+            out.append(Violation("bounds", (axis.id,), "x%d (%s): %s is outside its safe range %d..%d"
+                                 % (axis.id, axis.name, v, axis.min, axis.max)))
+    if out:
+        # Pair and sum rules are meaningless on values that are not actuator values.
+        return out
+    for a, b in robot.antagonists:
+        if values[a - 1] > 0 and values[b - 1] > 0:
+            out.append(Violation("antagonist", (a, b),
+                                 "x%d=%d and x%d=%d are antagonists and must not both be active"
+                                 % (a, values[a - 1], b, values[b - 1])))
+    for limit in robot.linear_limits:
+        total = sum(values[a - 1] for a in limit.axes)
+        if total > limit.max:
+            out.append(Violation("linear_limit", limit.axes, "%s broken: %s = %d"
+                                 % (limit.describe(),
+                                    " + ".join(str(values[a - 1]) for a in limit.axes), total)))
+    return out
+
+
+def check_speed(robot, start, target, duration):
+    """Violations of the per-axis speed limits for a move taking `duration` s."""
+    out = []
+    for axis_id, limit in sorted(robot.speed_limits.items()):
+        delta = abs(target[axis_id - 1] - start[axis_id - 1])
+        if delta == 0:
+            continue
+        speed = float("inf") if duration <= 0 else delta / duration
+        if speed > limit:
+            out.append(Violation("speed", (axis_id,),
+                                 "x%d: moving %d units in %.2f s is %.0f/s, above its limit %.0f/s"
+                                 % (axis_id, delta, duration, speed, limit)))
+    return out
+
+
+def require_safe(robot, values):
+    """Return the values as ints, or raise UnsafeCommand listing every violation."""
+    problems = validate(robot, values)
+    if problems:
+        raise UnsafeCommand(problems)
+    return [int(v) for v in values]
