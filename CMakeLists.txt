@@ -2,10 +2,10 @@ cmake_minimum_required(VERSION 3.0.2)
 project(borfeo)
 
 find_package(catkin REQUIRED COMPONENTS
-  message_generation
-  std_msgs
-  sensor_msgs
   actionlib_msgs
+  message_generation
+  sensor_msgs
+  std_msgs
 )
 
 catkin_python_setup()
@@ -23,22 +23,24 @@ add_service_files(FILES
 add_action_files(FILES
   Optimize.action
 )
-generate_messages(DEPENDENCIES std_msgs sensor_msgs actionlib_msgs)
+generate_messages(DEPENDENCIES actionlib_msgs sensor_msgs std_msgs)
 
-catkin_package(CATKIN_DEPENDS message_runtime std_msgs sensor_msgs actionlib_msgs)
+catkin_package(CATKIN_DEPENDS actionlib_msgs message_runtime sensor_msgs std_msgs)
 
 # Nodes and tools; in devel space catkin writes relays that run them with
 # PYTHON_EXECUTABLE (the venv's interpreter).
-file(GLOB BORFEO_NODES ${PROJECT_SOURCE_DIR}/nodes/*)
-file(GLOB BORFEO_TOOLS ${PROJECT_SOURCE_DIR}/scripts/*)
-catkin_install_python(PROGRAMS ${BORFEO_NODES} ${BORFEO_TOOLS}
+catkin_install_python(PROGRAMS
+  nodes/robot_bridge
+  nodes/sim_nikola
+  scripts/analyze_ratings
+  scripts/calibrate_face
+  scripts/export_stimuli
+  scripts/make_face_twin
+  scripts/render_prototypes
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(DIRECTORY config launch
+install(DIRECTORY config data launch
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-if(EXISTS ${PROJECT_SOURCE_DIR}/data)
-  install(DIRECTORY data DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
-endif()
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

@@ -1,0 +1,12 @@
+<launch>
+  <!-- robot_bridge alone: the safety gate in front of the robot's controller. -->
+  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="move_duration" default="0.8"/>
+  <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
+
+  <node pkg="borfeo" type="robot_bridge" name="robot_bridge" output="screen" required="true">
+    <param name="robot_file" value="$(arg robot_file)"/>
+    <param name="move_duration" value="$(arg move_duration)"/>
+    <param name="idle_timeout" value="$(arg idle_timeout)"/>
+  </node>
+</launch>

@@ -1,0 +1,23 @@
+<launch>
+  <!-- The simulated Nikola: stub controller + virtual camera, behind robot_bridge. -->
+  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="camera" default="true" doc="film the simulated face on camera/image_raw"/>
+  <arg name="camera_rate" default="30"/>
+  <arg name="runs_root" default="$(env HOME)/borfeo_runs"/>
+  <arg name="move_duration" default="0.8"/>
+  <arg name="tau" default="0.08" doc="actuator lag time constant, s"/>
+
+  <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
+
+  <node pkg="borfeo" type="sim_nikola" name="sim_nikola" output="screen" required="true">
+    <param name="robot_file" value="$(arg robot_file)"/>
+    <param name="camera" value="$(arg camera)"/>
+    <param name="camera_rate" value="$(arg camera_rate)"/>
+    <param name="tau" value="$(arg tau)"/>
+  </node>
+
+  <include file="$(find borfeo)/launch/bridge.launch">
+    <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="move_duration" value="$(arg move_duration)"/>
+  </include>
+</launch>

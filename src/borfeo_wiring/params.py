@@ -1,0 +1,41 @@
+"""Reading the parameters every borfeo node shares."""
+
+import os
+
+import rospkg
+import rospy
+
+from borfeo_ros.expressions import ExpressionLibrary
+from borfeo_ros.robot import RobotFileError, load_robot
+
+
+def package_path(*parts):
+    return os.path.join(rospkg.RosPack().get_path("borfeo"), *parts)
+
+
+def resolve(path):
+    """Absolute path; relative paths are taken from the borfeo package."""
+    path = os.path.expanduser(os.path.expandvars(path))
+    return path if os.path.isabs(path) else package_path(path)
+
+
+def load_robot_param():
+    """The robot model named by ~robot_file (default: Nikola); exits clearly on error."""
+    path = resolve(rospy.get_param("~robot_file", "config/nikola.yaml"))
+    try:
+        return load_robot(path)
+    except RobotFileError as e:
+        rospy.logfatal(str(e))
+        raise SystemExit(2)
+
+
+def runs_root():
+    """Where runs and the saved expression library live (kept out of ~/.ros,
+    which rosclean purges)."""
+    return resolve(rospy.get_param("~runs_root", rospy.get_param("/borfeo/runs_root", "~/borfeo_runs")))
+
+
+def load_library(robot):
+    expression_file = resolve(rospy.get_param("~expression_file", "config/expressions.yaml"))
+    saved = os.path.join(runs_root(), "expressions.yaml")
+    return ExpressionLibrary(robot, expression_file, saved)

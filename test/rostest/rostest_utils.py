@@ -1,0 +1,44 @@
+"""Helpers for borfeo's rostest test nodes."""
+
+import threading
+import time
+
+import rospy
+
+
+class Latest:
+    """Keeps the latest message of a topic and every message, with arrival times."""
+
+    def __init__(self, topic, msg_type):
+        self.lock = threading.Lock()
+        self.msg = None
+        self.history = []
+        self.sub = rospy.Subscriber(topic, msg_type, self._cb, queue_size=200)
+
+    def _cb(self, msg):
+        with self.lock:
+            self.msg = msg
+            self.history.append((time.monotonic(), msg))
+
+    def clear(self):
+        with self.lock:
+            self.msg = None
+            self.history = []
+
+    def wait_for(self, predicate, timeout=10.0):
+        """The first latest message satisfying predicate, or None on timeout."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                msg = self.msg
+            if msg is not None and predicate(msg):
+                return msg
+            time.sleep(0.01)
+        return None
+
+
+def wait_for_subscribers(pub, n=1, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while pub.get_num_connections() < n and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return pub.get_num_connections() >= n

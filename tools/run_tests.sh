@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Every test: catkin_lint, then `catkin_make run_tests` (pytest on the core,
+# every rostest, every launch file check); the verdict is catkin_test_results,
+# since run_tests itself exits 0 when tests fail.
+set -uo pipefail
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+source "$REPO/tools/env.sh"
+WS="${BORFEO_WS:-$REPO/.ws}"
+RESULTS="$WS/build/test_results"
+
+status=0
+echo "== catkin_lint"
+if ! catkin_lint -W2 --strict "$WS/src/borfeo"; then
+  echo "catkin_lint: FAILED"; status=1
+fi
+
+echo "== catkin_make run_tests"
+rm -rf "$RESULTS"
+(cd "$WS" && catkin_make run_tests -j1) || { echo "catkin_make run_tests: build FAILED"; status=1; }
+
+echo "== catkin_test_results"
+summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
+echo "$summary" | grep -v -E '^(Skipping|Ignoring)' | tail -40
+[ $rc -eq 0 ] || status=1
+
+line="$(echo "$summary" | grep -E '^Summary:' | tail -1)"
+total=$(echo "$line" | sed -n 's/.*Summary: \([0-9]*\) tests.*/\1/p')
+errors=$(echo "$line" | sed -n 's/.* \([0-9]*\) errors.*/\1/p')
+failures=$(echo "$line" | sed -n 's/.* \([0-9]*\) failures.*/\1/p')
+skipped=$(echo "$line" | sed -n 's/.* \([0-9]*\) skipped.*/\1/p')
+total=${total:-0}; errors=${errors:-0}; failures=${failures:-0}; skipped=${skipped:-0}
+if [ "$total" -eq 0 ]; then echo "no test ran"; status=1; fi
+failed=$((errors + failures))
+echo "tests: $((total - failed - skipped)) passed, $failed failed, $skipped skipped"
+exit $status
