@@ -1,0 +1,1 @@
+"""ROS-free analysis of borfeo studies (human ratings, stimulus export)."""

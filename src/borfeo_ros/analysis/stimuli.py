@@ -1,0 +1,541 @@
+"""Export a rating-study stimulus set from optimizer runs and prototype photos.
+
+For every target emotion the exporter takes the ``k`` best mutually
+dissimilar BORFEO expressions of the run(s) of that emotion
+(:func:`select_dissimilar`) plus the given prototype photos (human-coded
+expressions, e.g. mouth closed and open), copies the images under neutral
+names (``stim_001.png`` ... in a seeded random order, so a rater cannot guess
+the condition from the name or the order of names), and writes
+
+* ``manifest.csv``: the key (stimulus -> condition, target, source run,
+  trial index, machine score, original image) -- keep it from the raters;
+* ``orders.csv``: a seeded random presentation order per participant;
+* ``questionnaire.csv``: one row per stimulus x rated emotion, with the 1..7
+  scale, for a survey tool to import;
+* ``export.yaml``: parameters, runs and every note (skipped lines, trials
+  without images, emotions with fewer than k stimuli).
+
+Run directory (written by the optimizer)::
+
+    runs/<emotion>_<YYYYmmdd-HHMMSS>/
+      run.yaml        emotion, robot {name, file, sha256}, scorer {backend, version}, seed, ...
+      trials.jsonl    one JSON trial per line (index, phase, values, scores, objective, status, image, ...)
+      images/trial_0000.png
+      best.yaml       (not used here)
+
+No ROS here.
+"""
+
+import argparse
+import csv
+import hashlib
+import json
+import math
+import os
+import shutil
+import sys
+from dataclasses import dataclass, field
+from typing import Dict, List, Mapping, Sequence
+
+import numpy as np
+import pandas as pd
+import yaml
+
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.analysis.ratings import RATING_MAX, RATING_MIN
+
+DEFAULT_K = 3
+# Euclidean distance between two 35-value actuator vectors (0..255 each).
+# 60 is e.g. one actuator 60 units apart, or all 35 about 10 apart; two
+# uniformly random vectors are ~600 apart.
+DEFAULT_MIN_DISTANCE = 60.0
+DEFAULT_PHASES = ("initial", "model")
+DEFAULT_PARTICIPANTS = 40
+IMAGE_EXTS = (".png", ".jpg", ".jpeg")
+QUESTION_ADJECTIVES = {"anger": "angry", "disgust": "disgusted", "fear": "afraid", "happiness": "happy",
+                       "sadness": "sad", "surprise": "surprised", "neutral": "neutral"}
+SCALE_MIN_LABEL = "not at all"
+SCALE_MAX_LABEL = "very much"
+OUTPUT_FILES = ("manifest.csv", "orders.csv", "questionnaire.csv", "export.yaml")
+
+
+class StimulusExportError(ValueError):
+    """A run, prototype or output folder is unusable; the message names file, line and key."""
+
+
+@dataclass
+class Run:
+    path: str
+    name: str
+    meta: dict
+    emotion: str
+    trials: List[dict]
+    notes: List[str] = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------
+# Selection
+# --------------------------------------------------------------------------
+
+def _finite(v):
+    try:
+        return v is not None and not isinstance(v, bool) and math.isfinite(float(v))
+    except (TypeError, ValueError):
+        return False
+
+
+def select_dissimilar(trials: Sequence[Mapping], k: int, min_distance: float = DEFAULT_MIN_DISTANCE):
+    """The best ``k`` trials whose actuator vectors are pairwise >= ``min_distance`` apart.
+
+    Greedy: the usable trials (status "ok" or absent, face_found not False,
+    finite objective, values present) are sorted by objective descending
+    (ties keep their input order); a trial is accepted when its ``values``
+    vector is at least ``min_distance`` (Euclidean, actuator units) from
+    every trial accepted so far.  Stops at ``k``.  Returns the accepted
+    trials (the given objects), best first; fewer than ``k`` if not enough
+    trials are far enough apart.
+    """
+    if k < 0:
+        raise ValueError("k must be >= 0, got %r" % (k,))
+    if not min_distance >= 0:
+        raise ValueError("min_distance must be >= 0, got %r" % (min_distance,))
+    usable = [t for t in trials
+              if t.get("status", "ok") == "ok" and t.get("face_found", True) is not False
+              and _finite(t.get("objective")) and t.get("values") is not None]
+    usable.sort(key=lambda t: -float(t["objective"]))
+    accepted, vectors = [], []
+    for t in usable:
+        if len(accepted) >= k:
+            break
+        v = np.asarray(t["values"], dtype=float).ravel()
+        if vectors and v.shape != vectors[0].shape:
+            raise ValueError("trial %r has %d values, earlier ones %d" % (t.get("index"), v.size, vectors[0].size))
+        if all(np.linalg.norm(v - w) >= min_distance for w in vectors):
+            accepted.append(t)
+            vectors.append(v)
+    return accepted
+
+
+# --------------------------------------------------------------------------
+# Reading runs
+# --------------------------------------------------------------------------
+
+def read_trials(path):
+    """Trials of a trials.jsonl and notes; a half-written last line is skipped (and noted)."""
+    try:
+        with open(path, encoding="utf-8") as f:
+            text = f.read()
+    except FileNotFoundError:
+        raise StimulusExportError("%s: no such file" % path) from None
+    lines = text.split("\n")
+    last = max((i for i, l in enumerate(lines) if l.strip()), default=-1)
+    trials, notes = [], []
+    for i, line in enumerate(lines):
+        if not line.strip():
+            continue
+        try:
+            obj = json.loads(line)
+        except json.JSONDecodeError as e:
+            if i == last:
+                notes.append("%s: line %d: skipped a half-written last line (%s)" % (path, i + 1, e.msg))
+                continue
+            raise StimulusExportError("%s: line %d: invalid JSON (%s)" % (path, i + 1, e.msg)) from None
+        if not isinstance(obj, dict):
+            raise StimulusExportError("%s: line %d: expected a JSON object, got %s" % (path, i + 1, type(obj).__name__))
+        obj["_line"] = i + 1
+        trials.append(obj)
+    return trials, notes
+
+
+def _check_trial(t, path, emotion):
+    where = "%s: line %d" % (path, t["_line"])
+    if "index" not in t:
+        raise StimulusExportError("%s: key 'index' missing" % where)
+    if t.get("status", "ok") != "ok" or t.get("face_found", True) is False or not _finite(t.get("objective")):
+        return
+    vals = t.get("values")
+    if not isinstance(vals, list) or not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                                         for v in vals):
+        raise StimulusExportError("%s: key 'values': expected a list of numbers, got %r" % (where, vals))
+    scores = t.get("scores")
+    if scores is not None and not isinstance(scores, dict):
+        raise StimulusExportError("%s: key 'scores': expected an object, got %r" % (where, scores))
+
+
+def load_run(run_dir):
+    """Read a run folder: run.yaml (emotion, robot, scorer, ...) and trials.jsonl."""
+    run_dir = os.path.normpath(run_dir)
+    name = os.path.basename(run_dir)
+    meta_path = os.path.join(run_dir, "run.yaml")
+    meta = {}
+    if os.path.exists(meta_path):
+        try:
+            with open(meta_path) as f:
+                meta = yaml.safe_load(f) or {}
+        except yaml.YAMLError as e:
+            raise StimulusExportError("%s: invalid YAML (%s)" % (meta_path, e)) from None
+        if not isinstance(meta, dict):
+            raise StimulusExportError("%s: expected a mapping" % meta_path)
+    emotion = meta.get("emotion")
+    if emotion is None:
+        emotion = name.split("_", 1)[0]
+        if emotion not in EMOTIONS:
+            raise StimulusExportError("%s: no run.yaml 'emotion' and the folder name does not start with one"
+                                      % run_dir)
+    emotion = str(emotion).strip().lower()
+    if emotion not in EMOTIONS:
+        raise StimulusExportError("%s: key 'emotion': unknown emotion %r; expected one of %s"
+                                  % (meta_path, emotion, ", ".join(EMOTIONS)))
+    tpath = os.path.join(run_dir, "trials.jsonl")
+    trials, notes = read_trials(tpath)
+    for t in trials:
+        _check_trial(t, tpath, emotion)
+    return Run(path=run_dir, name=name, meta=meta, emotion=emotion, trials=trials, notes=notes)
+
+
+def discover_runs(paths):
+    """Run folders among ``paths``: each is a run folder (has trials.jsonl) or a folder of them."""
+    found = []
+    for p in paths:
+        if os.path.isfile(os.path.join(p, "trials.jsonl")):
+            found.append(p)
+        elif os.path.isdir(p):
+            subs = sorted(os.path.join(p, d) for d in os.listdir(p)
+                          if os.path.isfile(os.path.join(p, d, "trials.jsonl")))
+            if not subs:
+                raise StimulusExportError("%s: neither a run folder (no trials.jsonl) nor a folder of runs" % p)
+            found.extend(subs)
+        else:
+            raise StimulusExportError("%s: no such folder" % p)
+    out, seen = [], set()
+    for p in found:
+        r = os.path.realpath(p)
+        if r not in seen:
+            seen.add(r)
+            out.append(p)
+    return out
+
+
+# --------------------------------------------------------------------------
+# Prototypes
+# --------------------------------------------------------------------------
+
+def find_prototypes(folder):
+    """Prototype images of a folder: ``<emotion>_<variant>.png`` or ``<emotion>/<variant>.png``.
+
+    Returns {emotion: {variant: {"image": path, "machine_score": float or None}}};
+    machine scores come from an optional ``scores.csv`` (target, variant,
+    machine_score) in the folder.  Other files are ignored.
+    """
+    if not os.path.isdir(folder):
+        raise StimulusExportError("%s: prototype folder not found" % folder)
+    protos: Dict[str, Dict[str, dict]] = {}
+
+    def add(emotion, variant, path):
+        if variant in protos.setdefault(emotion, {}):
+            raise StimulusExportError("%s: prototype %s/%s given twice (also %s)"
+                                      % (path, emotion, variant, protos[emotion][variant]["image"]))
+        protos[emotion][variant] = {"image": path, "machine_score": None}
+
+    for entry in sorted(os.listdir(folder)):
+        p = os.path.join(folder, entry)
+        stem, ext = os.path.splitext(entry)
+        if os.path.isdir(p) and entry.lower() in EMOTIONS:
+            for f in sorted(os.listdir(p)):
+                s, e = os.path.splitext(f)
+                if e.lower() in IMAGE_EXTS:
+                    add(entry.lower(), s, os.path.join(p, f))
+        elif ext.lower() in IMAGE_EXTS and "_" in stem and stem.split("_", 1)[0].lower() in EMOTIONS:
+            emo, variant = stem.split("_", 1)
+            add(emo.lower(), variant, p)
+    scores_path = os.path.join(folder, "scores.csv")
+    if os.path.exists(scores_path):
+        with open(scores_path, newline="", encoding="utf-8-sig") as f:
+            reader = csv.DictReader(f)
+            need = {"target", "variant", "machine_score"}
+            if not need <= set(reader.fieldnames or ()):
+                raise StimulusExportError("%s: line 1: needs columns target, variant, machine_score" % scores_path)
+            for row in reader:
+                emo, var = row["target"].strip().lower(), row["variant"].strip()
+                if emo not in protos or var not in protos[emo]:
+                    raise StimulusExportError("%s: line %d: no prototype image %s/%s"
+                                              % (scores_path, reader.line_num, emo, var))
+                try:
+                    protos[emo][var]["machine_score"] = float(row["machine_score"])
+                except ValueError:
+                    raise StimulusExportError("%s: line %d, column 'machine_score': %r is not a number"
+                                              % (scores_path, reader.line_num, row["machine_score"])) from None
+    if not protos:
+        raise StimulusExportError("%s: no prototype images (<emotion>_<variant>.png or <emotion>/<variant>.png)"
+                                  % folder)
+    return protos
+
+
+def _normalize_prototypes(prototypes):
+    if prototypes is None:
+        return {}
+    if isinstance(prototypes, (str, os.PathLike)):
+        return find_prototypes(prototypes)
+    out = {}
+    for emo, variants in prototypes.items():
+        e = str(emo).strip().lower()
+        if e not in EMOTIONS:
+            raise StimulusExportError("prototypes: unknown emotion %r; expected one of %s" % (emo, ", ".join(EMOTIONS)))
+        out[e] = {}
+        for var, spec in variants.items():
+            if isinstance(spec, Mapping):
+                out[e][str(var)] = {"image": spec["image"], "machine_score": spec.get("machine_score")}
+            else:
+                out[e][str(var)] = {"image": spec, "machine_score": None}
+    return out
+
+
+# --------------------------------------------------------------------------
+# Export
+# --------------------------------------------------------------------------
+
+@dataclass
+class ExportResult:
+    out_dir: str
+    manifest: pd.DataFrame
+    orders: pd.DataFrame
+    questionnaire: pd.DataFrame
+    notes: List[str]
+
+
+def _sha256(path):
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for chunk in iter(lambda: f.read(1 << 16), b""):
+            h.update(chunk)
+    return h.hexdigest()
+
+
+def participant_ids(n):
+    width = max(2, len(str(n)))
+    return ["P%0*d" % (width, i + 1) for i in range(n)]
+
+
+def presentation_orders(stimuli, n_participants, seed):
+    """orders.csv rows: each participant's own seeded permutation of ``stimuli``.
+
+    Participant i's order depends only on (seed, i, stimuli), not on how many
+    participants there are.
+    """
+    stimuli = sorted(stimuli)
+    rows = []
+    for i, pid in enumerate(participant_ids(n_participants)):
+        perm = np.random.default_rng(np.random.SeedSequence([int(seed), 1, i])).permutation(len(stimuli))
+        rows.extend((pid, pos + 1, stimuli[j]) for pos, j in enumerate(perm))
+    return pd.DataFrame(rows, columns=["participant", "position", "stimulus"])
+
+
+def questionnaire(manifest):
+    """questionnaire.csv rows: per stimulus, one 1..7 item per rated emotion."""
+    rows = []
+    for s in manifest.sort_values("stimulus").itertuples():
+        for e in EMOTIONS:
+            rows.append(dict(item="%s_%s" % (s.stimulus, e), stimulus=s.stimulus, image=s.image, rated=e,
+                             question="How %s does this face look?" % QUESTION_ADJECTIVES[e],
+                             scale_min=RATING_MIN, scale_max=RATING_MAX,
+                             min_label="%d = %s" % (RATING_MIN, SCALE_MIN_LABEL),
+                             max_label="%d = %s" % (RATING_MAX, SCALE_MAX_LABEL)))
+    return pd.DataFrame(rows)
+
+
+def _robot_key(meta):
+    robot = meta.get("robot") or {}
+    if not isinstance(robot, dict):
+        return (str(robot), None)
+    return (robot.get("name"), robot.get("sha256"))
+
+
+def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEFAULT_MIN_DISTANCE,
+                   n_participants=DEFAULT_PARTICIPANTS, seed=0, phases=DEFAULT_PHASES, emotions=None,
+                   overwrite=False, allow_mixed_robots=False):
+    """Export a stimulus set; returns an :class:`ExportResult`.
+
+    ``runs``: run folders or folders of runs (several runs of one emotion are
+    pooled).  ``prototypes``: {emotion: {variant: image_path or {"image":
+    path, "machine_score": x}}} or a folder (see :func:`find_prototypes`);
+    when given, runs and prototypes must cover the same emotions.
+    ``phases``: trial phases eligible as BORFEO stimuli (default initial and
+    model; "seed" trials are warm-start points, not optimizer output).
+    ``emotions``: restrict to these.  ``out_dir`` must be empty or new
+    unless ``overwrite``.  Runs of different robots (name/sha256 in run.yaml)
+    are an error unless ``allow_mixed_robots``.
+    """
+    if isinstance(runs, (str, os.PathLike)):
+        runs = [runs]
+    run_dirs = discover_runs([os.fspath(r) for r in runs])
+    loaded = [load_run(d) for d in run_dirs]
+    notes = [n for r in loaded for n in r.notes]
+    if emotions is not None:
+        emotions = [str(e).strip().lower() for e in emotions]
+        bad = [e for e in emotions if e not in EMOTIONS]
+        if bad:
+            raise StimulusExportError("unknown emotion(s) %s; expected %s" % (", ".join(bad), ", ".join(EMOTIONS)))
+        loaded = [r for r in loaded if r.emotion in emotions]
+    if not loaded:
+        raise StimulusExportError("no runs%s" % (" of %s" % ", ".join(emotions) if emotions else ""))
+    robots = {_robot_key(r.meta) for r in loaded}
+    if len(robots) > 1:
+        msg = "runs of different robots: %s" % "; ".join(
+            "%s: %s" % (r.name, "/".join(str(x) for x in _robot_key(r.meta))) for r in loaded)
+        if not allow_mixed_robots:
+            raise StimulusExportError(msg + " (allow_mixed_robots / --allow-mixed-robots to export anyway)")
+        notes.append(msg)
+    scorers = {json.dumps(r.meta.get("scorer"), sort_keys=True, default=str) for r in loaded}
+    if len(scorers) > 1:
+        notes.append("runs used different scorers: %s" % "; ".join(
+            "%s: %s" % (r.name, r.meta.get("scorer")) for r in loaded))
+
+    by_emotion: Dict[str, List[Run]] = {}
+    for r in loaded:
+        by_emotion.setdefault(r.emotion, []).append(r)
+    protos = _normalize_prototypes(prototypes)
+    if emotions is not None:
+        protos = {e: v for e, v in protos.items() if e in emotions}
+    if protos and set(protos) != set(by_emotion):
+        raise StimulusExportError(
+            "runs and prototypes must cover the same emotions; runs only: %s; prototypes only: %s"
+            % (", ".join(e for e in EMOTIONS if e in by_emotion and e not in protos) or "-",
+               ", ".join(e for e in EMOTIONS if e in protos and e not in by_emotion) or "-"))
+    if not protos:
+        notes.append("no prototypes given: exporting borfeo stimuli only")
+
+    stimuli = []
+    for emo in [e for e in EMOTIONS if e in by_emotion]:
+        candidates = []
+        for r in by_emotion[emo]:
+            for t in r.trials:
+                if t.get("phase", "model") not in phases:
+                    continue
+                img = t.get("image")
+                if t.get("status", "ok") == "ok" and _finite(t.get("objective")):
+                    if not img:
+                        notes.append("%s: trial %s has no image; not eligible" % (r.name, t["index"]))
+                        continue
+                    if not os.path.isfile(os.path.join(r.path, img)):
+                        notes.append("%s: trial %s: image %s missing; not eligible" % (r.name, t["index"], img))
+                        continue
+                candidates.append(dict(t, _run=r))
+        chosen = select_dissimilar(candidates, k, min_distance)
+        if len(chosen) < k:
+            notes.append("%s: only %d of %d stimuli at min_distance %g (%d eligible trials)"
+                         % (emo, len(chosen), k, min_distance, len(candidates)))
+        for rank, t in enumerate(chosen, 1):
+            r = t["_run"]
+            scores = t.get("scores") or {}
+            score = scores.get(emo)
+            if not _finite(score):
+                notes.append("%s: trial %s has no score for %s" % (r.name, t["index"], emo))
+            stimuli.append(dict(condition="borfeo", target=emo, variant="rank%d" % rank, source_run=r.name,
+                                trial_index=int(t["index"]), machine_score=float(score) if _finite(score) else None,
+                                objective=float(t["objective"]),
+                                original_image=os.path.abspath(os.path.join(r.path, t["image"]))))
+        for var in sorted(protos.get(emo, {})):
+            spec = protos[emo][var]
+            img = os.fspath(spec["image"])
+            if not os.path.isfile(img):
+                raise StimulusExportError("prototype %s/%s: image %s not found" % (emo, var, img))
+            ms = spec.get("machine_score")
+            stimuli.append(dict(condition="prototype", target=emo, variant=var, source_run="", trial_index=None,
+                                machine_score=float(ms) if _finite(ms) else None, objective=None,
+                                original_image=os.path.abspath(img)))
+    if not stimuli:
+        raise StimulusExportError("no stimuli: no eligible trials in %s" % ", ".join(r.name for r in loaded))
+
+    # Neutral names in a seeded random order.
+    perm = np.random.default_rng(np.random.SeedSequence([int(seed), 0])).permutation(len(stimuli))
+    width = max(3, len(str(len(stimuli))))
+    for number, i in enumerate(perm, 1):
+        s = stimuli[i]
+        ext = os.path.splitext(s["original_image"])[1].lower() or ".png"
+        s["stimulus"] = "stim_%0*d" % (width, number)
+        s["image"] = "stimuli/%s%s" % (s["stimulus"], ext)
+
+    if os.path.exists(out_dir) and not os.path.isdir(out_dir):
+        raise StimulusExportError("%s exists and is not a folder" % out_dir)
+    if os.path.isdir(out_dir) and os.listdir(out_dir):
+        if not overwrite:
+            raise StimulusExportError("%s is not empty (overwrite=True / --overwrite to replace it)" % out_dir)
+        if not os.path.isfile(os.path.join(out_dir, "export.yaml")):
+            raise StimulusExportError("%s is not empty and not an earlier export (no export.yaml); "
+                                      "refusing to overwrite it" % out_dir)
+        shutil.rmtree(os.path.join(out_dir, "stimuli"), ignore_errors=True)
+        for f in OUTPUT_FILES:
+            if os.path.isfile(os.path.join(out_dir, f)):
+                os.remove(os.path.join(out_dir, f))
+    os.makedirs(os.path.join(out_dir, "stimuli"), exist_ok=True)
+    for s in stimuli:
+        dst = os.path.join(out_dir, s["image"])
+        shutil.copyfile(s["original_image"], dst)
+        s["image_sha256"] = _sha256(dst)
+
+    cols = ["stimulus", "image", "condition", "target", "variant", "source_run", "trial_index", "machine_score",
+            "objective", "original_image", "image_sha256"]
+    manifest = pd.DataFrame(stimuli)[cols].sort_values("stimulus").reset_index(drop=True)
+    manifest["trial_index"] = manifest["trial_index"].astype("Int64")
+    orders = presentation_orders(manifest["stimulus"].tolist(), n_participants, seed)
+    quest = questionnaire(manifest)
+    manifest.to_csv(os.path.join(out_dir, "manifest.csv"), index=False)
+    orders.to_csv(os.path.join(out_dir, "orders.csv"), index=False)
+    quest.to_csv(os.path.join(out_dir, "questionnaire.csv"), index=False)
+    info = dict(
+        seed=int(seed), k=int(k), min_distance=float(min_distance), phases=list(phases),
+        n_participants=int(n_participants), participants=participant_ids(n_participants),
+        n_stimuli=len(stimuli),
+        counts={e: {c: int(((manifest["target"] == e) & (manifest["condition"] == c)).sum())
+                    for c in ("prototype", "borfeo")} for e in EMOTIONS if e in set(manifest["target"])},
+        runs=[dict(name=r.name, path=os.path.abspath(r.path), emotion=r.emotion, robot=r.meta.get("robot"),
+                   scorer=r.meta.get("scorer"), n_trials=len(r.trials)) for r in loaded],
+        notes=notes)
+    with open(os.path.join(out_dir, "export.yaml"), "w") as f:
+        yaml.safe_dump(info, f, sort_keys=False, default_flow_style=False)
+    return ExportResult(out_dir=out_dir, manifest=manifest, orders=orders, questionnaire=quest, notes=notes)
+
+
+def build_parser():
+    p = argparse.ArgumentParser(
+        prog="export_stimuli",
+        description="Export a rating-study stimulus set: the k best mutually dissimilar expressions per emotion "
+                    "from optimizer runs plus prototype photos, under neutral names, with manifest (the key), "
+                    "per-participant orders and a questionnaire layout.")
+    p.add_argument("runs", nargs="+", help="run folders (runs/<emotion>_<stamp>) or folders of runs")
+    p.add_argument("-o", "--out", required=True, help="output folder (new or empty)")
+    p.add_argument("-p", "--prototypes", help="folder of prototype photos: <emotion>_<variant>.png or "
+                                              "<emotion>/<variant>.png, optional scores.csv")
+    p.add_argument("-k", type=int, default=DEFAULT_K, help="borfeo stimuli per emotion (default %d)" % DEFAULT_K)
+    p.add_argument("--min-distance", type=float, default=DEFAULT_MIN_DISTANCE,
+                   help="minimum Euclidean distance between chosen actuator vectors, actuator units "
+                        "(default %g)" % DEFAULT_MIN_DISTANCE)
+    p.add_argument("--participants", type=int, default=DEFAULT_PARTICIPANTS,
+                   help="number of presentation orders (default %d)" % DEFAULT_PARTICIPANTS)
+    p.add_argument("--seed", type=int, default=0, help="seed of names and orders (default 0)")
+    p.add_argument("--emotions", help="comma-separated subset of emotions")
+    p.add_argument("--include-seed", action="store_true", help="let 'seed'-phase trials be chosen too")
+    p.add_argument("--overwrite", action="store_true", help="replace a non-empty output folder")
+    p.add_argument("--allow-mixed-robots", action="store_true")
+    return p
+
+
+def main(argv=None):
+    """``export_stimuli`` command line; returns the exit status (2: unusable input)."""
+    args = build_parser().parse_args(argv)
+    phases = DEFAULT_PHASES + (("seed",) if args.include_seed else ())
+    emotions = [e for e in args.emotions.split(",") if e.strip()] if args.emotions else None
+    try:
+        res = export_stimuli(args.runs, args.out, prototypes=args.prototypes, k=args.k,
+                             min_distance=args.min_distance, n_participants=args.participants, seed=args.seed,
+                             phases=phases, emotions=emotions, overwrite=args.overwrite,
+                             allow_mixed_robots=args.allow_mixed_robots)
+    except StimulusExportError as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
+    for n in res.notes:
+        print("note: %s" % n, file=sys.stderr)
+    counts = res.manifest.groupby(["condition"]).size().to_dict()
+    print("%d stimuli (%s) -> %s" % (len(res.manifest), ", ".join("%d %s" % (v, c) for c, v in counts.items()),
+                                     res.out_dir))
+    return 0
