@@ -1,0 +1,29 @@
+"""What the optimizer maximizes, from the seven emotion scores.
+
+`target` is the paper's objective (the target emotion's probability).
+Because raising one score can raise others too, two alternatives exist:
+`normalized` (target / sum of all seven; equal to `target` for backends
+whose scores are a softmax, useful for independent ratings such as human
+1-7 ratings) and `margin` (target minus the strongest other emotion).
+"""
+
+import numpy as np
+
+from .emotions import EMOTIONS, emotion_index
+
+OBJECTIVES = ("target", "normalized", "margin")
+
+
+def objective_value(scores, emotion, kind="target"):
+    scores = np.asarray(scores, dtype=float)
+    if scores.shape != (len(EMOTIONS),):
+        raise ValueError("expected %d scores, got shape %s" % (len(EMOTIONS), scores.shape))
+    i = emotion_index(emotion)
+    if kind == "target":
+        return float(scores[i])
+    if kind == "normalized":
+        total = float(scores.sum())
+        return float(scores[i] / total) if total > 0 else 0.0
+    if kind == "margin":
+        return float(scores[i] - np.delete(scores, i).max())
+    raise ValueError("objective must be one of %s, got %r" % (", ".join(OBJECTIVES), kind))

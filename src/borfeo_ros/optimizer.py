@@ -1,0 +1,109 @@
+"""GP-UCB over a parameter space, with scikit-optimize's ask/tell.
+
+skopt minimizes, so the objective is told negated. The acquisition is LCB
+on the negated objective, i.e. UCB on the objective: mu + kappa * sigma.
+Points are the integers actually commanded (after the space's antagonist
+and limit repair), so the model learns from what the face really did.
+"""
+
+import warnings
+
+import numpy as np
+from skopt import Optimizer
+from skopt.space import Integer
+
+INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
+
+
+class ExpressionOptimizer:
+    def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
+                 seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2):
+        if initial_point_generator not in INITIAL_POINT_GENERATORS:
+            raise ValueError("initial_point_generator must be one of %s"
+                             % ", ".join(INITIAL_POINT_GENERATORS))
+        self.space = space
+        self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
+                           in zip(space.dimensions, space.bounds)]
+        # Seeds are told first and count against skopt's initial points, so
+        # add them to keep n_initial space-filling points after the seeds.
+        self._opt = Optimizer(
+            self.dimensions, base_estimator="GP", acq_func="LCB",
+            acq_func_kwargs={"kappa": float(kappa)}, acq_optimizer=acq_optimizer,
+            acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": 2000},
+            n_initial_points=max(1, int(n_initial) + int(n_seeds)),
+            initial_point_generator=initial_point_generator, random_state=seed)
+        self._rng = np.random.default_rng(seed)
+        self._seen = {}          # repaired point -> objective
+        self._avoid = set()      # points whose evaluation failed
+
+    @property
+    def n_told(self):
+        return len(self._opt.yi)
+
+    @property
+    def in_initial_phase(self):
+        return self._opt._n_initial_points > 0
+
+    def _random_point(self):
+        return [int(self._rng.integers(lo, hi + 1)) for lo, hi in self.space.bounds]
+
+    def ask(self, max_retries=5):
+        """The next point to evaluate (already repaired), and its phase.
+
+        A proposal that repeats an evaluated point is told again with its
+        known value (free: no robot time) and asked anew; after a few tries
+        a random unseen point is used, so no trial is spent on a duplicate.
+        """
+        phase = "initial" if self.in_initial_phase else "model"
+        for _ in range(max_retries):
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")   # skopt warns on repeated points
+                x = [int(v) for v in self._opt.ask()]
+            point = tuple(self.space.repaired(x))
+            if point in self._seen:
+                self._tell_quiet(list(point), self._seen[point])
+                continue
+            if point in self._avoid:
+                break
+            return list(point), phase
+        for _ in range(1000):
+            point = tuple(self.space.repaired(self._random_point()))
+            if point not in self._seen and point not in self._avoid:
+                return list(point), "initial"
+        raise RuntimeError("the space has no unseen points left")
+
+    def _tell_quiet(self, x, y):
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._opt.tell(x, -float(y))
+
+    def tell(self, x, objective):
+        """Record an evaluation (fits the GP and prepares the next proposal)."""
+        point = tuple(int(v) for v in x)
+        self._seen[point] = float(objective)
+        self._tell_quiet(list(point), objective)
+
+    def tell_many(self, xs, objectives):
+        """Record earlier evaluations in one fit (resuming a run)."""
+        if not xs:
+            return
+        pts = [[int(v) for v in x] for x in xs]
+        for p, y in zip(pts, objectives):
+            self._seen[tuple(p)] = float(y)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            self._opt.tell(pts, [-float(y) for y in objectives])
+
+    def mark_failed(self, x):
+        """A point whose evaluation failed: never told as a score, not proposed again."""
+        self._avoid.add(tuple(int(v) for v in x))
+
+    @property
+    def skopt_optimizer(self):
+        return self._opt
+
+    def result(self):
+        """skopt's OptimizeResult (for skopt.plots); None before any tell."""
+        if not self._opt.yi:
+            return None
+        return self._opt.get_result()

@@ -1,0 +1,229 @@
+"""One optimization run on a robot: ask, move, score, log, tell.
+
+The robot and the scorer are injected (ROS services and topics in the node;
+the simulated face and a scorer called directly in tests and benchmarks),
+and so is logging, so the loop runs without ROS.
+
+Order within a trial, chosen so that nothing paid for is lost and the robot
+does not wait for the model when it need not:
+  ask -> move to the pose, settle -> score -> write the trial (fsync)
+  -> start the move back to neutral -> tell (GP fit runs during the move)
+  -> wait for neutral.
+"""
+
+import logging
+import time
+from dataclasses import dataclass, field
+from typing import Callable, List, Optional
+
+import numpy as np
+
+from .emotions import EMOTIONS
+from .objective import objective_value
+from .trial_log import utc_now
+
+
+class RobotUnavailable(RuntimeError):
+    """The robot refused a command or stopped answering."""
+
+
+class ScorerUnavailable(RuntimeError):
+    """The scorer could not be reached or timed out."""
+
+
+class RunCancelled(Exception):
+    """The run was asked to stop."""
+
+
+@dataclass
+class Score:
+    scores: np.ndarray              # 7 probabilities, project order
+    face_found: bool
+    image: Optional[np.ndarray] = None   # the scored frame (BGR), saved with the trial
+    backend: str = ""
+    message: str = ""
+
+
+@dataclass
+class RunSettings:
+    emotion: str
+    n_trials: int = 100
+    objective: str = "target"
+    return_to_neutral: bool = True
+    settle: float = 0.5
+    score_retries: int = 2
+    robot_retries: int = 2
+    robot_retry_wait: float = 2.0
+    save_images: bool = True
+
+
+@dataclass
+class RunState:
+    trials: List[dict] = field(default_factory=list)
+    best_index: int = -1
+    best_objective: float = float("-inf")
+
+    @property
+    def best(self):
+        return self.trials_by_index().get(self.best_index)
+
+    def trials_by_index(self):
+        return {t["index"]: t for t in self.trials}
+
+    def add(self, trial):
+        self.trials.append(trial)
+        if trial.get("status") == "ok" and trial["objective"] > self.best_objective:
+            self.best_objective = trial["objective"]
+            self.best_index = trial["index"]
+
+
+class OptimizationRun:
+    """Drives trials; `robot` has move(values) -> arrival time, start_move(values),
+    wait_idle(); `score(not_before)` returns a Score or raises ScorerUnavailable."""
+
+    def __init__(self, settings, space, optimizer, robot, score, log, neutral,
+                 seeds=(), logger=None, should_stop: Callable[[], bool] = lambda: False,
+                 on_trial: Callable[[dict, RunState], None] = lambda t, s: None):
+        self.settings = settings
+        self.space = space
+        self.optimizer = optimizer
+        self.robot = robot
+        self.score = score
+        self.log = log
+        self.neutral = list(neutral)
+        self.seeds = list(seeds)          # [(label, values)] evaluated first
+        self.logger = logger or logging.getLogger("borfeo.run")
+        self.should_stop = should_stop
+        self.on_trial = on_trial
+        self.state = RunState()
+        self._last_tell = 0.0
+
+    # ---- resume -----------------------------------------------------------
+    def restore(self, trials):
+        """Tell earlier trials to the optimizer in one fit."""
+        xs, ys = [], []
+        for t in trials:
+            self.state.add(t)
+            if t.get("status") == "ok":
+                xs.append(t["params"])
+                ys.append(t["objective"])
+            else:
+                self.optimizer.mark_failed(t["params"])
+        self.optimizer.tell_many(xs, ys)
+        done = {t.get("seed") for t in trials if t.get("phase") == "seed"}
+        self.seeds = [(label, v) for label, v in self.seeds if label not in done]
+
+    # ---- one trial --------------------------------------------------------
+    def _measure(self, values):
+        """Move, settle, score: (Score, timings); raises after bounded retries."""
+        timings = {}
+        for attempt in range(self.settings.robot_retries + 1):
+            try:
+                t0 = time.monotonic()
+                arrived = self.robot.move(values)
+                timings["move"] = time.monotonic() - t0
+                break
+            except RobotUnavailable as e:
+                if attempt == self.settings.robot_retries:
+                    raise
+                self.logger.warning("robot unavailable (%s); pausing %.1f s", e, self.settings.robot_retry_wait)
+                time.sleep(self.settings.robot_retry_wait)
+        if self.should_stop():
+            raise RunCancelled()
+        t0 = time.monotonic()
+        if self.settings.settle > 0:
+            time.sleep(self.settings.settle)
+        timings["settle"] = time.monotonic() - t0
+        not_before = arrived + self.settings.settle
+        last_error = None
+        score = None
+        t0 = time.monotonic()
+        for attempt in range(self.settings.score_retries + 1):
+            try:
+                score = self.score(not_before)
+            except ScorerUnavailable as e:
+                last_error = "scorer unavailable: %s" % e
+                self.logger.warning("trial scoring failed (%s), attempt %d", e, attempt + 1)
+                continue
+            if score.face_found:
+                break
+            last_error = "no face found" + (": " + score.message if score.message else "")
+            self.logger.warning("no face in the frame, attempt %d", attempt + 1)
+        timings["score"] = time.monotonic() - t0
+        return score, last_error, timings
+
+    def _trial(self, index, params, phase, seed_label, ask_time):
+        values = self.space.to_values(params)
+        t_start = time.monotonic()
+        score, error, timings = self._measure(values)
+        timings["ask"] = ask_time
+        timings["tell_previous"] = self._last_tell
+        ok = score is not None and score.face_found
+        scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
+        objective = objective_value(scores, self.settings.emotion, self.settings.objective) if ok else None
+        record = {
+            "index": index, "phase": phase, "emotion": self.settings.emotion,
+            "params": [int(p) for p in params], "values": [int(v) for v in values],
+            "scores": {e: float(s) for e, s in zip(EMOTIONS, scores)},
+            "objective": objective, "face_found": bool(score is not None and score.face_found),
+            "status": "ok" if ok else "failed", "failure": None if ok else error,
+            "image": None, "backend": score.backend if score is not None else "",
+            "stamp": utc_now(), "timings": timings,
+        }
+        if seed_label:
+            record["seed"] = seed_label
+        t0 = time.monotonic()
+        if self.settings.save_images and score is not None and score.image is not None:
+            record["image"] = self.log.save_image(index, score.image)
+        record["timings"]["log"] = time.monotonic() - t0
+        record["timings"]["trial"] = time.monotonic() - t_start
+        self.log.append(record)           # durable before the face moves again
+        if self.settings.return_to_neutral:
+            self.robot.start_move(self.neutral)
+        t0 = time.monotonic()
+        if ok:
+            self.optimizer.tell(params, objective)
+        else:
+            self.optimizer.mark_failed(params)
+        self._last_tell = record["timings"]["tell"] = time.monotonic() - t0
+        if self.settings.return_to_neutral:
+            self.robot.wait_idle()
+        self.state.add(record)
+        return record
+
+    def _log_progress(self, t):
+        if t["status"] == "ok":
+            self.logger.info("trial %3d %-7s %s=%.3f  best=%.3f (trial %d)", t["index"], t["phase"],
+                             self.settings.emotion, t["objective"], self.state.best_objective,
+                             self.state.best_index)
+        else:
+            self.logger.warning("trial %3d %-7s FAILED: %s", t["index"], t["phase"], t["failure"])
+
+    def run(self):
+        """Run the remaining budget; returns the RunState. Ends the face at neutral."""
+        try:
+            while len(self.state.trials) < self.settings.n_trials:
+                if self.should_stop():
+                    raise RunCancelled()
+                index = len(self.state.trials)
+                t0 = time.monotonic()
+                if self.seeds:
+                    label, values = self.seeds.pop(0)
+                    params, phase, seed_label = self.space.from_values(values), "seed", label
+                else:
+                    params, phase = self.optimizer.ask()
+                    seed_label = None
+                ask_time = time.monotonic() - t0
+                t = self._trial(index, params, phase, seed_label, ask_time)
+                self._log_progress(t)
+                self.on_trial(t, self.state)
+        except RunCancelled:
+            self.logger.info("run cancelled after %d trials", len(self.state.trials))
+            raise
+        finally:
+            try:
+                self.robot.start_move(self.neutral)
+                self.robot.wait_idle()
+            except RobotUnavailable as e:
+                self.logger.error("could not return the face to neutral: %s", e)
+        return self.state

@@ -1,0 +1,56 @@
+"""Test rigs for the optimization loop: an instant robot and an analytic face."""
+import time
+
+import numpy as np
+
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run_loop import RobotUnavailable, Score, ScorerUnavailable
+
+
+class InstantRobot:
+    """Reaches every pose at once; can be told to fail."""
+
+    def __init__(self, neutral, fail_after=None):
+        self.pose = list(neutral)
+        self.moves = []
+        self.fail_after = fail_after
+
+    def move(self, values):
+        if self.fail_after is not None and len(self.moves) >= self.fail_after:
+            raise RobotUnavailable("controller stopped answering")
+        self.pose = list(values)
+        self.moves.append(list(values))
+        return time.monotonic()
+
+    def start_move(self, values):
+        self.pose = list(values)
+
+    def wait_idle(self):
+        pass
+
+
+class AnalyticFace:
+    """Seven softmax scores; sadness peaks at a hidden pose of the space."""
+
+    def __init__(self, robot, space, peak_params, width=350.0, fail=()):
+        self.robot, self.space = robot, space
+        self.peak = np.array(space.to_values(peak_params), dtype=float)
+        self.width = width
+        self.fail = set(fail)      # call numbers that raise ScorerUnavailable
+        self.calls = 0
+
+    def scores_for(self, values):
+        d = np.linalg.norm(np.asarray(values, dtype=float) - self.peak)
+        logits = np.zeros(len(EMOTIONS))
+        logits[EMOTIONS.index("sadness")] = 4.0 * np.exp(-(d / self.width) ** 2)
+        logits[EMOTIONS.index("neutral")] = 1.0
+        p = np.exp(logits)
+        return p / p.sum()
+
+    def __call__(self, robot_rig):
+        def score(not_before):
+            self.calls += 1
+            if self.calls in self.fail:
+                raise ScorerUnavailable("timeout")
+            return Score(self.scores_for(robot_rig.pose), True, np.full((8, 8, 3), 128, np.uint8), "analytic")
+        return score

@@ -1,0 +1,99 @@
+"""The optimization loop without ROS, on the real scikit-optimize."""
+import json
+import os
+
+import pytest
+
+from borfeo_ros.expressions import ExpressionLibrary
+from borfeo_ros.optimizer import ExpressionOptimizer
+from borfeo_ros.robot import load_robot
+from borfeo_ros.run_loop import OptimizationRun, RobotUnavailable, RunSettings
+from borfeo_ros.run_results import best_record
+from borfeo_ros.space import ParameterSpace
+from borfeo_ros.trial_log import RunLog, read_trials
+from helpers import EXPRESSIONS, NIKOLA
+from rigs import AnalyticFace, InstantRobot
+
+ROBOT = load_robot(NIKOLA)
+SPACE = ParameterSpace(ROBOT, "symmetric")
+PEAK = [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20]
+
+
+def make_run(tmp_path, n_trials, seed=0, seeds=(), face=None, robot=None, log=None, **kw):
+    robot = robot or InstantRobot(ROBOT.neutral)
+    face = face or AnalyticFace(ROBOT, SPACE, PEAK)
+    settings = RunSettings(emotion="sadness", n_trials=n_trials, settle=0.0, robot_retry_wait=0.0, **kw)
+    opt = ExpressionOptimizer(SPACE, n_initial=10, seed=seed, n_seeds=len(seeds))
+    log = log or RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness", "seed": seed})
+    return OptimizationRun(settings, SPACE, opt, robot, face(robot), log, ROBOT.neutral, seeds=seeds), log, robot
+
+
+def test_gp_beats_its_initial_points_on_an_analytic_face(tmp_path):
+    run, log, _ = make_run(tmp_path, 30)
+    state = run.run()
+    trials, problem = read_trials(log.run_dir)
+    assert problem is None and len(trials) == 30
+    assert [t["phase"] for t in trials[:10]] == ["initial"] * 10
+    assert all(t["phase"] == "model" for t in trials[10:])
+    initial_best = max(t["objective"] for t in trials[:10])
+    assert state.best_objective > initial_best + 0.05
+    # Every trial is self-describing and its image is on disk.
+    t = trials[-1]
+    assert len(t["values"]) == 35 and set(t["scores"]) >= {"sadness", "neutral"}
+    assert os.path.getsize(os.path.join(log.run_dir, t["image"])) > 0
+    assert SPACE.to_values(t["params"]) == t["values"]
+
+
+def test_no_proposal_is_evaluated_twice(tmp_path):
+    run, log, robot = make_run(tmp_path, 25)
+    run.run()
+    points = [tuple(t["params"]) for t in read_trials(log.run_dir)[0]]
+    assert len(points) == len(set(points))
+
+
+def test_seeds_go_first_and_the_prototype_is_reported(tmp_path):
+    lib = ExpressionLibrary(ROBOT, EXPRESSIONS)
+    run, log, _ = make_run(tmp_path, 12, seeds=[("prototype", lib.get("prototype_sadness"))])
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert trials[0]["phase"] == "seed" and trials[0]["seed"] == "prototype"
+    assert trials[0]["values"] == lib.get("prototype_sadness")
+    assert [t["phase"] for t in trials[1:11]] == ["initial"] * 10
+    rec = best_record(trials, "sadness", top_k=3, min_distance=60)
+    assert rec["prototype"]["index"] == 0 and len(rec["top_k"]) <= 3
+
+
+def test_a_failed_score_is_recorded_and_never_told(tmp_path):
+    face = AnalyticFace(ROBOT, SPACE, PEAK, fail={3, 4, 5})   # trial 2: all 3 attempts fail
+    run, log, _ = make_run(tmp_path, 6, face=face, score_retries=2)
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    failed = [t for t in trials if t["status"] == "failed"]
+    assert len(failed) == 1 and failed[0]["objective"] is None and "scorer unavailable" in failed[0]["failure"]
+    assert run.optimizer.n_told == 5
+
+
+def test_robot_that_stops_answering_ends_the_run_cleanly(tmp_path):
+    run, log, _ = make_run(tmp_path, 10, robot=InstantRobot(ROBOT.neutral, fail_after=4), robot_retries=1)
+    with pytest.raises(RobotUnavailable):
+        run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert len(trials) == 4 and all(t["status"] == "ok" for t in trials)
+
+
+def test_resume_after_a_torn_line_loses_and_repeats_nothing(tmp_path):
+    run, log, _ = make_run(tmp_path, 8)
+    run.run()
+    with open(log.path, "a") as f:
+        f.write('{"index": 8, "phase": "mod')          # a crash mid-write
+    log2, config, trials, problem = RunLog.resume(log.run_dir)
+    assert "half-written" in problem and len(trials) == 8
+    run2, _, _ = make_run(tmp_path, 14, log=log2)
+    run2.restore(trials)
+    assert run2.optimizer.n_told == 8
+    run2.run()
+    final = read_trials(log.run_dir)[0]
+    assert [t["index"] for t in final] == list(range(14))
+    assert len({tuple(t["params"]) for t in final}) == 14
+    with open(log.path) as f:
+        assert all(json.loads(line) for line in f)
