@@ -1,0 +1,217 @@
+"""The run report: HTML pages from real-looking run folders."""
+
+import base64
+import json
+import os
+import subprocess
+import sys
+import time
+from html.parser import HTMLParser
+
+import numpy as np
+import pytest
+import yaml
+
+from borfeo_ros.analysis import report as R
+from borfeo_ros.analysis.synthetic_runs import write_synthetic_run
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.robot import load_robot
+from borfeo_ros.space import ParameterSpace
+
+from helpers import NIKOLA, REPO
+
+FAST = dict(n_points=4, n_samples=10)
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+
+
+class _Refs(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.refs, self.imgs = [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        for key in ("href", "src"):
+            if a.get(key) is not None:
+                self.refs.append((tag, key, a[key]))
+        if tag == "img":
+            self.imgs.append(a)
+
+
+def parse(path):
+    p = _Refs()
+    with open(path, encoding="utf-8") as f:
+        text = f.read()
+    p.feed(text)
+    return p, text
+
+
+def check_refs(path):
+    """Every href/src of a page resolves: data URIs decode to a non-empty PNG, links exist."""
+    p, text = parse(path)
+    base = os.path.dirname(path)
+    for tag, key, ref in p.refs:
+        if ref.startswith("data:"):
+            head, payload = ref.split(",", 1)
+            assert head == "data:image/png;base64", head
+            data = base64.b64decode(payload, validate=True)
+            assert data.startswith(PNG_MAGIC) and len(data) > 60, (tag, len(data))
+        elif ref.startswith("#"):
+            assert ('id="%s"' % ref[1:]) in text
+        else:
+            assert "://" not in ref and not os.path.isabs(ref), ref
+            assert os.path.isfile(os.path.join(base, ref.split("#")[0])), ref
+    return p, text
+
+
+@pytest.fixture(scope="module")
+def runs_root(tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    dirs = dict(
+        big=write_synthetic_run(root, "sadness", n_trials=100, n_initial=10, failed=(5, 40), seed=0,
+                                stamp="20261213-040000"),
+        torn=write_synthetic_run(root, "sadness", n_trials=30, seed=1, stamp="20261213-050000", half_written=True),
+        third=write_synthetic_run(root, "sadness", n_trials=40, seed=2, stamp="20261213-060000", with_best=False),
+        happy=write_synthetic_run(root, "happiness", n_trials=15, n_initial=5, seed=3, stamp="20261213-070000"),
+    )
+    return str(root), dirs
+
+
+def test_synthetic_run_looks_like_the_optimizers(runs_root):
+    _, dirs = runs_root
+    space = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
+    assert space.n_dims == 12
+    with open(os.path.join(dirs["big"], "run.yaml")) as f:
+        meta = yaml.safe_load(f)
+    assert meta["robot"]["file"] == "config/nikola.yaml" and meta["space"] == "symmetric"
+    with open(os.path.join(dirs["big"], "trials.jsonl")) as f:
+        trials = [json.loads(line) for line in f]
+    assert [t["index"] for t in trials] == list(range(100))
+    assert {t["phase"] for t in trials} == {"seed", "initial", "model"} and trials[0]["seed"] == "prototype"
+    for t in trials:
+        assert len(t["params"]) == 12
+        assert all(lo <= p <= hi for p, (lo, hi) in zip(t["params"], space.bounds))
+        assert t["values"] == space.to_values(t["params"]) and len(t["values"]) == 35
+        assert set(t["scores"]) == set(EMOTIONS)
+        if t["status"] == "ok":
+            assert os.path.getsize(os.path.join(dirs["big"], t["image"])) > 0
+        else:
+            assert t["objective"] is None and t["image"] is None
+
+
+def test_single_run_report_is_complete_and_fast(runs_root, tmp_path):
+    _, dirs = runs_root
+    t0 = time.monotonic()
+    res = R.write_report([dirs["big"]], str(tmp_path / "out"))   # default partial-dependence settings
+    elapsed = time.monotonic() - t0
+    assert elapsed < 30, elapsed
+    page = res.run_pages[os.path.normpath(dirs["big"])]
+    assert os.path.isfile(page) and os.path.isfile(res.index)
+    p, text = check_refs(page)
+    check_refs(res.index)
+    for heading in ("Summary", "Convergence", "Best expressions", "What the model learned"):
+        assert "<h2>%s</h2>" % heading in text
+    alts = [i.get("alt") for i in p.imgs]
+    assert "convergence" in alts and "partial dependence" in alts and "scores of the best expressions" in alts
+    assert "could not be rebuilt" not in text
+    # prototype + the 5 best dissimilar from best.yaml, each image embedded
+    with open(os.path.join(dirs["big"], "best.yaml")) as f:
+        best = yaml.safe_load(f)
+    thumbs = [i for i in p.imgs if i.get("class") == "thumb"]
+    assert [i["alt"] for i in thumbs] == ["prototype (trial 0)"] + [
+        "#%d trial %d" % (k, t["index"]) for k, t in enumerate(best["top_k"], 1)]
+    # axis names from the robot file label the partial dependence (spot check via the summary text)
+    s = R.summary(R.read_run(dirs["big"]))
+    assert s["trials"] == 100 and s["failed"] == 2
+    assert s["best_index"] == best["index"] and s["best_objective"] == pytest.approx(best["objective"])
+    assert s["prototype_index"] == 0 and s["scorer"] == "minixception" and s["scorer_version"] == "fer-1.0"
+    assert s["wall_time"] > 100 and s["busy_time"] > 100
+    assert "%.3f (trial %d)" % (best["objective"], best["index"]) in text
+    assert "minixception fer-1.0" in text
+
+
+def test_half_written_last_line_is_dropped_and_noted(runs_root, tmp_path):
+    _, dirs = runs_root
+    res = R.write_report([dirs["torn"]], str(tmp_path / "out"), with_model=False)
+    page = res.run_pages[os.path.normpath(dirs["torn"])]
+    _, text = check_refs(page)
+    assert "half-written" in text
+    assert any("half-written" in n for n in res.notes[os.path.basename(dirs["torn"])])
+    assert R.summary(R.read_run(dirs["torn"]))["trials"] == 30
+
+
+def test_several_runs_aggregate_per_emotion(runs_root, tmp_path):
+    root, dirs = runs_root
+    res = R.write_report([root], str(tmp_path / "out"), with_model=False)
+    assert set(res.emotion_pages) == {"sadness"}            # happiness has one run only
+    assert len(res.run_pages) == 4 and not res.errors
+    for page in list(res.run_pages.values()) + list(res.emotion_pages.values()) + [res.index]:
+        check_refs(page)
+    p, text = check_refs(res.emotion_pages["sadness"])
+    hrefs = {r for _, k, r in p.refs if k == "href"}
+    assert {os.path.basename(res.run_pages[os.path.normpath(dirs[k])]) for k in ("big", "torn", "third")} <= hrefs
+    p, _ = parse(res.index)
+    hrefs = {r for _, k, r in p.refs if k == "href"}
+    assert {os.path.basename(x) for x in res.run_pages.values()} | {"emotion_sadness.html"} <= hrefs
+    # median / IQR of best-so-far over the runs
+    runs = [R.read_run(dirs[k]) for k in ("big", "torn", "third")]
+    x, m = R.aggregate_best_so_far(runs)
+    assert m.shape == (3, 100) and np.isnan(m[1, 30:]).all() and np.isfinite(m[0]).all()
+    assert np.nanmedian(m[:, 20]) == pytest.approx(np.median([R.best_so_far(r.trials)[2][20] for r in runs]))
+    assert all(np.all(np.diff(row[np.isfinite(row)]) >= 0) for row in m)
+
+
+def test_best_so_far_skips_failed_trials():
+    trials = [dict(index=0, status="ok", objective=0.2), dict(index=1, status="failed", objective=None),
+              dict(index=2, status="ok", objective=0.1), dict(index=3, status="ok", objective=0.5, face_found=True),
+              dict(index=4, status="ok", objective=0.9, face_found=False)]
+    idx, obj, best = R.best_so_far(trials)
+    assert idx.tolist() == [0, 1, 2, 3, 4]
+    assert np.isnan(obj[1]) and np.isnan(obj[4])
+    assert best.tolist() == [0.2, 0.2, 0.2, 0.5, 0.5]
+    _, _, best = R.best_so_far([dict(index=0, status="failed", objective=None), dict(index=1, objective=0.3)])
+    assert np.isnan(best[0]) and best[1] == 0.3
+
+
+def test_model_uses_robot_name_when_file_missing_and_fails_gracefully(tmp_path):
+    d = write_synthetic_run(tmp_path, "fear", n_trials=12, n_initial=4, robot_file_in_yaml="gone/nikola.yaml")
+    path, note = R.resolve_robot_file(R.read_run(d).meta, d)
+    assert os.path.samefile(path, NIKOLA) and "by robot name" in note
+    res = R.write_report([d], str(tmp_path / "out1"), **FAST)
+    _, text = check_refs(res.run_pages[os.path.normpath(d)])
+    assert 'alt="partial dependence"' in text and "by robot name" in text
+
+    with open(os.path.join(d, "run.yaml")) as f:
+        meta = yaml.safe_load(f)
+    meta["robot"] = dict(name="nosuchrobot", file="gone/nosuchrobot.yaml", sha256="0" * 64)
+    with open(os.path.join(d, "run.yaml"), "w") as f:
+        yaml.safe_dump(meta, f)
+    res = R.write_report([d], str(tmp_path / "out2"), **FAST)
+    _, text = check_refs(res.run_pages[os.path.normpath(d)])
+    assert "The model could not be rebuilt" in text and "gone/nosuchrobot.yaml" in text
+    assert 'alt="convergence"' in text
+
+
+def test_run_without_prototype_best_yaml_or_successes(tmp_path):
+    d = write_synthetic_run(tmp_path, "anger", n_trials=6, n_initial=3, with_prototype=False, with_best=False,
+                            failed=(0, 1, 2, 3, 4, 5))
+    res = R.write_report([d], str(tmp_path / "out"), **FAST)
+    p, text = check_refs(res.run_pages[os.path.normpath(d)])
+    s = R.summary(R.read_run(d))
+    assert s["failed"] == 6 and s["best_index"] is None and s["prototype_index"] is None
+    assert "none (no prototype seed trial)" in text and "The model could not be rebuilt" in text
+    assert not [i for i in p.imgs if i.get("class") == "thumb"]
+
+
+def test_cli_default_out_dir_and_roslaunch_args(runs_root, tmp_path):
+    _, dirs = runs_root
+    d = write_synthetic_run(tmp_path, "surprise", n_trials=8, n_initial=3)
+    assert R.main([d, "--no-model"]) == 0
+    assert os.path.isfile(os.path.join(d, "report", "index.html"))
+    assert R.main([str(tmp_path / "nothing_here")]) == 2
+    out = str(tmp_path / "cli")
+    proc = subprocess.run([sys.executable, os.path.join(REPO, "scripts", "report"), d, "--out", out,
+                           "--no-model", "__name:=report", "__log:=/tmp/x.log"],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    check_refs(os.path.join(out, "surprise_20261213-040000.html"))
