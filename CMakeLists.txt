@@ -30,13 +30,18 @@ catkin_package(CATKIN_DEPENDS actionlib_msgs message_runtime sensor_msgs std_msg
 # Nodes and tools; in devel space catkin writes relays that run them with
 # PYTHON_EXECUTABLE (the venv's interpreter).
 catkin_install_python(PROGRAMS
+  nodes/camera_node
+  nodes/optimizer_node
   nodes/robot_bridge
+  nodes/scorer_node
   nodes/sim_nikola
   scripts/analyze_ratings
   scripts/calibrate_face
   scripts/export_stimuli
+  scripts/machine_rating
   scripts/make_face_twin
   scripts/render_prototypes
+  scripts/report
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch

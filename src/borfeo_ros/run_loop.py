@@ -35,6 +35,10 @@ class RunCancelled(Exception):
     """The run was asked to stop."""
 
 
+class RunAborted(RuntimeError):
+    """Too many trials failed in a row: something outside the loop is broken."""
+
+
 @dataclass
 class Score:
     scores: np.ndarray              # 7 probabilities, project order
@@ -55,6 +59,9 @@ class RunSettings:
     robot_retries: int = 2
     robot_retry_wait: float = 2.0
     save_images: bool = True
+    # Failed trials in a row (scorer gone, camera off the face) that end the
+    # run instead of spending the whole budget on failures.
+    max_consecutive_failures: int = 3
 
 
 @dataclass
@@ -217,6 +224,13 @@ class OptimizationRun:
                 t = self._trial(index, params, phase, seed_label, ask_time)
                 self._log_progress(t)
                 self.on_trial(t, self.state)
+                failures = 0
+                for earlier in reversed(self.state.trials):
+                    if earlier["status"] == "ok":
+                        break
+                    failures += 1
+                if failures >= self.settings.max_consecutive_failures:
+                    raise RunAborted("%d trials in a row failed (last: %s)" % (failures, t["failure"]))
         except RunCancelled:
             self.logger.info("run cancelled after %d trials", len(self.state.trials))
             raise

@@ -97,3 +97,13 @@ def test_resume_after_a_torn_line_loses_and_repeats_nothing(tmp_path):
     assert len({tuple(t["params"]) for t in final}) == 14
     with open(log.path) as f:
         assert all(json.loads(line) for line in f)
+
+
+def test_a_run_of_failures_ends_the_run(tmp_path):
+    from borfeo_ros.run_loop import RunAborted
+    face = AnalyticFace(ROBOT, SPACE, PEAK, fail=set(range(4, 100)))
+    run, log, _ = make_run(tmp_path, 20, face=face, score_retries=0, max_consecutive_failures=3)
+    with pytest.raises(RunAborted, match="3 trials in a row failed"):
+        run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert [t["status"] for t in trials] == ["ok"] * 3 + ["failed"] * 3

@@ -1,0 +1,49 @@
+<launch>
+  <!-- The whole job: roslaunch borfeo optimize.launch emotion:=sadness
+       The launch ends when the run ends. -->
+  <arg name="emotion" default="" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; empty: wait for actionlib goals on /borfeo/optimize"/>
+  <arg name="n_trials" default="100"/>
+  <arg name="n_initial" default="10"/>
+  <arg name="seed" default="0"/>
+  <arg name="sim" default="true" doc="true: the simulated Nikola and its camera; false: the real controller and camera_node"/>
+  <arg name="backend" default="minixception"/>
+  <arg name="runs_root" default="$(env HOME)/borfeo_runs"/>
+  <arg name="resume" default="" doc="a run directory to continue"/>
+  <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
+  <arg name="objective" default="target" doc="target | normalized | margin"/>
+  <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
+  <arg name="n_frames" default="3"/>
+  <arg name="kappa" default="1.96"/>
+  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
+
+  <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
+
+  <include if="$(arg sim)" file="$(find borfeo)/launch/sim.launch">
+    <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="runs_root" value="$(arg runs_root)"/>
+  </include>
+  <include unless="$(arg sim)" file="$(find borfeo)/launch/robot.launch">
+    <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="device" value="$(arg camera_device)"/>
+  </include>
+
+  <include file="$(find borfeo)/launch/scorer.launch">
+    <arg name="backend" value="$(arg backend)"/>
+    <arg name="n_frames" value="$(arg n_frames)"/>
+  </include>
+
+  <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
+    <param name="emotion" value="$(arg emotion)"/>
+    <param name="n_trials" value="$(arg n_trials)"/>
+    <param name="n_initial" value="$(arg n_initial)"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="resume" value="$(arg resume)"/>
+    <param name="space" value="$(arg space)"/>
+    <param name="objective" value="$(arg objective)"/>
+    <param name="settle" value="$(arg settle)"/>
+    <param name="n_frames" value="$(arg n_frames)"/>
+    <param name="kappa" value="$(arg kappa)"/>
+    <param name="robot_file" value="$(arg robot_file)"/>
+  </node>
+</launch>

@@ -1,0 +1,21 @@
+<launch>
+  <!-- Next to the real robot: the safety gate to its controller and the webcam. -->
+  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="device" default="0" doc="V4L2 device index or path, or a video file / image folder to replay"/>
+  <arg name="width" default="640"/>
+  <arg name="height" default="480"/>
+  <arg name="fps" default="30"/>
+  <arg name="idle_timeout" default="0"/>
+
+  <include file="$(find borfeo)/launch/bridge.launch">
+    <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="idle_timeout" value="$(arg idle_timeout)"/>
+  </include>
+
+  <node pkg="borfeo" type="camera_node" name="camera_node" output="screen" required="true">
+    <param name="source" value="$(arg device)"/>
+    <param name="width" value="$(arg width)"/>
+    <param name="height" value="$(arg height)"/>
+    <param name="fps" value="$(arg fps)"/>
+  </node>
+</launch>

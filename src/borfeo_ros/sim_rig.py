@@ -1,0 +1,52 @@
+"""The whole loop in one process: the simulated face filmed and scored
+directly, no ROS. Used by tests and benchmarks; the same interfaces as the
+ROS clients (borfeo_wiring.clients), so OptimizationRun cannot tell.
+"""
+
+import time
+
+from .run_loop import Score
+from .safety import require_safe
+
+
+class InProcessRig:
+    """A robot that reaches each pose at once, with a camera and a scorer.
+
+    `render(values, seed)` -> BGR frame; `backend.score(bgr)` -> EmotionResult.
+    Every pose is checked against the safety rules, as robot_bridge would.
+    """
+
+    def __init__(self, robot, render, backend, n_frames=1, move_time=0.0, keep_image=True):
+        self.robot = robot
+        self.render = render
+        self.backend = backend
+        self.n_frames = int(n_frames)
+        self.move_time = float(move_time)
+        self.keep_image = keep_image
+        self.pose = list(robot.neutral)
+        self.frame_seed = 0
+        self.moves = 0
+
+    def move(self, values):
+        self.pose = require_safe(self.robot, values)
+        self.moves += 1
+        if self.move_time:
+            time.sleep(self.move_time)
+        return time.monotonic()
+
+    def start_move(self, values):
+        self.pose = require_safe(self.robot, values)
+
+    def wait_idle(self):
+        pass
+
+    def score(self, not_before=None):
+        results, frame = [], None
+        for _ in range(self.n_frames):
+            frame = self.render(self.pose, seed=self.frame_seed)
+            self.frame_seed += 1
+            results.append(self.backend.score(frame))
+        from .scoring import average_results
+        r = average_results(results)
+        return Score(r.scores, r.face_found, frame if self.keep_image else None,
+                     "%s %s" % (r.backend, r.version), r.message)
