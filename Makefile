@@ -19,7 +19,7 @@ test: setup
 	@bash tools/run_tests.sh
 
 lint: setup
-	@source tools/env.sh && catkin_lint -W2 --strict --explain .ws/src/borfeo
+	@source tools/env.sh && catkin_lint -W2 --strict --explain "$$BORFEO_WS/src/borfeo"
 
 clean:
-	rm -rf .ws .cache
+	@source tools/paths.sh && rm -rf "$$BORFEO_WS" .cache

@@ -6,7 +6,7 @@ set -uo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
 source "$REPO/tools/env.sh"
-WS="${BORFEO_WS:-$REPO/.ws}"
+WS="$BORFEO_WS"
 RESULTS="$WS/build/test_results"
 
 status=0

@@ -4,9 +4,11 @@
 # this repository as its package. A second run only checks (seconds).
 set -euo pipefail
 
-REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
-VENV="${BORFEO_VENV:-$REPO/.venv}"
-WS="${BORFEO_WS:-$REPO/.ws}"
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
+REPO="$BORFEO_REPO"
+VENV="$BORFEO_VENV"
+WS="$BORFEO_WS"
 PY=/usr/bin/python3
 
 # pyenv's shims would hand catkin and the venv the wrong interpreter.
@@ -55,6 +57,16 @@ if [ "$(cat "$VENV/.borfeo-requirements" 2>/dev/null)" != "$REQ_HASH" ]; then
   "$VENV/bin/pip" install -q --disable-pip-version-check --no-deps -r "$REPO/requirements-nodeps.txt"
   "$VENV/bin/python3" -c "import numpy, cv2, skopt, torch, rospy; assert numpy.__version__ < '2', numpy.__version__"
   echo "$REQ_HASH" > "$VENV/.borfeo-requirements"
+fi
+
+step "test media (.cache/test_media: py-feat's sample photos and video)"
+MEDIA="$REPO/.cache/test_media"
+if [ ! -e "$MEDIA/single_face.mp4" ]; then
+  mkdir -p "$MEDIA"
+  FEAT_DATA="$("$VENV/bin/python3" -c 'import importlib.util, os; print(os.path.join(importlib.util.find_spec("feat").submodule_search_locations[0], "tests", "data"))')"
+  for f in single_face.mp4 single_face.jpg 0-f15-hao-ph.jpg 0-f1-su-ph.jpg free-mountain-vector-01.jpg; do
+    ln -sf "$FEAT_DATA/$f" "$MEDIA/$f"
+  done
 fi
 
 step "catkin workspace ($WS)"

@@ -98,14 +98,15 @@ class ScorerClient:
             raise ScorerUnavailable("the scorer service %s is not available" % self.proxy.resolved_name)
 
     def frame_at(self, stamp):
+        """The scored frame (by stamp); the nearest one if this node missed it."""
         with self.lock:
-            for msg in reversed(self.frames):
-                if msg.header.stamp == stamp:
-                    try:
-                        return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data)
-                    except ImageDecodeError:
-                        return None
-        return None
+            if not self.frames:
+                return None
+            msg = min(self.frames, key=lambda m: abs((m.header.stamp - stamp).to_sec()))
+        try:
+            return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data)
+        except ImageDecodeError:
+            return None
 
     def __call__(self, not_before):
         req = ScoreImageRequest(n_frames=self.n_frames, not_before=rospy.Time.from_sec(not_before))
