@@ -121,20 +121,23 @@ class OptimizationRun:
         self.seeds = [(label, v) for label, v in self.seeds if label not in done]
 
     # ---- one trial --------------------------------------------------------
-    def _measure(self, values):
-        """Move, settle, score: (Score, timings); raises after bounded retries."""
-        timings = {}
+    def _robot(self, action, *args):
+        """Run a robot action; on failure pause and retry a bounded number of times."""
         for attempt in range(self.settings.robot_retries + 1):
             try:
-                t0 = time.monotonic()
-                arrived = self.robot.move(values)
-                timings["move"] = time.monotonic() - t0
-                break
+                return action(*args)
             except RobotUnavailable as e:
-                if attempt == self.settings.robot_retries:
+                if attempt == self.settings.robot_retries or self.should_stop():
                     raise
                 self.logger.warning("robot unavailable (%s); pausing %.1f s", e, self.settings.robot_retry_wait)
                 time.sleep(self.settings.robot_retry_wait)
+
+    def _measure(self, values):
+        """Move, settle, score: (Score, timings); raises after bounded retries."""
+        timings = {}
+        t0 = time.monotonic()
+        arrived = self._robot(self.robot.move, values)
+        timings["move"] = time.monotonic() - t0
         if self.should_stop():
             raise RunCancelled()
         t0 = time.monotonic()
@@ -185,6 +188,7 @@ class OptimizationRun:
         record["timings"]["log"] = time.monotonic() - t0
         record["timings"]["trial"] = time.monotonic() - t_start
         self.log.append(record)           # durable before the face moves again
+        self.state.add(record)
         if self.settings.return_to_neutral:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()
@@ -192,10 +196,9 @@ class OptimizationRun:
             self.optimizer.tell(params, objective)
         else:
             self.optimizer.mark_failed(params)
-        self._last_tell = record["timings"]["tell"] = time.monotonic() - t0
+        self._last_tell = time.monotonic() - t0
         if self.settings.return_to_neutral:
-            self.robot.wait_idle()
-        self.state.add(record)
+            self._robot(self.robot.wait_idle)
         return record
 
     def _log_progress(self, t):

@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""A run whose scorer dies, then one whose controller freezes: each ends
+cleanly, with every trial it paid for on disk."""
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import unittest
+
+import actionlib
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+
+from borfeo.msg import OptimizeAction, OptimizeGoal, Trial
+from rostest_utils import Latest
+
+
+def trials_of(run_dir):
+    with open(os.path.join(run_dir, "trials.jsonl")) as f:
+        return [json.loads(line) for line in f]
+
+
+def start_scorer():
+    return subprocess.Popen(["rosrun", "borfeo", "scorer_node", "_n_frames:=2"])
+
+
+def stop(proc, sig=signal.SIGINT):
+    if proc.poll() is None:
+        proc.send_signal(sig)
+        try:
+            proc.wait(20)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+
+
+class OptimizeFaults(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_optimize_faults")
+        shutil.rmtree(rospy.get_param("~runs_root"), ignore_errors=True)
+        cls.client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
+        assert cls.client.wait_for_server(rospy.Duration(60))
+        cls.trials = Latest("/borfeo/trials", Trial)
+
+    def test_1_scorer_killed_mid_run(self):
+        scorer = start_scorer()
+        try:
+            rospy.wait_for_service("/borfeo/score", 60)
+            self.trials.clear()
+            self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=2))
+            self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= 2, 90))
+            stop(scorer, signal.SIGKILL)
+            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
+        finally:
+            stop(scorer, signal.SIGKILL)
+        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
+        result = self.client.get_result()
+        self.assertIn("in a row failed", result.message)
+        trials = trials_of(result.run_dir)
+        self.assertEqual(len(trials), result.trials_done)
+        failed = [t for t in trials if t["status"] == "failed"]
+        self.assertEqual(len(failed), 3)
+        self.assertTrue(all("scorer unavailable" in t["failure"] for t in failed))
+        self.assertTrue(all(t["objective"] is None for t in failed))
+        self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
+
+    def test_2_frozen_controller(self):
+        scorer = start_scorer()
+        try:
+            rospy.wait_for_service("/borfeo/score", 60)
+            self.trials.clear()
+            self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=3))
+            self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= 1, 90))
+            rospy.set_param("/sim_nikola/freeze", True)
+            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
+        finally:
+            stop(scorer)
+        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
+        result = self.client.get_result()
+        self.assertIn("not answering", result.message)
+        trials = trials_of(result.run_dir)
+        self.assertEqual(len(trials), result.trials_done)
+        self.assertTrue(all(t["status"] == "ok" for t in trials))
+
+
+if __name__ == "__main__":
+    rostest.rosrun("borfeo", "optimize_faults", OptimizeFaults)
