@@ -15,6 +15,7 @@
   <arg name="n_frames" default="3"/>
   <arg name="kappa" default="1.96"/>
   <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
@@ -22,9 +23,11 @@
   <include if="$(arg sim)" file="$(find borfeo)/launch/sim.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="runs_root" value="$(arg runs_root)"/>
+    <arg name="move_duration" value="$(arg move_duration)"/>
   </include>
   <include unless="$(arg sim)" file="$(find borfeo)/launch/robot.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="device" value="$(arg camera_device)"/>
   </include>
 

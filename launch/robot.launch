@@ -6,9 +6,11 @@
   <arg name="height" default="480"/>
   <arg name="fps" default="30"/>
   <arg name="idle_timeout" default="0"/>
+  <arg name="move_duration" default="0.8"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
+    <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="idle_timeout" value="$(arg idle_timeout)"/>
   </include>
 

@@ -45,13 +45,18 @@ class OptimizeFaults(unittest.TestCase):
         assert cls.client.wait_for_server(rospy.Duration(60))
         cls.trials = Latest("/borfeo/trials", Trial)
 
-    def test_1_scorer_killed_mid_run(self):
+    def start_run(self, seed, trials_before_fault):
+        """A scorer of our own (so it can be killed) and a run that got going."""
         scorer = start_scorer()
+        rospy.wait_for_service("/borfeo/score", 60)
+        self.trials.clear()
+        self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=seed))
+        self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= trials_before_fault - 1, 90))
+        return scorer
+
+    def test_1_scorer_killed_mid_run(self):
+        scorer = self.start_run(seed=2, trials_before_fault=3)
         try:
-            rospy.wait_for_service("/borfeo/score", 60)
-            self.trials.clear()
-            self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=2))
-            self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= 2, 90))
             stop(scorer, signal.SIGKILL)
             self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
         finally:
@@ -68,12 +73,8 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
 
     def test_2_frozen_controller(self):
-        scorer = start_scorer()
+        scorer = self.start_run(seed=3, trials_before_fault=2)
         try:
-            rospy.wait_for_service("/borfeo/score", 60)
-            self.trials.clear()
-            self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=3))
-            self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= 1, 90))
             rospy.set_param("/sim_nikola/freeze", True)
             self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
         finally:

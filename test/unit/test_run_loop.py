@@ -107,3 +107,35 @@ def test_a_run_of_failures_ends_the_run(tmp_path):
         run.run()
     trials = read_trials(log.run_dir)[0]
     assert [t["status"] for t in trials] == ["ok"] * 3 + ["failed"] * 3
+
+
+def test_the_loop_on_the_simulated_face_and_the_real_scorer(tmp_path):
+    """A short run on real objectives: the rendered face, scored by mini-Xception."""
+    import cv2
+    from borfeo_ros.scoring import make_backend
+    from borfeo_ros.sim_rig import InProcessRig
+    from borfeo_ros.simface import FaceRenderer
+
+    face = FaceRenderer(ROBOT, noise=2.0)
+    rig = InProcessRig(ROBOT, face.render, make_backend("minixception"))
+    settings = RunSettings(emotion="surprise", n_trials=8, settle=0.0)
+    log = RunLog.open_new(str(tmp_path), "surprise", {"emotion": "surprise"})
+    lib = ExpressionLibrary(ROBOT, EXPRESSIONS)
+    run = OptimizationRun(settings, SPACE, ExpressionOptimizer(SPACE, n_initial=4, seed=0, n_seeds=1),
+                          rig, rig.score, log, ROBOT.neutral,
+                          seeds=[("prototype", lib.get("prototype_surprise_open"))])
+    state = run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert len(trials) == 8 and rig.moves == 8
+    ok = [t for t in trials if t["status"] == "ok"]
+    assert ok, "the scorer found no face in any rendered frame"
+    for t in ok:
+        assert sum(t["scores"].values()) == pytest.approx(1.0, abs=1e-4)
+        assert t["objective"] == pytest.approx(t["scores"]["surprise"])
+        img = cv2.imread(os.path.join(log.run_dir, t["image"]))
+        assert img.shape == (480, 640, 3)
+    # The mouth-open surprise prototype reads as surprise (docs/simface.md), so
+    # the seed trial must score well above a neutral face.
+    neutral = rig.backend.score(face.render(ROBOT.neutral, seed=0)).scores[5]
+    assert trials[0]["objective"] > neutral + 0.1
+    assert state.best_objective >= trials[0]["objective"]

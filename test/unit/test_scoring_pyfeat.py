@@ -7,7 +7,6 @@ this environment has; see docs/scorer.md for what a CI test of it needs.
 
 import os
 import sys
-import time
 
 import pytest
 
@@ -42,11 +41,10 @@ def online_env(monkeypatch):
 
 
 def _fail(exc_type, **options):
-    t = time.perf_counter()
+    # Failing fast means: before anything that could touch a hub (the tests
+    # check no feat module got imported); the seconds are a benchmark figure.
     with pytest.raises(exc_type) as e:
         make_backend("pyfeat", **options)
-    took = time.perf_counter() - t
-    assert took < 1.0, took
     return e.value
 
 

@@ -40,7 +40,8 @@ from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
-from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs, load_run, select_dissimilar
+from borfeo_ros.analysis.stimuli import (StimulusExportError, discover_runs, finite_number, load_run,
+                                         select_dissimilar)
 
 DEFAULT_TOP_K = 5
 DEFAULT_MIN_DISTANCE = 60.0
@@ -76,17 +77,10 @@ class RunData:
     notes: List[str] = field(default_factory=list)
 
 
-def _finite(v):
-    try:
-        return v is not None and not isinstance(v, bool) and math.isfinite(float(v))
-    except (TypeError, ValueError):
-        return False
-
-
 def trial_ok(t):
     """A trial whose objective counts: status ok, a face, a finite objective."""
     return (t.get("status", "ok") == "ok" and t.get("face_found", True) is not False
-            and _finite(t.get("objective")))
+            and finite_number(t.get("objective")))
 
 
 def read_run(run_dir):
@@ -184,12 +178,12 @@ def run_times(trials):
         if not isinstance(tm, dict):
             continue
         have = True
-        if _finite(tm.get("trial")):
-            busy += float(tm["trial"]) + sum(float(tm[k]) for k in ("ask", "tell") if _finite(tm.get(k)))
+        if finite_number(tm.get("trial")):
+            busy += float(tm["trial"]) + sum(float(tm[k]) for k in ("ask", "tell") if finite_number(tm.get(k)))
         else:
-            busy += sum(float(v) for k, v in tm.items() if k != "tell_previous" and _finite(v))
+            busy += sum(float(v) for k, v in tm.items() if k != "tell_previous" and finite_number(v))
         for k, v in tm.items():
-            if _finite(v) and k != "tell_previous":
+            if finite_number(v) and k != "tell_previous":
                 means.setdefault(k, []).append(float(v))
     return dict(wall=wall, busy=busy if have else None,
                 means={k: float(np.mean(v)) for k, v in means.items()})
@@ -217,7 +211,7 @@ def summary(run):
         phases=phases, n_trials_planned=run.meta.get("n_trials"),
         best_objective=float(best["objective"]) if best is not None else None,
         best_index=int(best["index"]) if best is not None else None,
-        prototype_objective=float(proto["objective"]) if proto is not None and _finite(proto.get("objective")) else None,
+        prototype_objective=float(proto["objective"]) if proto is not None and finite_number(proto.get("objective")) else None,
         prototype_index=proto.get("index") if proto is not None else None,
         wall_time=times["wall"], busy_time=times["busy"], timing_means=times["means"],
         scorer=scorer.get("backend"), scorer_version=scorer.get("version"),
@@ -445,8 +439,8 @@ def rebuild_optimizer(run, robot_file=None):
         raise ReportError("fewer than 2 successful trials: nothing to model")
     kappa = run.meta.get("kappa", 1.96)
     seed = run.meta.get("seed", 0)
-    opt = ExpressionOptimizer(space, n_initial=0, kappa=float(kappa) if _finite(kappa) else 1.96,
-                              initial_point_generator="random", seed=int(seed) if _finite(seed) else 0,
+    opt = ExpressionOptimizer(space, n_initial=0, kappa=float(kappa) if finite_number(kappa) else 1.96,
+                              initial_point_generator="random", seed=int(seed) if finite_number(seed) else 0,
                               acq_optimizer="sampling")
     try:
         opt.tell_many(xs, ys)

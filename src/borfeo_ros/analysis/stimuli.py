@@ -77,7 +77,8 @@ class Run:
 # Selection
 # --------------------------------------------------------------------------
 
-def _finite(v):
+def finite_number(v):
+    """True for a real, finite number (not None, not a bool, not NaN)."""
     try:
         return v is not None and not isinstance(v, bool) and math.isfinite(float(v))
     except (TypeError, ValueError):
@@ -101,7 +102,7 @@ def select_dissimilar(trials: Sequence[Mapping], k: int, min_distance: float = D
         raise ValueError("min_distance must be >= 0, got %r" % (min_distance,))
     usable = [t for t in trials
               if t.get("status", "ok") == "ok" and t.get("face_found", True) is not False
-              and _finite(t.get("objective")) and t.get("values") is not None]
+              and finite_number(t.get("objective")) and t.get("values") is not None]
     usable.sort(key=lambda t: -float(t["objective"]))
     accepted, vectors = [], []
     for t in usable:
@@ -151,7 +152,7 @@ def _check_trial(t, path, emotion):
     where = "%s: line %d" % (path, t["_line"])
     if "index" not in t:
         raise StimulusExportError("%s: key 'index' missing" % where)
-    if t.get("status", "ok") != "ok" or t.get("face_found", True) is False or not _finite(t.get("objective")):
+    if t.get("status", "ok") != "ok" or t.get("face_found", True) is False or not finite_number(t.get("objective")):
         return
     vals = t.get("values")
     if not isinstance(vals, list) or not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
@@ -412,7 +413,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
                 if t.get("phase", "model") not in phases:
                     continue
                 img = t.get("image")
-                if t.get("status", "ok") == "ok" and _finite(t.get("objective")):
+                if t.get("status", "ok") == "ok" and finite_number(t.get("objective")):
                     if not img:
                         notes.append("%s: trial %s has no image; not eligible" % (r.name, t["index"]))
                         continue
@@ -428,10 +429,10 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
             r = t["_run"]
             scores = t.get("scores") or {}
             score = scores.get(emo)
-            if not _finite(score):
+            if not finite_number(score):
                 notes.append("%s: trial %s has no score for %s" % (r.name, t["index"], emo))
             stimuli.append(dict(condition="borfeo", target=emo, variant="rank%d" % rank, source_run=r.name,
-                                trial_index=int(t["index"]), machine_score=float(score) if _finite(score) else None,
+                                trial_index=int(t["index"]), machine_score=float(score) if finite_number(score) else None,
                                 objective=float(t["objective"]),
                                 original_image=os.path.abspath(os.path.join(r.path, t["image"]))))
         for var in sorted(protos.get(emo, {})):
@@ -441,7 +442,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
                 raise StimulusExportError("prototype %s/%s: image %s not found" % (emo, var, img))
             ms = spec.get("machine_score")
             stimuli.append(dict(condition="prototype", target=emo, variant=var, source_run="", trial_index=None,
-                                machine_score=float(ms) if _finite(ms) else None, objective=None,
+                                machine_score=float(ms) if finite_number(ms) else None, objective=None,
                                 original_image=os.path.abspath(img)))
     if not stimuli:
         raise StimulusExportError("no stimuli: no eligible trials in %s" % ", ".join(r.name for r in loaded))
