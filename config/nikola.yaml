@@ -4,6 +4,8 @@
 # A command is always all axes, in id order (axis 1 first).
 name: nikola
 description: RIKEN android Nikola, child face, 35 pneumatic actuators
+# Named poses (prototypes, single action units), relative to this file.
+expressions: expressions.yaml
 
 # id: 1-based position in a command. au: the FACS action unit the axis drives
 # when raised above neutral (null: none / not facial). au_below_neutral: the

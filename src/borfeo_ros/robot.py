@@ -64,6 +64,7 @@ class RobotModel:
     description: str = ""
     source: Optional[str] = None
     sha256: Optional[str] = None
+    expression_file: Optional[str] = None   # the robot's named poses (absolute path)
 
     @property
     def n_axes(self):
@@ -253,7 +254,12 @@ def load_robot(path):
         data = yaml.safe_load(raw)
     except yaml.YAMLError as e:
         raise RobotFileError("robot file: %s: not valid YAML: %s" % (path, e)) from None
-    return robot_from_dict(data, source=os.path.abspath(path), sha256=hashlib.sha256(raw).hexdigest())
+    robot = robot_from_dict(data, source=os.path.abspath(path), sha256=hashlib.sha256(raw).hexdigest())
+    if data.get("expressions"):
+        robot.expression_file = os.path.join(os.path.dirname(os.path.abspath(path)), str(data["expressions"]))
+        if not os.path.isfile(robot.expression_file):
+            raise RobotFileError("robot file: expressions: no such file %s" % robot.expression_file)
+    return robot
 
 
 def package_dir():

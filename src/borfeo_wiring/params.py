@@ -36,6 +36,9 @@ def runs_root():
 
 
 def load_library(robot):
-    expression_file = resolve(rospy.get_param("~expression_file", "config/expressions.yaml"))
+    """The robot's named poses (~expression_file, else the robot file's
+    `expressions`) plus the optimized bests saved under the runs root."""
+    param = rospy.get_param("~expression_file", "")
+    expression_file = resolve(param) if param else robot.expression_file
     saved = os.path.join(runs_root(), "expressions.yaml")
     return ExpressionLibrary(robot, expression_file, saved)

@@ -116,6 +116,20 @@ class BridgeWiring(unittest.TestCase):
         resp = self.set_expression(name="neutral")
         self.assertTrue(resp.success, resp.message)
 
+    def test_7_another_robot_with_another_output(self):
+        out = Latest("/tiny/tiny/command", UInt8MultiArray)
+        pub = rospy.Publisher("/tiny/borfeo/command", ActuatorCommand, queue_size=5)
+        self.assertTrue(wait_for_subscribers(pub))
+        target = [10, 10, 200, 0, 0, 90, 128]
+        pub.publish(ActuatorCommand(values=bytes(target), source="test"))
+        self.assertIsNotNone(out.wait_for(lambda m: list(bytearray(m.data)) == target, 5))
+        steps = [list(bytearray(m.data)) for _, m in out.history]
+        self.assertEqual(len(steps), 6)                 # tiny_face.yaml: move_steps 6
+        both = [10, 10, 100, 0, 100, 0, 128]            # antagonists 3 and 5 both active
+        state = Latest("/tiny/borfeo/actuator_state", ActuatorState)
+        pub.publish(ActuatorCommand(values=bytes(both), source="test"))
+        self.assertIsNotNone(state.wait_for(lambda m: "x3=100 and x5=100" in m.last_error, 5))
+
     def test_6_shutdown_returns_to_neutral(self):
         # A second bridge, stopped the way roslaunch stops nodes (SIGINT).
         proc = subprocess.Popen(["rosrun", "borfeo", "robot_bridge", "__name:=bridge_to_stop",

@@ -63,3 +63,8 @@ def test_invalid_yaml_is_a_clear_error(tmp_path):
     p.write_text("axes: [unclosed\n")
     with pytest.raises(RobotFileError, match="not valid YAML"):
         load_robot(str(p))
+
+
+def test_the_robot_file_names_its_expression_file():
+    assert load_robot(NIKOLA).expression_file.endswith("config/expressions.yaml")
+    assert load_robot(TINY).expression_file is None
