@@ -127,3 +127,24 @@ def test_shipped_face_folder_is_complete():
     lm = np.load(os.path.join(folder, "landmarks.npy"))
     assert lm.shape == (478, 3)
     assert np.allclose(np.loadtxt(os.path.join(folder, "landmarks.csv"), delimiter=",", skiprows=1), lm, atol=1e-2)
+
+
+def test_twin_from_a_real_photo_renders(robot, tmp_path):
+    """The twin tool on a real photo (py-feat's sample), then the twin is rendered."""
+    import cv2
+    from borfeo_ros.simface import FaceRenderer
+
+    out = tmp_path / "twin"
+    from borfeo_ros.scoring.samples import sample_photo
+    twin.make_twin(sample_photo("single_face.jpg"), str(out), source="py-feat sample")
+    assert (out / "face.yaml").is_file()
+    lm = np.load(out / "landmarks.npy")
+    assert lm.shape[0] == 478 and np.isfinite(lm).all()
+    face = FaceRenderer(robot, {"base_face": str(out)})
+    neutral = face.render(robot.neutral, seed=0)
+    assert neutral.shape == (480, 640, 3)
+    base = cv2.imread(str(out / "face.png"))
+    assert np.abs(neutral.astype(int) - base.astype(int)).mean() < 3.0
+    smile = list(robot.neutral)
+    smile[17] = smile[21] = 255
+    assert np.abs(face.render(smile, seed=0).astype(int) - neutral.astype(int)).mean() > 0.2
