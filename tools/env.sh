@@ -3,8 +3,12 @@
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
 PATH="$(printf '%s' "$PATH" | tr ':' '\n' | grep -v -E '/\.pyenv/(shims|bin|plugins)' | paste -sd: -)"
+# ROS's setup scripts read unset variables: allow it while they run.
+case $- in *u*) _borfeo_nounset=1; set +u ;; *) _borfeo_nounset= ;; esac
 # shellcheck disable=SC1091
 source "$BORFEO_WS/devel/setup.bash"
+[ -n "$_borfeo_nounset" ] && set -u
+unset _borfeo_nounset
 export PATH="$BORFEO_VENV/bin:$PATH"
 export ROS_HOME="${ROS_HOME:-$BORFEO_REPO/.cache/ros}"
 export PYTHONDONTWRITEBYTECODE=1
