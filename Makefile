@@ -3,7 +3,7 @@
 #   make test   set up everything, then run every test (pytest + rostest + checks)
 SHELL := /bin/bash
 EMOTION ?= sadness
-TRIALS ?= 20
+TRIALS ?= 30
 
 .PHONY: all setup demo test lint clean
 
