@@ -19,6 +19,19 @@ echo "== catkin_make run_tests"
 rm -rf "$RESULTS"
 (cd "$WS" && catkin_make run_tests -j1) || { echo "catkin_make run_tests: build FAILED"; status=1; }
 
+# The optional py-feat backend runs in its own venv (torch 2.14.1 + torchvision,
+# ~6 GB); BORFEO_SKIP_PYFEAT=1 leaves it out of a quick local run.
+if [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
+  echo "== py-feat backend (its own venv, .venv-pyfeat)"
+  mkdir -p "$RESULTS/borfeo"
+  if ! bash "$REPO/tools/setup_pyfeat.sh"; then
+    echo "py-feat set-up: FAILED"; status=1
+  elif ! BORFEO_REQUIRE_PYFEAT=1 "${BORFEO_PYFEAT_VENV:-$REPO/.venv-pyfeat}/bin/python" -m pytest \
+      "$REPO/test/pyfeat" -q -p no:cacheprovider --junitxml="$RESULTS/borfeo/pytest-pyfeat.xml"; then
+    status=1
+  fi
+fi
+
 echo "== catkin_test_results"
 summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
 echo "$summary" | grep -v -E '^(Skipping|Ignoring)' | tail -40

@@ -23,8 +23,11 @@ torchvision and huggingface_hub).
 """
 
 import importlib.util
+import logging
 import os
 import threading
+import time
+import warnings
 from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -41,12 +44,13 @@ REQUIRED_FILES: Tuple[Tuple[str, Tuple[str, ...]], ...] = (
 )
 
 # (import name, pip distribution) that `from feat import Detectorv1` needs
-# (measured on py-feat 2.1.5 by stubbing absent modules and recording which
-# ones its import pulls in) and that this backend uses.
+# (measured on py-feat 2.1.5: the top-level modules in sys.modules after that
+# import in a venv holding only what it needs, requirements-pyfeat.txt) and
+# that this backend uses. tools/setup_pyfeat.sh installs all of them.
 REQUIRED_MODULES: Tuple[Tuple[str, str], ...] = (
-    ("torch", "torch==2.13.0"),
-    ("torchvision", "torchvision (the CPU build matching torch 2.13.0)"),
-    ("xgboost", "xgboost"),
+    ("torch", "torch (torch==2.14.1 with torchvision==0.29.1: tools/setup_pyfeat.sh)"),
+    ("torchvision", "torchvision (built for the installed torch: tools/setup_pyfeat.sh)"),
+    ("xgboost", "xgboost-cpu"),  # the `xgboost` module without the CUDA NCCL wheel
     ("huggingface_hub", "huggingface_hub"),
     ("safetensors", "safetensors"),
     ("skops", "skops"),
@@ -60,10 +64,14 @@ REQUIRED_MODULES: Tuple[Tuple[str, str], ...] = (
     ("scipy", "scipy"),
     ("sklearn", "scikit-learn"),
     ("matplotlib", "matplotlib"),
+    ("seaborn", "seaborn"),  # feat.plotting
+    ("h5py", "h5py"),
     ("feat", "py-feat==2.1.5"),
 )
 
 _TRUE = ("1", "true", "yes", "on")
+
+log = logging.getLogger(__name__)
 
 
 def feat_package_dir() -> Optional[str]:
@@ -176,7 +184,8 @@ class PyFeatBackend(Backend):
     and require every file to be cached; False lets py-feat download),
     ``device`` ("cpu"), ``face_detection_threshold`` (0.5),
     ``num_threads`` (torch.set_num_threads), ``face_box`` (fixed [x, y, w, h]:
-    the face detector still runs, its box is replaced for the crop).
+    RetinaFace is skipped and that box is cropped as py-feat crops).
+    ``load_seconds``: time to import feat and build the detector (logged).
     """
 
     name = "pyfeat"
@@ -211,9 +220,10 @@ class PyFeatBackend(Backend):
         absent = missing_modules(_required_modules)
         if absent:
             raise MissingDependency(
-                "py-feat backend: Python packages missing: %s.\nInstall them (e.g. pip install %s; torchvision must "
-                "be the CPU build matching torch, and py-feat itself is installed with --no-deps here), or use the "
-                "default backend 'minixception', which needs none of them."
+                "py-feat backend: Python packages missing: %s (pip: %s).\nThey are an optional install in a "
+                "separate venv: run tools/setup_pyfeat.sh and use .venv-pyfeat/bin/python (torchvision must be "
+                "built for the installed torch; py-feat itself goes in with --no-deps). Or use the default "
+                "backend 'minixception', which needs none of them."
                 % (", ".join(m for m, _ in absent), " ".join(p.split(" ")[0] for _, p in absent)),
                 missing=[m for m, _ in absent])
 
@@ -225,12 +235,16 @@ class PyFeatBackend(Backend):
         if num_threads is not None:
             torch.set_num_threads(int(num_threads))
         self._torch = torch
+        t0 = time.perf_counter()
         self.detector = self._build(device)
+        self.load_seconds = time.perf_counter() - t0  # importing feat + building Detectorv1 (weights read)
         commits = [cache_commit(self.cache_dir, r) for r in ("py-feat/retinaface_r34", "py-feat/resmasknet")] \
             if self.cache_dir else [None, None]
         from importlib.metadata import version as dist_version
         self.version = "py-feat-%s/retinaface_r34@%s/resmasknet@%s" % (
             dist_version("py-feat"), (commits[0] or "?")[:12], (commits[1] or "?")[:12])
+        log.info("py-feat backend: model loaded in %.2f s (%s, cache %s, device %s)",
+                 self.load_seconds, self.version, self.cache_dir, device)
 
     def _build(self, device):
         with _build_lock:
@@ -253,9 +267,12 @@ class PyFeatBackend(Backend):
                         patched.append((mod, mod.get_resource_path))
                         mod.get_resource_path = lambda: cache_dir
             try:
-                return Detectorv1(face_model="retinaface", landmark_model=None, au_model=None,
-                                  emotion_model="resmasknet", identity_model=None, gaze_model=None,
-                                  device=device)
+                with warnings.catch_warnings():
+                    # Its warning that RetinaFace gives no head pose: borfeo uses no pose.
+                    warnings.filterwarnings("ignore", message="face_model='retinaface' does not regress")
+                    return Detectorv1(face_model="retinaface", landmark_model=None, au_model=None,
+                                      emotion_model="resmasknet", identity_model=None, gaze_model=None,
+                                      device=device)
             finally:
                 for mod, fn in patched:
                     mod.get_resource_path = fn
@@ -272,8 +289,8 @@ class PyFeatBackend(Backend):
         with torch.inference_mode():
             if self.face_box is not None:
                 # Fixed box: no detection; crop exactly as py-feat crops for ResMaskNet.
-                from feat.utils import convert_image_to_tensor
-                from feat.utils.image_operations import extract_face_from_bbox_torch
+                # (both live in feat.utils.image_operations; feat.utils does not re-export them)
+                from feat.utils.image_operations import convert_image_to_tensor, extract_face_from_bbox_torch
 
                 box = clip_box(self.face_box, bgr.shape)
                 if box is None:
