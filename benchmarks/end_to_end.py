@@ -55,10 +55,14 @@ def main(argv=None):
     ap.add_argument("--real-move", type=float, default=0.8, help="the real robot's move, s (for the projection)")
     ap.add_argument("--real-settle", type=float, default=0.5)
     ap.add_argument("--real-fps", type=float, default=30.0)
+    ap.add_argument("--analyze", metavar="RUNS_ROOT", help="only analyse the run already under RUNS_ROOT")
     args = ap.parse_args(argv)
 
-    root = tempfile.mkdtemp(prefix="borfeo_e2e_")
-    wall, rc = run_launch(args, root)
+    if args.analyze:
+        root, wall, rc = args.analyze, float("nan"), 0
+    else:
+        root = tempfile.mkdtemp(prefix="borfeo_e2e_")
+        wall, rc = run_launch(args, root)
     runs = glob.glob(os.path.join(root, args.emotion + "_*"))
     if not runs:
         print("no run directory was written (exit %d); see %s/launch.log" % (rc, root))

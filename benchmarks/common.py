@@ -1,0 +1,157 @@
+"""Shared pieces of the benchmark scripts (not a test; no ROS).
+
+* `single_thread()`: one BLAS/OpenMP/OpenCV/torch thread, set before the heavy
+  imports (the machine has 2 cores shared with other work).
+* `BlackBox`: the simulated robot as the optimizers see it: actuator values
+  -> simulated face (one 640x480 frame, camera noise drawn from a
+  per-evaluation seed) -> emotion scorer -> the target emotion's probability.
+* `machine()`: nproc, CPU model and RAM for the reports.
+"""
+
+import datetime
+import os
+import platform
+import subprocess
+import sys
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+SRC = os.path.join(ROOT, "src")
+if SRC not in sys.path:
+    sys.path.insert(0, SRC)
+
+THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+def single_thread():
+    """Limit every numeric library to one thread (call before importing numpy users)."""
+    for var in THREAD_VARS:
+        os.environ[var] = "1"
+    try:
+        import cv2
+        cv2.setNumThreads(1)
+    except ImportError:
+        pass
+    try:
+        import torch
+        torch.set_num_threads(1)
+        torch.set_num_interop_threads(1)
+    except (ImportError, RuntimeError):   # interop threads can only be set once
+        pass
+
+
+# The camera the benchmarks film with: the same defaults as the simulated
+# camera of the ROS simulation (nodes/sim_nikola: ~image_noise 2.0,
+# ~lighting_jitter 0.02, ~head_motion 0.0). Sensor noise alone already makes
+# the scorer's answer for one pose vary by +-0.05..0.15 between frames.
+DEFAULT_CAMERA = {"noise": 2.0, "lighting_jitter": 0.02, "head_motion": 0.0}
+
+
+def robot_and_space(space_name="symmetric", antagonists="signed"):
+    from borfeo_ros.robot import load_robot
+    from borfeo_ros.space import ParameterSpace
+    robot = load_robot(os.path.join(ROOT, "config", "nikola.yaml"))
+    return robot, ParameterSpace(robot, space_name, antagonists)
+
+
+def expression_library(robot):
+    from borfeo_ros.expressions import ExpressionLibrary
+    return ExpressionLibrary(robot, os.path.join(ROOT, "config", "expressions.yaml"))
+
+
+class BlackBox:
+    """values (35) -> simulated frame -> scorer -> scores; counts its evaluations."""
+
+    def __init__(self, camera=None, backend="minixception", space_name="symmetric"):
+        from borfeo_ros.scoring import make_backend
+        from borfeo_ros.simface import FaceRenderer
+        self.camera = dict(DEFAULT_CAMERA, **(camera or {}))
+        self.robot, self.space = robot_and_space(space_name)
+        self.face = FaceRenderer(self.robot, **self.camera)
+        self.backend = make_backend(backend, num_threads=1)
+        self.backend_name = "%s %s" % (self.backend.name, getattr(self.backend, "version", ""))
+        self.n_evaluations = 0
+
+    def scores(self, values, seed):
+        """(7 scores, face_found) for one frame of `values` rendered with `seed`."""
+        frame = self.face.render(list(values), seed=int(seed))
+        r = self.backend.score(frame)
+        self.n_evaluations += 1
+        return r.scores, bool(r.face_found)
+
+    def objective(self, values, emotion, seed, kind="target"):
+        """(objective, face_found); objective is None when no face was found."""
+        from borfeo_ros.objective import objective_value
+        s, found = self.scores(values, seed)
+        return (objective_value(s, emotion, kind) if found else None), found
+
+
+def _run(cmd):
+    try:
+        return subprocess.run(cmd, capture_output=True, text=True, timeout=10).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return ""
+
+
+def machine():
+    """What the numbers were measured on."""
+    model = ""
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    model = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    mem_gib = None
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemTotal:"):
+                    mem_gib = round(int(line.split()[1]) / 1024.0 / 1024.0, 1)
+    except OSError:
+        pass
+    os_name = platform.platform()
+    try:
+        with open("/etc/os-release") as f:
+            for line in f:
+                if line.startswith("PRETTY_NAME="):
+                    os_name = line.split("=", 1)[1].strip().strip('"')
+    except OSError:
+        pass
+    return {"nproc": os.cpu_count(), "cpu": model, "ram_gib": mem_gib, "os": os_name,
+            "python": platform.python_version(),
+            "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+            "git": _run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"])}
+
+
+def versions(*modules):
+    out = {}
+    for name in modules:
+        try:
+            mod = __import__(name)
+            out[name] = getattr(mod, "__version__", "?")
+        except ImportError:
+            out[name] = None
+    return out
+
+
+def pct(a, q):
+    import numpy as np
+    return float(np.percentile(np.asarray(a, dtype=float), q))
+
+
+def make_borfeo(space, **kwargs):
+    """ExpressionOptimizer(space, **kwargs); benchmark-only extra keys try settings
+    the class does not expose yet (skopt clones base_estimator_ at each fit, so a
+    changed parameter holds for every later fit):
+
+      gp_restarts=N   restarts of the GP hyperparameter fit (skopt's default GP: 2)
+    """
+    from borfeo_ros.optimizer import ExpressionOptimizer
+    kw = dict(kwargs)
+    gp_restarts = kw.pop("gp_restarts", None)
+    opt = ExpressionOptimizer(space, **kw)
+    if gp_restarts is not None:
+        opt.skopt_optimizer.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
+    return opt

@@ -1,0 +1,563 @@
+#!/usr/bin/env python3
+"""Sample efficiency of borfeo's optimizer against baselines, on the simulated robot.
+
+A plain script, not a test. Every method optimizes the same black box: the
+12-dimension symmetric/signed space of config/nikola.yaml -> safe 35 values
+(`ParameterSpace.to_values`) -> the simulated face (one 640x480 frame, camera
+noise from a per-evaluation seed) -> the mini-Xception scorer -> the target
+emotion's probability. Each method pays for each of its own evaluations.
+
+Methods (--methods, comma separated):
+  borfeo        ExpressionOptimizer defaults (skopt GP, LCB kappa 1.96, 10 LHS
+                initial points), no seed expression: the fair comparison.
+  borfeo_proto  the same, and trial 1 is the emotion's prototype (as borfeo's
+                optimizer_node does by default, ~seed_with_prototype).
+  random        uniform integers in the same box.
+  bayesopt      the published loop: bayes_opt.BayesianOptimization, GP-UCB
+                (its default kappa 2.576), 10 random + 90 suggested points over
+                the 12 dimensions as continuous bounds; each proposal is rounded
+                to the nearest integer per dimension and mapped with
+                space.to_values; the GP is told the continuous point it proposed.
+  optuna_tpe    Optuna's TPESampler (10 startup trials), integer distributions.
+  optuna_gp     Optuna's GPSampler (10 startup trials), integer distributions.
+  borfeo:k=v,.. ExpressionOptimizer with other arguments, e.g. borfeo:kappa=1.0
+                or borfeo:n_initial=20,initial_point_generator=sobol; also
+                gp_restarts=N (restarts of skopt's GP hyperparameter fit,
+                default 2; set on the skopt optimizer, see common.make_borfeo).
+
+Reported: best-so-far of the observed objective (median and quartiles over
+seeds), and, because one noisy frame flatters whatever got lucky, the best
+trial's *re-scored* value: its mean over --rescore held-out frames (same
+frame seeds for every method; measurement only, not counted as trials).
+
+    .venv/bin/python benchmarks/sample_efficiency.py --quick
+    .venv/bin/python benchmarks/sample_efficiency.py --workers 2 --out /tmp/bench/sample_eff
+    .venv/bin/python benchmarks/sample_efficiency.py --report-only /tmp/bench/sample_eff.jsonl
+"""
+
+import argparse
+import json
+import os
+import sys
+import time
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import common  # noqa: E402  (inserts <repo>/src into sys.path)
+
+common.single_thread()
+
+import numpy as np  # noqa: E402
+
+EMOTIONS = ("anger", "disgust", "fear", "happiness", "sadness", "surprise", "neutral")
+DEFAULT_METHODS = ("borfeo", "borfeo_proto", "random", "bayesopt")
+KNOWN = ("borfeo", "borfeo_proto", "random", "bayesopt", "optuna_tpe", "optuna_gp")
+CHECKPOINTS = (30, 50, 100)
+COLORS = {"borfeo": "tab:blue", "borfeo_proto": "tab:cyan", "random": "tab:gray",
+          "bayesopt": "tab:red", "optuna_tpe": "tab:green", "optuna_gp": "tab:olive"}
+
+
+# ---- the black box, one per worker process ------------------------------------
+_BB = None
+_LIB = None
+
+
+def _init_worker(camera):
+    global _BB, _LIB
+    common.single_thread()
+    _BB = common.BlackBox(camera)
+    _LIB = common.expression_library(_BB.robot)
+
+
+def frame_seed(emotion, rep, trial):
+    """The camera-noise seed of one evaluation: differs per trial, emotion and seed."""
+    return 10_000_000 + EMOTIONS.index(emotion) * 100_000 + rep * 1000 + trial
+
+
+def heldout_seeds(emotion, k):
+    return [900_000_000 + EMOTIONS.index(emotion) * 1000 + j for j in range(k)]
+
+
+def parse_method(spec):
+    """'borfeo:kappa=1.0,n_initial=20' -> ('borfeo', {'kappa': 1.0, 'n_initial': 20})."""
+    name, _, rest = spec.partition(":")
+    if name not in KNOWN:
+        raise ValueError("unknown method %r; known: %s" % (name, ", ".join(KNOWN)))
+    kwargs = {}
+    for item in filter(None, rest.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            v = json.loads(v)
+        except ValueError:
+            pass
+        kwargs[k.strip()] = v
+    return name, kwargs
+
+
+# ---- methods: each yields its trials through `evaluate` ------------------------
+class Trace:
+    def __init__(self, emotion, rep):
+        self.emotion, self.rep = emotion, rep
+        self.params, self.objectives, self.phases = [], [], []
+        self.model_s, self.eval_s = [], []
+        self._t_model = time.perf_counter()
+
+    def evaluate(self, params, phase):
+        """Score one integer vector (a trial); returns the objective or None (no face)."""
+        t0 = time.perf_counter()
+        self.model_s.append(t0 - self._t_model)
+        values = _BB.space.to_values([int(p) for p in params])
+        y, _ = _BB.objective(values, self.emotion, frame_seed(self.emotion, self.rep, len(self.params)))
+        self.params.append([int(p) for p in params])
+        self.objectives.append(y)
+        self.phases.append(phase)
+        t1 = time.perf_counter()
+        self.eval_s.append(t1 - t0)
+        self._t_model = t1
+        return y
+
+
+def run_borfeo(trace, n_trials, kwargs, prototype=False):
+    space = _BB.space
+    seeds = []
+    if prototype:
+        seeds = [space.from_values(_LIB.get("prototype_" + trace.emotion))]   # as run_loop does
+    kw = dict(kwargs)
+    kw.setdefault("seed", trace.rep)
+    opt = common.make_borfeo(space, n_seeds=len(seeds), **kw)
+    for t in range(n_trials):
+        if seeds:
+            params, phase = seeds.pop(0), "seed"
+        else:
+            params, phase = opt.ask()
+        y = trace.evaluate(params, phase)
+        if y is None:
+            opt.mark_failed(params)
+        else:
+            opt.tell(params, y)
+
+
+def run_random(trace, n_trials, kwargs):
+    rng = np.random.default_rng(7919 + trace.rep)
+    for _ in range(n_trials):
+        trace.evaluate([int(rng.integers(lo, hi + 1)) for lo, hi in _BB.space.bounds], "random")
+
+
+def bayesopt_names(space):
+    return ["p%02d" % i for i in range(space.n_dims)]
+
+
+def bayesopt_to_params(space, x):
+    """A bayes_opt proposal (dict of floats) -> the integer vector commanded."""
+    return [int(min(max(int(round(float(x[n]))), lo), hi))
+            for n, (lo, hi) in zip(bayesopt_names(space), space.bounds)]
+
+
+def run_bayesopt(trace, n_trials, kwargs):
+    """BayesianOptimization.maximize(init_points=10, n_iter=n_trials-10), spelled
+    out as its own random_sample / suggest / register so each trial is timed."""
+    from bayes_opt import BayesianOptimization
+    from bayes_opt.acquisition import UpperConfidenceBound
+    space = _BB.space
+    pbounds = {n: (float(lo), float(hi)) for n, (lo, hi) in zip(bayesopt_names(space), space.bounds)}
+    acq = UpperConfidenceBound(kappa=float(kwargs.get("kappa", 2.576)))   # bayes_opt's default
+    opt = BayesianOptimization(f=None, pbounds=pbounds, acquisition_function=acq,
+                               random_state=trace.rep, verbose=0)
+    init_points = int(kwargs.get("init_points", 10))
+    queue = opt.random_sample(init_points)
+    for t in range(n_trials):
+        if queue:
+            x, phase = queue.pop(0), "initial"
+        else:
+            x, phase = opt.suggest(), "model"
+        y = trace.evaluate(bayesopt_to_params(space, x), phase)
+        opt.register(params=x, target=0.0 if y is None else y)
+
+
+def run_optuna(trace, n_trials, kwargs, sampler="tpe"):
+    import optuna
+    from optuna.distributions import IntDistribution
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if sampler == "tpe":
+        s = optuna.samplers.TPESampler(seed=trace.rep, n_startup_trials=int(kwargs.get("n_startup_trials", 10)))
+    else:
+        s = optuna.samplers.GPSampler(seed=trace.rep, n_startup_trials=int(kwargs.get("n_startup_trials", 10)))
+    study = optuna.create_study(direction="maximize", sampler=s)
+    names = bayesopt_names(_BB.space)
+    dist = {n: IntDistribution(int(lo), int(hi)) for n, (lo, hi) in zip(names, _BB.space.bounds)}
+    for t in range(n_trials):
+        trial = study.ask(dist)
+        y = trace.evaluate([trial.params[n] for n in names], "initial" if t < 10 else "model")
+        study.tell(trial, 0.0 if y is None else y)
+
+
+def rescore(trace, k, cache):
+    """Mean objective of a point over k held-out frames (not a trial)."""
+    out = {}
+    for c in sorted(set(CHECKPOINTS) | {len(trace.objectives)}):
+        if c > len(trace.objectives):
+            continue
+        ys = [(y if y is not None else -1.0) for y in trace.objectives[:c]]
+        i = int(np.argmax(ys))
+        key = tuple(trace.params[i])
+        if key not in cache:
+            values = _BB.space.to_values(list(key))
+            vals = [_BB.objective(values, trace.emotion, s)[0] for s in heldout_seeds(trace.emotion, k)]
+            cache[key] = [0.0 if v is None else float(v) for v in vals]
+        out[str(c)] = {"trial": i, "observed": trace.objectives[i], "mean": float(np.mean(cache[key])),
+                       "frames": cache[key]}
+    return out
+
+
+def run_job(job):
+    emotion, spec, rep, n_trials, k_rescore = job
+    name, kwargs = parse_method(spec)
+    trace = Trace(emotion, rep)
+    t0 = time.perf_counter()
+    if name in ("borfeo", "borfeo_proto"):
+        run_borfeo(trace, n_trials, kwargs, prototype=(name == "borfeo_proto"))
+    elif name == "random":
+        run_random(trace, n_trials, kwargs)
+    elif name == "bayesopt":
+        run_bayesopt(trace, n_trials, kwargs)
+    elif name == "optuna_tpe":
+        run_optuna(trace, n_trials, kwargs, "tpe")
+    elif name == "optuna_gp":
+        run_optuna(trace, n_trials, kwargs, "gp")
+    wall = time.perf_counter() - t0
+    res = rescore(trace, k_rescore, {}) if k_rescore > 0 else {}
+    return {"emotion": emotion, "method": spec, "seed": rep, "n_trials": n_trials,
+            "objectives": trace.objectives, "params": trace.params, "phases": trace.phases,
+            "model_s": trace.model_s, "eval_s": trace.eval_s, "wall_s": wall, "rescored": res,
+            "no_face": sum(y is None for y in trace.objectives)}
+
+
+# ---- analysis -------------------------------------------------------------------
+def best_so_far(objectives):
+    a = np.array([np.nan if y is None else y for y in objectives], dtype=float)
+    return np.fmax.accumulate(a)
+
+
+def runs_of(results, emotion, method):
+    return [r for r in results if r["emotion"] == emotion and r["method"] == method]
+
+
+def curves(runs):
+    n = min(r["n_trials"] for r in runs)
+    return np.array([best_so_far(r["objectives"])[:n] for r in runs])
+
+
+def q3(a):
+    a = np.asarray(a, dtype=float)
+    a = a[~np.isnan(a)]
+    if a.size == 0:
+        return (float("nan"),) * 3
+    return tuple(float(np.percentile(a, q)) for q in (50, 25, 75))
+
+
+def fmt(m):
+    return "%.3f [%.3f-%.3f]" % m
+
+
+def analyse(results):
+    """Per-emotion tables, targets and the data of the plots."""
+    emotions = [e for e in EMOTIONS if any(r["emotion"] == e for r in results)]
+    methods = sorted(dict.fromkeys(r["method"] for r in results),
+                     key=lambda m: (KNOWN.index(m.split(":")[0]), m))
+    report = {"emotions": {}, "methods": methods}
+    for e in emotions:
+        er = {"methods": {}}
+        present = [m for m in methods if runs_of(results, e, m)]
+        n_trials = min(r["n_trials"] for r in results if r["emotion"] == e)
+        cps = [c for c in CHECKPOINTS if c <= n_trials] or [n_trials]
+        if n_trials not in cps:
+            cps.append(n_trials)
+        for m in present:
+            runs = runs_of(results, e, m)
+            C = curves(runs)
+            md = {"n_runs": len(runs), "observed": {}, "rescored": {},
+                  "median_curve": np.nanmedian(C, axis=0).tolist(),
+                  "q25_curve": np.nanpercentile(C, 25, axis=0).tolist(),
+                  "q75_curve": np.nanpercentile(C, 75, axis=0).tolist(),
+                  "model_s_p50": float(np.median([s for r in runs for s in r["model_s"][10:]] or [0])),
+                  "eval_s_p50": float(np.median([s for r in runs for s in r["eval_s"]])),
+                  "wall_s_median": float(np.median([r["wall_s"] for r in runs])),
+                  "no_face": int(sum(r["no_face"] for r in runs))}
+            for c in cps:
+                md["observed"][str(c)] = q3(C[:, c - 1])
+                vals = [r["rescored"][str(c)]["mean"] for r in runs if str(c) in r.get("rescored", {})]
+                md["rescored"][str(c)] = q3(vals) if vals else None
+            er["methods"][m] = md
+        # 95% of the best value any method found: of the best median final best-so-far.
+        ref = max(er["methods"][m]["median_curve"][-1] for m in present)
+        thr = 0.95 * ref
+        er["reference"], er["threshold"], er["checkpoints"], er["n_trials"] = ref, thr, cps, n_trials
+        for m in present:
+            md = er["methods"][m]
+            mc = np.array(md["median_curve"])
+            hit = np.flatnonzero(mc >= thr)
+            md["median_curve_reaches"] = int(hit[0] + 1) if hit.size else None
+            per_run = []
+            for c in curves(runs_of(results, e, m)):
+                h = np.flatnonzero(c >= thr)
+                per_run.append(int(h[0] + 1) if h.size else None)
+            md["runs_reaching"] = sum(p is not None for p in per_run)
+            srt = sorted(p if p is not None else np.inf for p in per_run)
+            med = float(np.median(srt))
+            md["median_trials_to_95"] = None if not np.isfinite(med) else med
+        er["targets"] = targets(er)
+        report["emotions"][e] = er
+    return report
+
+
+def targets(er):
+    """PASS/MISS: borfeo@30 >= random@100 and borfeo@100 >= bayesopt@100 (medians)."""
+    ms, out = er["methods"], []
+    last = str(max(er["checkpoints"]))
+    early = "30" if "30" in ms.get("borfeo", {}).get("observed", {}) else last
+    for b in [m for m in ms if m.split(":")[0] in ("borfeo", "borfeo_proto")]:
+        for kind in ("observed", "rescored"):
+            if "random" in ms and ms[b][kind].get(early) and ms["random"][kind].get(last):
+                mine, theirs = ms[b][kind][early][0], ms["random"][kind][last][0]
+                out.append({"method": b, "kind": kind, "check": "%s@%s >= random@%s" % (b, early, last),
+                            "mine": mine, "theirs": theirs, "pass": bool(mine >= theirs)})
+            if "bayesopt" in ms and ms[b][kind].get(last) and ms["bayesopt"][kind].get(last):
+                mine, theirs = ms[b][kind][last][0], ms["bayesopt"][kind][last][0]
+                out.append({"method": b, "kind": kind, "check": "%s@%s >= bayesopt@%s" % (b, last, last),
+                            "mine": mine, "theirs": theirs, "pass": bool(mine >= theirs)})
+    return out
+
+
+def print_report(report, out=sys.stdout):
+    w = out.write
+    for e, er in report["emotions"].items():
+        cps = er["checkpoints"]
+        w("\n== %s (%d trials; median [IQR] over seeds) ==\n" % (e, er["n_trials"]))
+        for kind, title in (("observed", "best observed objective (one frame)"),
+                            ("rescored", "best trial re-scored (mean of held-out frames)")):
+            w("%s\n" % title)
+            w("  %-26s %s\n" % ("method", "".join("%-24s" % ("@%d" % c) for c in cps)))
+            for m, md in er["methods"].items():
+                cells = [fmt(md[kind][str(c)]) if md[kind].get(str(c)) else "-" for c in cps]
+                w("  %-26s %s\n" % ("%s (n=%d)" % (m, md["n_runs"]), "".join("%-24s" % c for c in cells)))
+        w("trials to reach 95%% of the best median final value (%.3f -> %.3f):\n"
+          % (er["reference"], er["threshold"]))
+        for m, md in er["methods"].items():
+            w("  %-26s median curve: %-6s  per run: median %-6s (%d/%d runs reach)   "
+              "model p50 %.3f s/trial, eval p50 %.3f s, run %.0f s%s\n"
+              % (m, md["median_curve_reaches"] or ">%d" % er["n_trials"],
+                 "%.0f" % md["median_trials_to_95"] if md["median_trials_to_95"] else ">%d" % er["n_trials"],
+                 md["runs_reaching"], md["n_runs"], md["model_s_p50"], md["eval_s_p50"], md["wall_s_median"],
+                 ", %d no-face frames" % md["no_face"] if md["no_face"] else ""))
+        for t in er["targets"]:
+            w("  %s  %-9s %-40s %.3f vs %.3f\n" % ("PASS" if t["pass"] else "MISS", t["kind"], t["check"],
+                                                 t["mine"], t["theirs"]))
+
+
+def markdown(report):
+    """The tables of docs/benchmarks.md: median [IQR] over seeds."""
+    L = []
+    for e, er in report["emotions"].items():
+        cps = er["checkpoints"]
+        L.append("#### %s\n" % e)
+        L.append("| method | runs | " + " | ".join("best @%d" % c for c in cps) + " | "
+                 + " | ".join("re-scored @%d" % c for c in cps)
+                 + " | trials to %.3f | runs reaching |" % er["threshold"])
+        L.append("|" + " --- |" * (2 + 2 * len(cps) + 2))
+        for m, md in er["methods"].items():
+            obs = [fmt(md["observed"][str(c)]) for c in cps]
+            res = [fmt(md["rescored"][str(c)]) if md["rescored"].get(str(c)) else "-" for c in cps]
+            L.append("| %s | %d | %s | %s | %s | %d/%d |" % (
+                m, md["n_runs"], " | ".join(obs), " | ".join(res),
+                md["median_curve_reaches"] or ">%d" % er["n_trials"], md["runs_reaching"], md["n_runs"]))
+        L.append("")
+        for t in er["targets"]:
+            L.append("- **%s** (%s) %s: %.3f vs %.3f" % ("PASS" if t["pass"] else "MISS", t["kind"], t["check"],
+                                                     t["mine"], t["theirs"]))
+        L.append("")
+    return "\n".join(L) + "\n"
+
+
+def plot(report, folder):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(folder, exist_ok=True)
+    paths = []
+    for e, er in report["emotions"].items():
+        fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 4.6), gridspec_kw={"width_ratios": [3, 2]})
+        ms = list(er["methods"])
+        for m in ms:
+            md = er["methods"][m]
+            x = np.arange(1, len(md["median_curve"]) + 1)
+            c = COLORS.get(m, None)
+            ax.plot(x, md["median_curve"], color=c, label="%s (n=%d)" % (m, md["n_runs"]), lw=2)
+            ax.fill_between(x, md["q25_curve"], md["q75_curve"], color=c, alpha=0.15, lw=0)
+        ax.axhline(er["threshold"], color="k", ls=":", lw=1, label="95%% of best median (%.3f)" % er["threshold"])
+        ax.set_xlabel("trial")
+        ax.set_ylabel("best observed P(%s) so far" % e)
+        ax.set_title("%s: best so far, median and quartiles" % e)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="best")
+        cps = er["checkpoints"]
+        width = 0.8 / max(1, len(ms))
+        for j, m in enumerate(ms):
+            md = er["methods"][m]
+            xs, med, lo, hi = [], [], [], []
+            for i, cp in enumerate(cps):
+                v = md["rescored"].get(str(cp))
+                if v:
+                    xs.append(i + (j - (len(ms) - 1) / 2.0) * width)
+                    med.append(v[0]); lo.append(v[0] - v[1]); hi.append(v[2] - v[0])
+            bx.errorbar(xs, med, yerr=[lo, hi], fmt="o", color=COLORS.get(m), capsize=3, label=m)
+        bx.legend(fontsize=7, loc="best")
+        bx.set_xticks(range(len(cps)))
+        bx.set_xticklabels(["@%d" % c for c in cps])
+        bx.set_ylabel("best trial re-scored (held-out frames)")
+        bx.set_title("the chosen expression, re-filmed")
+        bx.grid(alpha=0.3, axis="y")
+        fig.tight_layout()
+        p = os.path.join(folder, "bench_%s.png" % e)
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths
+
+
+def write_csv(results, path):
+    import csv
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(["emotion", "method", "seed", "trial", "phase", "objective", "best_so_far",
+                    "model_s", "eval_s"] + ["p%02d" % i for i in range(len(results[0]["params"][0]))])
+        for r in results:
+            b = best_so_far(r["objectives"])
+            for t, (p, y) in enumerate(zip(r["params"], r["objectives"])):
+                w.writerow([r["emotion"], r["method"], r["seed"], t + 1, r["phases"][t],
+                            "" if y is None else "%.6f" % y, "" if np.isnan(b[t]) else "%.6f" % b[t],
+                            "%.4f" % r["model_s"][t], "%.4f" % r["eval_s"][t]] + p)
+
+
+def load_jsonl(path):
+    out = []
+    if os.path.exists(path):
+        with open(path) as f:
+            for line in f:
+                line = line.strip()
+                if line:
+                    try:
+                        out.append(json.loads(line))
+                    except ValueError:
+                        pass   # a half-written last line
+    return out
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--emotions", default="sadness,happiness,surprise,fear")
+    p.add_argument("--seeds", type=int, default=10, help="runs per method and emotion (seeds 0..N-1); "
+                   "with --report-only, only seeds below N are reported")
+    p.add_argument("--trials", type=int, default=100)
+    p.add_argument("--methods", default=",".join(DEFAULT_METHODS),
+                   help="comma separated; also %s; borfeo:kappa=1.0 style variants" % ", ".join(KNOWN))
+    p.add_argument("--workers", type=int, default=1, help="processes (<= 2 on the shared machine)")
+    p.add_argument("--out", default=None, help="prefix of <out>.jsonl (one line per run, resumable), "
+                   "<out>.json (summary) and <out>.csv (every trial); default /tmp/borfeo_bench/sample_efficiency")
+    p.add_argument("--plots", default=None, help="folder for bench_<emotion>.png (default docs/images; "
+                   "with --quick the --out folder)")
+    p.add_argument("--rescore", type=int, default=8, help="held-out frames to re-score each best trial")
+    p.add_argument("--noise", type=float, default=common.DEFAULT_CAMERA["noise"])
+    p.add_argument("--lighting-jitter", type=float, default=common.DEFAULT_CAMERA["lighting_jitter"])
+    p.add_argument("--head-motion", type=float, default=common.DEFAULT_CAMERA["head_motion"])
+    p.add_argument("--quick", action="store_true", help="smoke run: 1 emotion, 2 seeds, 30 trials")
+    p.add_argument("--fresh", action="store_true", help="ignore runs already in <out>.jsonl")
+    p.add_argument("--report-only", metavar="JSONL", help="only re-make tables and plots from a .jsonl")
+    args = p.parse_args(argv)
+    if args.quick:
+        args.emotions, args.seeds, args.trials = args.emotions.split(",")[0], 2, 30
+    out = args.out or ("/tmp/borfeo_bench/quick" if args.quick else "/tmp/borfeo_bench/sample_efficiency")
+    if args.report_only:
+        out = args.report_only[:-len(".jsonl")] if args.report_only.endswith(".jsonl") else args.report_only
+    os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+    plots = args.plots or (os.path.dirname(os.path.abspath(out)) if args.quick
+                           else os.path.join(common.ROOT, "docs", "images"))
+    jsonl = out + ".jsonl"
+    camera = {"noise": args.noise, "lighting_jitter": args.lighting_jitter, "head_motion": args.head_motion}
+
+    if not args.report_only:
+        emotions = [e.strip() for e in args.emotions.split(",") if e.strip()]
+        methods = [m.strip() for m in args.methods.split(";" if ";" in args.methods else ",") if m.strip()]
+        methods = _rejoin_variants(methods)
+        for m in methods:
+            parse_method(m)
+        for e in emotions:
+            EMOTIONS.index(e)
+        if args.fresh and os.path.exists(jsonl):
+            os.remove(jsonl)
+        done = {(r["emotion"], r["method"], r["seed"], r["n_trials"]) for r in load_jsonl(jsonl)}
+        # Interleaved, so a cut-short run still has every method at the first seeds.
+        jobs = [(e, m, s, args.trials, args.rescore) for s in range(args.seeds) for e in emotions
+                for m in methods if (e, m, s, args.trials) not in done]
+        print("%d runs to do (%d already in %s); camera %s; %d worker(s)"
+              % (len(jobs), len(done), jsonl, camera, args.workers), flush=True)
+        t0 = time.time()
+        with open(jsonl, "a") as f:
+            def keep(r, k):
+                f.write(json.dumps(r) + "\n")
+                f.flush()
+                b = best_so_far(r["objectives"])
+                el = time.time() - t0
+                print("[%d/%d %5.0fs, eta %4.0fs] %-9s %-14s seed %d: best %.3f, re-scored %.3f, %.0f s"
+                      % (k, len(jobs), el, el / k * (len(jobs) - k), r["emotion"], r["method"], r["seed"],
+                         np.nanmax(b), r["rescored"].get(str(r["n_trials"]), {}).get("mean", float("nan")),
+                         r["wall_s"]), flush=True)
+            if args.workers <= 1:
+                _init_worker(camera)
+                for k, j in enumerate(jobs, 1):
+                    keep(run_job(j), k)
+            else:
+                import multiprocessing as mp
+                from concurrent.futures import ProcessPoolExecutor, as_completed
+                with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn"),
+                                         initializer=_init_worker, initargs=(camera,)) as ex:
+                    futs = [ex.submit(run_job, j) for j in jobs]
+                    for k, fu in enumerate(as_completed(futs), 1):
+                        keep(fu.result(), k)
+        print("done in %.0f s" % (time.time() - t0), flush=True)
+
+    results = [r for r in load_jsonl(jsonl) if r["seed"] < args.seeds]
+    if not args.report_only:
+        wanted = set(_rejoin_variants([m.strip() for m in args.methods.split(",")]))
+        results = [r for r in results if r["n_trials"] == args.trials and r["method"] in wanted
+                   and r["emotion"] in args.emotions.split(",") and r["seed"] < args.seeds]
+    if not results:
+        print("no results")
+        return 1
+    report = analyse(results)
+    report["machine"] = common.machine()
+    report["versions"] = common.versions("numpy", "skopt", "sklearn", "bayes_opt", "optuna", "torch")
+    report["camera"] = camera
+    report["argv"] = sys.argv[1:]
+    print_report(report)
+    with open(out + ".json", "w") as f:
+        json.dump(report, f, indent=1)
+    write_csv(results, out + ".csv")
+    with open(out + ".md", "w") as f:
+        f.write(markdown(report))
+    paths = plot(report, plots)
+    print("\nwrote %s.json, %s.csv, %s.md, %s" % (out, out, out, ", ".join(paths)))
+    return 0
+
+
+def _rejoin_variants(items):
+    """'borfeo:kappa=1,n_initial=20' was split at its commas: glue k=v pieces back on."""
+    out = []
+    for it in items:
+        if out and "=" in it and ":" not in it and ":" in out[-1]:
+            out[-1] += "," + it
+        elif it:
+            out.append(it)
+    return out
+
+
+if __name__ == "__main__":
+    sys.exit(main())
