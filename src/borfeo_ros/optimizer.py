@@ -17,7 +17,7 @@ INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "gr
 
 class ExpressionOptimizer:
     def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
-                 seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2):
+                 seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -32,6 +32,11 @@ class ExpressionOptimizer:
             acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": 2000},
             n_initial_points=max(1, int(n_initial) + int(n_seeds)),
             initial_point_generator=initial_point_generator, random_state=seed)
+        # One start for the GP's kernel fit instead of skopt's three: at 100
+        # observations tell() drops from ~0.5 s to ~0.15 s, with no measurable
+        # loss on the sample-efficiency benchmark (docs/benchmarks.md). skopt
+        # clones this estimator at every fit, so the setting holds throughout.
+        self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
