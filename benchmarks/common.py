@@ -142,16 +142,7 @@ def pct(a, q):
 
 
 def make_borfeo(space, **kwargs):
-    """ExpressionOptimizer(space, **kwargs); benchmark-only extra keys try settings
-    the class does not expose yet (skopt clones base_estimator_ at each fit, so a
-    changed parameter holds for every later fit):
-
-      gp_restarts=N   restarts of the GP hyperparameter fit (skopt's default GP: 2)
-    """
+    """ExpressionOptimizer(space, **kwargs); `borfeo:key=value` variants pass
+    their settings here (e.g. gp_restarts=2, the default before 2026-12-13)."""
     from borfeo_ros.optimizer import ExpressionOptimizer
-    kw = dict(kwargs)
-    gp_restarts = kw.pop("gp_restarts", None)
-    opt = ExpressionOptimizer(space, **kw)
-    if gp_restarts is not None:
-        opt.skopt_optimizer.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
-    return opt
+    return ExpressionOptimizer(space, **kwargs)

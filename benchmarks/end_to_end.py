@@ -13,6 +13,7 @@ A plain script: it prints figures, it asserts nothing.
 """
 
 import argparse
+import datetime
 import glob
 import json
 import os
@@ -84,14 +85,18 @@ def main(argv=None):
             ("trial, to the log line", tm["trial"])]
     for name, vals in rows:
         print("%-28s %8.3f %8.3f %8.3f" % ((name,) + stats(vals)))
-    import datetime
     t0 = datetime.datetime.strptime(stamps[0], "%Y-%m-%dT%H:%M:%S.%fZ")
     t1 = datetime.datetime.strptime(stamps[-1], "%Y-%m-%dT%H:%M:%S.%fZ")
     cycle = (t1 - t0).total_seconds() / max(1, len(trials) - 1)
     print("%-28s %8.3f  (first to last trial / n)" % ("full cycle incl. neutral", cycle))
-    overhead = [a + b + c + d for a, b, c, d in zip(tm["ask"], tm["tell_previous"], tm["score"], tm["log"])]
-    late = overhead[-20:]
-    print("loop overhead beyond move+settle (ask+tell+score+log), last 20 trials: p50 %.3f s, max %.3f s"
+    # What the loop adds beyond the configured motion: each cycle between two
+    # trials' log lines minus its two moves (out, back to neutral) and settle.
+    times = [datetime.datetime.strptime(st, "%Y-%m-%dT%H:%M:%S.%fZ") for st in stamps]
+    cycles = [(b - a).total_seconds() for a, b in zip(times, times[1:])]
+    motion = [2 * m + s for m, s in zip(tm["move"][1:], tm["settle"][1:])]
+    added = [c - m for c, m in zip(cycles, motion)]
+    late = added[-20:]
+    print("loop overhead beyond move+settle (cycle - 2 moves - settle), last 20 trials: p50 %.3f s, max %.3f s"
           % (np.median(late), np.max(late)))
     print("run time for %d trials (first to last trial): %.1f s = %.2f min"
           % (len(trials), (t1 - t0).total_seconds(), (t1 - t0).total_seconds() / 60))

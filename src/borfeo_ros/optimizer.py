@@ -52,30 +52,37 @@ class ExpressionOptimizer:
     def _random_point(self):
         return [int(self._rng.integers(lo, hi + 1)) for lo, hi in self.space.bounds]
 
-    def ask(self, max_retries=5):
+    def ask(self, max_tries=200):
         """The next point to evaluate (already repaired), and its phase.
 
-        A proposal that repeats an evaluated point is told again with its
-        known value (free: no robot time) and asked anew; after a few tries
-        a random unseen point is used, so no trial is spent on a duplicate.
+        Late in a run GP-UCB often proposes a point it has already seen (the
+        integers and the space's repair map nearby proposals onto it). Instead
+        of paying a trial for it, or refitting to ask again, the nearest unseen
+        neighbours are tried, in a slowly widening box around the proposal.
         """
         phase = "initial" if self.in_initial_phase else "model"
-        for _ in range(max_retries):
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")   # skopt warns on repeated points
-                x = [int(v) for v in self._opt.ask()]
-            point = tuple(self.space.repaired(x))
-            if point in self._seen:
-                self._tell_quiet(list(point), self._seen[point])
-                continue
-            if point in self._avoid:
-                break
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")   # skopt warns on repeated points
+            x = [int(v) for v in self._opt.ask()]
+        point = tuple(self.space.repaired(x))
+        if self._unseen(point):
             return list(point), phase
+        spans = np.array([hi - lo for lo, hi in self.space.bounds], dtype=float)
+        for k in range(max_tries):
+            radius = np.maximum(1, np.rint(spans * 0.01 * (1 + k // 10))).astype(int)
+            candidate = [int(np.clip(v + self._rng.integers(-r, r + 1), lo, hi))
+                         for v, r, (lo, hi) in zip(x, radius, self.space.bounds)]
+            point = tuple(self.space.repaired(candidate))
+            if self._unseen(point):
+                return list(point), phase
         for _ in range(1000):
             point = tuple(self.space.repaired(self._random_point()))
-            if point not in self._seen and point not in self._avoid:
+            if self._unseen(point):
                 return list(point), "initial"
         raise RuntimeError("the space has no unseen points left")
+
+    def _unseen(self, point):
+        return point not in self._seen and point not in self._avoid
 
     def _tell_quiet(self, x, y):
         with warnings.catch_warnings():
