@@ -141,6 +141,22 @@ def pct(a, q):
     return float(np.percentile(np.asarray(a, dtype=float), q))
 
 
+def parse_variant(spec):
+    """'borfeo:kappa=1.0,n_initial=20' -> ('borfeo', {'kappa': 1.0, 'n_initial': 20});
+    values are JSON where they parse as JSON, else strings."""
+    import json
+    name, _, rest = spec.partition(":")
+    kwargs = {}
+    for item in filter(None, rest.split(",")):
+        k, _, v = item.partition("=")
+        try:
+            v = json.loads(v)
+        except ValueError:
+            pass
+        kwargs[k.strip()] = v
+    return name.strip(), kwargs
+
+
 def make_borfeo(space, **kwargs):
     """ExpressionOptimizer(space, **kwargs); `borfeo:key=value` variants pass
     their settings here (e.g. gp_restarts=2, the default before 2026-12-13)."""

@@ -257,15 +257,7 @@ def main(argv=None):
     if not args.no_bayesopt:
         methods.append(("bayesopt", run_bayesopt, {}))
     for v in filter(None, (s.strip() for s in args.variants.split(";"))):
-        name, _, rest = v.partition(":")
-        kw = {}
-        for item in filter(None, rest.split(",")):
-            k, _, val = item.partition("=")
-            try:
-                val = json.loads(val)
-            except ValueError:
-                pass
-            kw[k] = val
+        name, kw = common.parse_variant(v)
         methods.append((v, run_borfeo if name == "borfeo" else run_bayesopt, kw))
     rows = {m: [] for m, _, _ in methods}
     wall = {m: 0.0 for m, _, _ in methods}

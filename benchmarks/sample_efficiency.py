@@ -79,17 +79,9 @@ def heldout_seeds(emotion, k):
 
 def parse_method(spec):
     """'borfeo:kappa=1.0,n_initial=20' -> ('borfeo', {'kappa': 1.0, 'n_initial': 20})."""
-    name, _, rest = spec.partition(":")
+    name, kwargs = common.parse_variant(spec)
     if name not in KNOWN:
         raise ValueError("unknown method %r; known: %s" % (name, ", ".join(KNOWN)))
-    kwargs = {}
-    for item in filter(None, rest.split(",")):
-        k, _, v = item.partition("=")
-        try:
-            v = json.loads(v)
-        except ValueError:
-            pass
-        kwargs[k.strip()] = v
     return name, kwargs
 
 
