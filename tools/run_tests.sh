@@ -10,14 +10,14 @@ WS="$BORFEO_WS"
 RESULTS="$WS/build/test_results"
 
 status=0
+failed_steps=()
+fail() { echo "$1: FAILED"; failed_steps+=("$1"); status=1; }
 echo "== catkin_lint"
-if ! catkin_lint -W2 --strict "$WS/src/borfeo"; then
-  echo "catkin_lint: FAILED"; status=1
-fi
+catkin_lint -W2 --strict "$WS/src/borfeo" || fail "catkin_lint"
 
 echo "== catkin_make run_tests"
 rm -rf "$RESULTS"
-(cd "$WS" && catkin_make run_tests -j1) || { echo "catkin_make run_tests: build FAILED"; status=1; }
+(cd "$WS" && catkin_make run_tests -j1) || fail "catkin_make run_tests (build)"
 
 # The optional py-feat backend runs in its own venv (torch 2.14.1 + torchvision,
 # ~6 GB); BORFEO_SKIP_PYFEAT=1 leaves it out of a quick local run.
@@ -25,17 +25,17 @@ if [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
   echo "== py-feat backend (its own venv, .venv-pyfeat)"
   mkdir -p "$RESULTS/borfeo"
   if ! bash "$REPO/tools/setup_pyfeat.sh"; then
-    echo "py-feat set-up: FAILED"; status=1
+    fail "py-feat set-up"
   elif ! BORFEO_REQUIRE_PYFEAT=1 "${BORFEO_PYFEAT_VENV:-$REPO/.venv-pyfeat}/bin/python" -m pytest \
       "$REPO/test/pyfeat" -q -p no:cacheprovider --junitxml="$RESULTS/borfeo/pytest-pyfeat.xml"; then
-    status=1
+    fail "py-feat tests"
   fi
 fi
 
 echo "== catkin_test_results"
 summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
 echo "$summary" | grep -v -E '^(Skipping|Ignoring)' | tail -40
-[ $rc -eq 0 ] || status=1
+[ $rc -eq 0 ] || fail "catkin_test_results"
 
 line="$(echo "$summary" | grep -E '^Summary:' | tail -1)"
 total=$(echo "$line" | sed -n 's/.*Summary: \([0-9]*\) tests.*/\1/p')
@@ -43,7 +43,8 @@ errors=$(echo "$line" | sed -n 's/.* \([0-9]*\) errors.*/\1/p')
 failures=$(echo "$line" | sed -n 's/.* \([0-9]*\) failures.*/\1/p')
 skipped=$(echo "$line" | sed -n 's/.* \([0-9]*\) skipped.*/\1/p')
 total=${total:-0}; errors=${errors:-0}; failures=${failures:-0}; skipped=${skipped:-0}
-if [ "$total" -eq 0 ]; then echo "no test ran"; status=1; fi
+if [ "$total" -eq 0 ]; then fail "no test ran"; fi
 failed=$((errors + failures))
+[ ${#failed_steps[@]} -eq 0 ] || echo "failed steps: ${failed_steps[*]}"
 echo "tests: $((total - failed - skipped)) passed, $failed failed, $skipped skipped"
 exit $status
