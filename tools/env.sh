@@ -2,7 +2,6 @@
 # venv's Python first on PATH, and ROS logs kept inside the repository.
 # shellcheck disable=SC1091
 source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
-PATH="$(printf '%s' "$PATH" | tr ':' '\n' | grep -v -E '/\.pyenv/(shims|bin|plugins)' | paste -sd: -)"
 # ROS's setup scripts read unset variables: allow it while they run.
 case $- in *u*) _borfeo_nounset=1; set +u ;; *) _borfeo_nounset= ;; esac
 # shellcheck disable=SC1091

@@ -7,3 +7,6 @@ _borfeo_id="$(basename "$BORFEO_REPO")-$(printf '%s' "$BORFEO_REPO" | sha256sum 
 BORFEO_WS="${BORFEO_WS:-${XDG_CACHE_HOME:-$HOME/.cache}/borfeo/ws-$_borfeo_id}"
 unset _borfeo_id
 export BORFEO_REPO BORFEO_VENV BORFEO_WS
+# pyenv's shims would hand catkin, the venvs and the nodes the wrong interpreter.
+PATH="$(printf '%s' "$PATH" | tr ':' '\n' | grep -v -E '/\.pyenv/(shims|bin|plugins)' | paste -sd: -)"
+export PATH

@@ -11,15 +11,9 @@ VENV="$BORFEO_VENV"
 WS="$BORFEO_WS"
 PY=/usr/bin/python3
 
-# pyenv's shims would hand catkin and the venv the wrong interpreter.
-PATH="$(printf '%s' "$PATH" | tr ':' '\n' | grep -v -E '/\.pyenv/(shims|bin|plugins)' | paste -sd: -)"
-export PATH
-
-STEP=""
-trap 'rc=$?; if [ $rc -ne 0 ]; then echo "setup: FAILED at step \"$STEP\" (exit $rc); see the output above" >&2; fi' EXIT
-step() { STEP="$1"; echo "setup: $1"; }
-# pip warns about every package folder missing from the local indexes; that noise hides real errors.
-quiet_pip() { "$VENV/bin/pip" "$@" 2> >(grep -v -E "is ignored: it is neither a file nor a directory" >&2); }
+SETUP_NAME=setup
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/steps.sh"
 
 APT_PACKAGES=(
   ros-core rosbash catkin python3-catkin-pkg catkin-lint cmake g++

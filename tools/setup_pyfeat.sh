@@ -14,20 +14,15 @@
 #   BORFEO_REQUIRE_PYFEAT=1 .venv-pyfeat/bin/python -m pytest test/pyfeat -q -p no:cacheprovider
 set -euo pipefail
 
-REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/paths.sh"
+REPO="$BORFEO_REPO"
 VENV="${BORFEO_PYFEAT_VENV:-$REPO/.venv-pyfeat}"
 PY=/usr/bin/python3
 REQ="$REPO/requirements-pyfeat.txt"
-
-# pyenv's shims would hand the venv the wrong interpreter.
-PATH="$(printf '%s' "$PATH" | tr ':' '\n' | grep -v -E '/\.pyenv/(shims|bin|plugins)' | paste -sd: -)"
-export PATH
-
-STEP=""
-trap 'rc=$?; if [ $rc -ne 0 ]; then echo "setup_pyfeat: FAILED at step \"$STEP\" (exit $rc); see the output above" >&2; fi' EXIT
-step() { STEP="$1"; echo "setup_pyfeat: $1"; }
-# pip warns about every absent package folder of the local indexes; that noise hides real errors.
-quiet_pip() { "$VENV/bin/pip" "$@" 2> >(grep -v -E "is ignored: it is neither a file nor a directory" >&2); }
+SETUP_NAME=setup_pyfeat
+# shellcheck disable=SC1091
+source "$(dirname "${BASH_SOURCE[0]}")/steps.sh"
 
 step "inputs ($REQ, py-feat pin in requirements-nodeps.txt)"
 [ -x "$PY" ] || { echo "setup_pyfeat: $PY not found (Debian's python3 is expected)" >&2; exit 1; }
