@@ -84,19 +84,12 @@ class ExpressionOptimizer:
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
 
-    def _tell_quiet(self, x, y):
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._opt.tell(x, -float(y))
-
     def tell(self, x, objective):
         """Record an evaluation (fits the GP and prepares the next proposal)."""
-        point = tuple(int(v) for v in x)
-        self._seen[point] = float(objective)
-        self._tell_quiet(list(point), objective)
+        self.tell_many([x], [objective])
 
     def tell_many(self, xs, objectives):
-        """Record earlier evaluations in one fit (resuming a run)."""
+        """Record evaluations in one fit (several when resuming a run)."""
         if not xs:
             return
         pts = [[int(v) for v in x] for x in xs]

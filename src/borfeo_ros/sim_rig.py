@@ -7,6 +7,7 @@ import time
 
 from .run_loop import Score
 from .safety import require_safe
+from .scoring import average_results
 
 
 class InProcessRig:
@@ -46,7 +47,6 @@ class InProcessRig:
             frame = self.render(self.pose, seed=self.frame_seed)
             self.frame_seed += 1
             results.append(self.backend.score(frame))
-        from .scoring import average_results
         r = average_results(results)
         return Score(r.scores, r.face_found, frame if self.keep_image else None,
                      "%s %s" % (r.backend, r.version), r.message)

@@ -20,10 +20,9 @@ from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 class BridgeClient:
     """Commands poses through robot_bridge and waits until the face is there."""
 
-    def __init__(self, move_timeout=10.0, require_feedback=True, should_stop=lambda: False):
+    def __init__(self, move_timeout=10.0, require_feedback=True):
         self.move_timeout = float(move_timeout)
         self.require_feedback = require_feedback
-        self.should_stop = should_stop
         self.cond = threading.Condition()
         self.state = None
         self.pub = rospy.Publisher("borfeo/command", ActuatorCommand, queue_size=5)
