@@ -100,7 +100,7 @@ def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
             self.pose = list(values)
 
         def wait_idle(self):
-            pass
+            return time.monotonic()
 
     rig = Rig()
 

@@ -123,7 +123,9 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
             params, phase = opt.ask()
         y = trace.evaluate(params, phase)
         if y is None:
-            opt.mark_failed(params)
+            # run_loop looks again at neutral; the benchmark's camera always
+            # finds the neutral face, so the pose hid it.
+            opt.mark_face_hidden(params)
         else:
             opt.tell(params, y)
 

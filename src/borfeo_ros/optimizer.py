@@ -40,6 +40,7 @@ class ExpressionOptimizer:
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
+        self._hidden_pending = []  # face-hiding points awaiting a first real value
 
     @property
     def n_told(self):
@@ -93,15 +94,40 @@ class ExpressionOptimizer:
         if not xs:
             return
         pts = [[int(v) for v in x] for x in xs]
-        for p, y in zip(pts, objectives):
-            self._seen[tuple(p)] = float(y)
+        ys = [float(y) for y in objectives]
+        for p, y in zip(pts, ys):
+            self._seen[tuple(p)] = y
+        if self._hidden_pending:
+            worst = min(self._seen.values())
+            pts += [list(p) for p in self._hidden_pending]
+            ys += [worst] * len(self._hidden_pending)
+            self._hidden_pending = []
+        self._tell_skopt(pts, ys)
+
+    def _tell_skopt(self, pts, ys):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._opt.tell(pts, [-float(y) for y in objectives])
+            self._opt.tell(pts, [-y for y in ys])
 
     def mark_failed(self, x):
-        """A point whose evaluation failed: never told as a score, not proposed again."""
+        """A point whose evaluation failed for a reason outside the face (scorer
+        gone, camera off): never told as a score, not proposed again."""
         self._avoid.add(tuple(int(v) for v in x))
+
+    def mark_face_hidden(self, x):
+        """A pose at which the detector lost a face it finds at neutral.
+
+        The pose itself is the cause (an extreme mouth or lids), so it is told
+        as the worst objective seen so far: left untold, the model would not
+        change and would keep proposing the same region, trial after trial.
+        Before any real value exists it waits for the first one.
+        """
+        p = tuple(int(v) for v in x)
+        self._avoid.add(p)
+        if self._seen:
+            self._tell_skopt([list(p)], [min(self._seen.values())])
+        else:
+            self._hidden_pending.append(p)
 
     @property
     def skopt_optimizer(self):

@@ -9,8 +9,13 @@ does not wait for the model when it need not:
   ask -> move to the pose, settle -> score -> write the trial (fsync)
   -> start the move back to neutral -> tell (GP fit runs during the move)
   -> wait for neutral.
+A trial whose frames show no face is written after one more look, at
+neutral: found there, the pose hid the face (failure_cause "pose", told to
+the optimizer as a bad point); not found, the camera or the scene is at
+fault (failure_cause "setup", not told). Only the face moved in between.
 """
 
+import itertools
 import logging
 import time
 from dataclasses import dataclass, field
@@ -62,6 +67,9 @@ class RunSettings:
     # Failed trials in a row (scorer gone, camera off the face) that end the
     # run instead of spending the whole budget on failures.
     max_consecutive_failures: int = 3
+    # Poses in a row that hid a face seen at neutral: the optimizer learns from
+    # each, so more are allowed; so many mean the camera frames the face badly.
+    max_consecutive_hidden_faces: int = 10
 
 
 @dataclass
@@ -86,7 +94,7 @@ class RunState:
 
 class OptimizationRun:
     """Drives trials; `robot` has move(values) -> arrival time, start_move(values),
-    wait_idle(); `score(not_before)` returns a Score or raises ScorerUnavailable."""
+    wait_idle() -> arrival time; `score(not_before)` returns a Score or raises ScorerUnavailable."""
 
     def __init__(self, settings, space, optimizer, robot, score, log, neutral,
                  seeds=(), logger=None, should_stop: Callable[[], bool] = lambda: False,
@@ -114,6 +122,8 @@ class OptimizationRun:
             if t.get("status") == "ok":
                 xs.append(t["params"])
                 ys.append(t["objective"])
+            elif t.get("failure_cause") == "pose":
+                self.optimizer.mark_face_hidden(t["params"])
             else:
                 self.optimizer.mark_failed(t["params"])
         self.optimizer.tell_many(xs, ys)
@@ -162,6 +172,16 @@ class OptimizationRun:
         timings["score"] = time.monotonic() - t0
         return score, last_error, timings
 
+    def _face_found_at_neutral(self):
+        """Wait for neutral and look again (after a pose showed no face)."""
+        arrived = self._robot(self.robot.wait_idle)
+        if self.settings.settle > 0:
+            time.sleep(self.settings.settle)
+        try:
+            return self.score(arrived + self.settings.settle).face_found
+        except ScorerUnavailable:
+            return False
+
     def _trial(self, index, params, phase, seed_label, ask_time):
         values = self.space.to_values(params)
         t_start = time.monotonic()
@@ -169,14 +189,16 @@ class OptimizationRun:
         timings["ask"] = ask_time
         timings["tell_previous"] = self._last_tell
         ok = score is not None and score.face_found
+        face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
         objective = objective_value(scores, self.settings.emotion, self.settings.objective) if ok else None
         record = {
             "index": index, "phase": phase, "emotion": self.settings.emotion,
             "params": [int(p) for p in params], "values": [int(v) for v in values],
             "scores": {e: float(s) for e, s in zip(EMOTIONS, scores)},
-            "objective": objective, "face_found": bool(score is not None and score.face_found),
+            "objective": objective, "face_found": ok,
             "status": "ok" if ok else "failed", "failure": None if ok else error,
+            "failure_cause": None if ok else "setup",
             "image": None, "backend": score.backend if score is not None else "",
             "stamp": utc_now(), "timings": timings,
         }
@@ -187,19 +209,35 @@ class OptimizationRun:
             record["image"] = self.log.save_image(index, score.image)
         record["timings"]["log"] = time.monotonic() - t0
         record["timings"]["trial"] = time.monotonic() - t_start
-        self.log.append(record)           # durable before the face moves again
+        if face_lost:
+            self.robot.start_move(self.neutral)
+            if self._face_found_at_neutral():
+                record["failure_cause"] = "pose"
+                record["failure"] += " (found at neutral: the pose hides it)"
+        self.log.append(record)           # durable before the next pose
         self.state.add(record)
-        if self.settings.return_to_neutral:
+        if self.settings.return_to_neutral and not face_lost:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()
         if ok:
             self.optimizer.tell(params, objective)
+        elif record["failure_cause"] == "pose":
+            self.optimizer.mark_face_hidden(params)
         else:
             self.optimizer.mark_failed(params)
         self._last_tell = time.monotonic() - t0
         if self.settings.return_to_neutral:
             self._robot(self.robot.wait_idle)
         return record
+
+    def _check_failure_streak(self):
+        streak = list(itertools.takewhile(lambda t: t["status"] != "ok", reversed(self.state.trials)))
+        setup = [t for t in streak if t.get("failure_cause") != "pose"]
+        if len(setup) >= self.settings.max_consecutive_failures:
+            raise RunAborted("%d trials in a row failed (last: %s)" % (len(setup), setup[0]["failure"]))
+        if len(streak) >= self.settings.max_consecutive_hidden_faces:
+            raise RunAborted("the face was lost at %d poses in a row although found at neutral: "
+                             "check that the camera frames the whole face" % len(streak))
 
     def _log_progress(self, t):
         if t["status"] == "ok":
@@ -227,13 +265,7 @@ class OptimizationRun:
                 t = self._trial(index, params, phase, seed_label, ask_time)
                 self._log_progress(t)
                 self.on_trial(t, self.state)
-                failures = 0
-                for earlier in reversed(self.state.trials):
-                    if earlier["status"] == "ok":
-                        break
-                    failures += 1
-                if failures >= self.settings.max_consecutive_failures:
-                    raise RunAborted("%d trials in a row failed (last: %s)" % (failures, t["failure"]))
+                self._check_failure_streak()
         except RunCancelled:
             self.logger.info("run cancelled after %d trials", len(self.state.trials))
             raise

@@ -39,7 +39,7 @@ class InProcessRig:
         self.pose = require_safe(self.robot, values)
 
     def wait_idle(self):
-        pass
+        return time.monotonic()
 
     def score(self, not_before=None):
         results, frame = [], None

@@ -72,7 +72,7 @@ class BridgeClient:
 
     def wait_idle(self):
         values, since = self._sent
-        self._wait(values, since)
+        return self._wait(values, since)
 
 
 class ScorerClient:

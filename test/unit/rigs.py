@@ -26,18 +26,21 @@ class InstantRobot:
         self.pose = list(values)
 
     def wait_idle(self):
-        pass
+        return time.monotonic()
 
 
 class AnalyticFace:
     """Seven softmax scores; sadness peaks at a hidden pose of the space."""
 
-    def __init__(self, robot, space, peak_params, width=350.0, fail=()):
+    def __init__(self, robot, space, peak_params, width=350.0, fail=(), hides=None, blind_from=None):
         self.robot, self.space = robot, space
         self.peak = np.array(space.to_values(peak_params), dtype=float)
         self.width = width
         self.fail = set(fail)      # call numbers that raise ScorerUnavailable
+        self.hides = hides         # values -> True where the pose hides the face
+        self.blind_from = blind_from   # from this call on no face anywhere (camera off)
         self.calls = 0
+        self.neutral = list(robot.neutral)
 
     def scores_for(self, values):
         d = np.linalg.norm(np.asarray(values, dtype=float) - self.peak)
@@ -52,5 +55,8 @@ class AnalyticFace:
             self.calls += 1
             if self.calls in self.fail:
                 raise ScorerUnavailable("timeout")
-            return Score(self.scores_for(robot_rig.pose), True, np.full((8, 8, 3), 128, np.uint8), "analytic")
+            pose = list(robot_rig.pose)
+            found = not (self.blind_from is not None and self.calls >= self.blind_from) and \
+                not (self.hides is not None and pose != self.neutral and self.hides(pose))
+            return Score(self.scores_for(pose), found, np.full((8, 8, 3), 128, np.uint8), "analytic")
         return score

@@ -139,3 +139,78 @@ def test_the_loop_on_the_simulated_face_and_the_real_scorer(tmp_path):
     neutral = rig.backend.score(face.render(ROBOT.neutral, seed=0)).scores[5]
     assert trials[0]["objective"] > neutral + 0.1
     assert state.best_objective >= trials[0]["objective"]
+
+
+
+def jaw_wide(values):
+    """The analytic face 'hides' from the detector when the jaw (x32) is wide open."""
+    return values[31] > 55
+
+
+def test_a_pose_that_hides_the_face_is_told_as_bad_and_the_run_goes_on(tmp_path):
+    face = AnalyticFace(ROBOT, SPACE, PEAK, hides=jaw_wide)
+    run, log, _ = make_run(tmp_path, 30, face=face, score_retries=0)
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    hidden = [t for t in trials if t["status"] == "failed"]
+    assert len(trials) == 30 and hidden, "no pose hid the face: the test's region is wrong"
+    assert all(t["failure_cause"] == "pose" and "found at neutral" in t["failure"] for t in hidden)
+    assert all(t["values"][31] > 55 for t in hidden)
+    assert run.optimizer.n_told == 30          # hidden poses are told too (as the worst value)
+    # Told, the model moves away: most model-guided trials show the face.
+    model = [t for t in trials if t["phase"] == "model"]
+    assert sum(t["status"] == "ok" for t in model) > 0.7 * len(model)
+
+
+def test_without_the_telling_a_hidden_face_region_keeps_attracting_the_optimizer():
+    """Why hidden poses are told: marked failed only, the GP proposes the same region again."""
+    found_far = {}
+    for how in ("mark_failed", "mark_face_hidden"):
+        opt = ExpressionOptimizer(SPACE, n_initial=10, seed=3)
+        face = AnalyticFace(ROBOT, SPACE, PEAK)
+        for _ in range(15):
+            x, _ = opt.ask()
+            opt.tell(x, float(face.scores_for(SPACE.to_values(x))[4]))
+        x, _ = opt.ask()
+        getattr(opt, how)(x)
+        nxt, _ = opt.ask()
+        spans = [hi - lo for lo, hi in SPACE.bounds]
+        found_far[how] = max(abs(a - b) / s for a, b, s in zip(x, nxt, spans))
+    assert found_far["mark_failed"] <= 0.02          # a neighbour of the same proposal
+    assert found_far["mark_face_hidden"] > 0.05      # somewhere else
+
+
+def test_a_face_lost_at_neutral_too_is_a_setup_failure_and_ends_the_run(tmp_path):
+    from borfeo_ros.run_loop import RunAborted
+    face = AnalyticFace(ROBOT, SPACE, PEAK, blind_from=5)
+    run, log, _ = make_run(tmp_path, 20, face=face, score_retries=0, max_consecutive_failures=3)
+    with pytest.raises(RunAborted, match="3 trials in a row failed"):
+        run.run()
+    failed = [t for t in read_trials(log.run_dir)[0] if t["status"] == "failed"]
+    assert len(failed) == 3 and all(t["failure_cause"] == "setup" for t in failed)
+    assert run.optimizer.n_told == 4
+
+
+def test_a_camera_that_loses_every_expression_ends_the_run_with_a_framing_hint(tmp_path):
+    from borfeo_ros.run_loop import RunAborted
+    face = AnalyticFace(ROBOT, SPACE, PEAK, hides=lambda values: True)
+    run, log, _ = make_run(tmp_path, 30, face=face, score_retries=0, max_consecutive_hidden_faces=6)
+    with pytest.raises(RunAborted, match="lost at 6 poses in a row.*frames the whole face"):
+        run.run()
+    assert len(read_trials(log.run_dir)[0]) == 6
+
+
+def test_resume_tells_hidden_poses_again(tmp_path):
+    face = AnalyticFace(ROBOT, SPACE, PEAK, hides=jaw_wide)
+    run, log, _ = make_run(tmp_path, 16, face=face, score_retries=0)
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    n_hidden = sum(t["failure_cause"] == "pose" for t in trials)
+    assert n_hidden > 0
+    log2, _, trials2, _ = RunLog.resume(log.run_dir)
+    run2, _, _ = make_run(tmp_path, 20, face=face, log=log2, score_retries=0)
+    run2.restore(trials2)
+    assert run2.optimizer.n_told == 16
+    run2.run()
+    final = read_trials(log.run_dir)[0]
+    assert len({tuple(t["params"]) for t in final}) == 20
