@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""A run whose scorer dies, then one whose controller freezes: each ends
-cleanly, with every trial it paid for on disk."""
+"""A run whose camera is covered, one whose scorer dies, then one whose
+controller freezes: each ends cleanly, with every trial it paid for on disk."""
 
 import json
 import os
@@ -53,6 +53,25 @@ class OptimizeFaults(unittest.TestCase):
         self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=seed))
         self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= trials_before_fault - 1, 90))
         return scorer
+
+    def test_0_covered_camera(self):
+        """No face at the pose nor at neutral: the setup is at fault, nothing is told."""
+        scorer = self.start_run(seed=1, trials_before_fault=2)
+        try:
+            rospy.set_param("/sim_nikola/lens_cap", True)
+            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
+        finally:
+            rospy.set_param("/sim_nikola/lens_cap", False)
+            stop(scorer)
+        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
+        result = self.client.get_result()
+        self.assertIn("3 trials in a row failed", result.message)
+        trials = trials_of(result.run_dir)
+        self.assertEqual(len(trials), result.trials_done)
+        last = trials[-3:]
+        self.assertTrue(all(t["status"] == "failed" and t["failure_cause"] == "setup" for t in last))
+        self.assertTrue(all("no face" in t["failure"] and t["objective"] is None for t in last))
+        self.assertTrue(all(t["status"] == "ok" for t in trials[:2]))
 
     def test_1_scorer_killed_mid_run(self):
         scorer = self.start_run(seed=2, trials_before_fault=3)
