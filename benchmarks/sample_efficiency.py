@@ -479,8 +479,7 @@ def main(argv=None):
 
     if not args.report_only:
         emotions = [e.strip() for e in args.emotions.split(",") if e.strip()]
-        methods = [m.strip() for m in args.methods.split(";" if ";" in args.methods else ",") if m.strip()]
-        methods = _rejoin_variants(methods)
+        methods = method_list(args.methods)
         for m in methods:
             parse_method(m)
         for e in emotions:
@@ -520,7 +519,7 @@ def main(argv=None):
 
     results = [r for r in load_jsonl(jsonl) if r["seed"] < args.seeds]
     if not args.report_only:
-        wanted = set(_rejoin_variants([m.strip() for m in args.methods.split(",")]))
+        wanted = set(method_list(args.methods))
         results = [r for r in results if r["n_trials"] == args.trials and r["method"] in wanted
                    and r["emotion"] in args.emotions.split(",") and r["seed"] < args.seeds]
     if not results:
@@ -540,6 +539,11 @@ def main(argv=None):
     paths = plot(report, plots)
     print("\nwrote %s.json, %s.csv, %s.md, %s" % (out, out, out, ", ".join(paths)))
     return 0
+
+
+def method_list(text):
+    """'a;b:k=1,j=2' or 'a,b:k=1' -> the method specs ('a;b' when a variant has several keys)."""
+    return _rejoin_variants([m.strip() for m in text.split(";" if ";" in text else ",")])
 
 
 def _rejoin_variants(items):

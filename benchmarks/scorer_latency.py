@@ -17,7 +17,9 @@ depend on the weights; the scores mean nothing):
 """
 
 import argparse
+import atexit
 import os
+import shutil
 import sys
 import tempfile
 import time
@@ -68,6 +70,7 @@ def backend_options(args):
         sys.path.insert(0, os.path.join(HERE, "..", "test", "pyfeat"))
         from random_weights import write_random_cache   # test helper: py-feat venv only
         cache = tempfile.mkdtemp(prefix="pyfeat-random-")
+        atexit.register(shutil.rmtree, cache, True)     # ~660 MB of weights
         write_random_cache(cache)
         options.update(cache_dir=cache, offline=True)
         print("py-feat with RANDOM weights in %s: latency only, the scores mean nothing" % cache)

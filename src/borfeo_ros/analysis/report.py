@@ -657,8 +657,9 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     body.append(_img_tag(figure_png(plot_convergence(run)), "convergence"))
     body.append("<p>Each dot is one trial's objective, coloured by phase: seed (warm start, e.g. the "
                 "prototype), initial (space-filling, before the GP is used) and model (proposed by GP-UCB; "
-                "shaded). Red crosses at the bottom are failed trials (no face or scorer error; not told to "
-                "the model). The black step line is the best objective so far.</p>")
+                "shaded). Red crosses at the bottom are failed trials: a pose that hid the face (told to the "
+                "model as the worst value so far) or a scorer or camera fault (not told). The black step "
+                "line is the best objective so far.</p>")
 
     entries = score_entries(run, k, min_distance)
     body.append("<h2>Best expressions</h2>")
