@@ -71,7 +71,8 @@ def main(argv=None):
     with open(os.path.join(runs[0], "trials.jsonl")) as f:
         trials = [json.loads(line) for line in f]
     tm = {k: [t["timings"].get(k, 0.0) for t in trials] for k in
-          ("move", "settle", "score", "ask", "tell_previous", "log", "trial")}
+          ("move", "settle", "score", "capture", "inference", "ask", "tell_previous", "log", "trial")}
+    tm["round_trip"] = [s - c - i for s, c, i in zip(tm["score"], tm["capture"], tm["inference"])]
     # The neutral return overlaps the GP fit; its wait is the rest of the cycle.
     stamps = [t["stamp"] for t in trials]
     print("run: %s" % runs[0])
@@ -80,7 +81,9 @@ def main(argv=None):
     print()
     print("%-28s %8s %8s %8s" % ("per trial", "p50 s", "p95 s", "mean s"))
     rows = [("move to the pose", tm["move"]), ("settle", tm["settle"]),
-            ("capture + score (service)", tm["score"]), ("model: ask", tm["ask"]),
+            ("capture + score (service)", tm["score"]), ("  capture: frames after settle", tm["capture"]),
+            ("  score: decode + network", tm["inference"]), ("  service call, image copy", tm["round_trip"]),
+            ("model: ask", tm["ask"]),
             ("model: tell (GP fit)", tm["tell_previous"][1:] or [0.0]), ("logging (PNG + fsync)", tm["log"]),
             ("trial, to the log line", tm["trial"])]
     for name, vals in rows:
@@ -102,7 +105,7 @@ def main(argv=None):
           % (len(trials), (t1 - t0).total_seconds(), (t1 - t0).total_seconds() / 60))
     capture = args.n_frames / args.real_fps
     model = np.median(tm["ask"]) + np.median(tm["tell_previous"][1:] or [0.0])
-    scoring = max(0.0, np.median(tm["score"]) - args.n_frames / 30.0)
+    scoring = np.median(tm["inference"]) + np.median(tm["round_trip"])
     real = 2 * args.real_move + args.real_settle + capture + scoring + np.median(tm["log"]) + max(
         0.0, model - args.real_move)
     print("projected real robot (move %.1f s each way, settle %.1f s, %d frames at %.0f fps): %.2f s/trial, "

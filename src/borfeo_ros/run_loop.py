@@ -51,6 +51,9 @@ class Score:
     image: Optional[np.ndarray] = None   # the scored frame (BGR), saved with the trial
     backend: str = ""
     message: str = ""
+    # Where the scoring time went, if the scorer says: waiting for frames, scoring them.
+    capture_s: Optional[float] = None
+    inference_s: Optional[float] = None
 
 
 @dataclass
@@ -165,6 +168,10 @@ class OptimizationRun:
                 last_error = "scorer unavailable: %s" % e
                 self.logger.warning("trial scoring failed (%s), attempt %d", e, attempt + 1)
                 continue
+            for part in ("capture", "inference"):
+                seconds = getattr(score, part + "_s")
+                if seconds is not None:
+                    timings[part] = timings.get(part, 0.0) + seconds
             if score.face_found:
                 break
             last_error = "no face found" + (": " + score.message if score.message else "")

@@ -43,10 +43,14 @@ class InProcessRig:
 
     def score(self, not_before=None):
         results, frame = [], None
+        capture = inference = 0.0
         for _ in range(self.n_frames):
+            t0 = time.perf_counter()
             frame = self.render(self.pose, seed=self.frame_seed)
+            t1 = time.perf_counter()
             self.frame_seed += 1
             results.append(self.backend.score(frame))
+            capture, inference = capture + t1 - t0, inference + time.perf_counter() - t1
         r = average_results(results)
         return Score(r.scores, r.face_found, frame if self.keep_image else None,
-                     "%s %s" % (r.backend, r.version), r.message)
+                     "%s %s" % (r.backend, r.version), r.message, capture_s=capture, inference_s=inference)

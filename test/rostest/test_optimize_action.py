@@ -60,6 +60,10 @@ class OptimizeRuns(unittest.TestCase):
             self.assertEqual(set(t["scores"]), {"anger", "disgust", "fear", "happiness", "sadness",
                                                 "surprise", "neutral"})
             self.assertTrue(os.path.getsize(os.path.join(run_dir, t["image"])) > 1000)
+            # The scorer says where the scoring time went: waiting for frames, then scoring them.
+            tm = t["timings"]
+            self.assertTrue(0 < tm["capture"] and 0 < tm["inference"], tm)
+            self.assertLessEqual(tm["capture"] + tm["inference"], tm["score"] + 1e-3)
         with open(os.path.join(run_dir, "run.yaml")) as f:
             run = yaml.safe_load(f)
         self.assertEqual(run["emotion"], "sadness")

@@ -214,3 +214,20 @@ def test_resume_tells_hidden_poses_again(tmp_path):
     run2.run()
     final = read_trials(log.run_dir)[0]
     assert len({tuple(t["params"]) for t in final}) == 20
+
+
+def test_a_trial_records_where_the_scoring_time_went(tmp_path):
+    """The in-process rig reports render (capture) and scoring (inference) time, as scorer_node does."""
+    from borfeo_ros.scoring import make_backend
+    from borfeo_ros.sim_rig import InProcessRig
+    from borfeo_ros.simface import FaceRenderer
+
+    rig = InProcessRig(ROBOT, FaceRenderer(ROBOT).render, make_backend("minixception"), n_frames=2)
+    log = RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness"})
+    run = OptimizationRun(RunSettings(emotion="sadness", n_trials=2, settle=0.0), SPACE,
+                          ExpressionOptimizer(SPACE, n_initial=2, seed=0), rig, rig.score, log, ROBOT.neutral)
+    run.run()
+    for t in read_trials(log.run_dir)[0]:
+        tm = t["timings"]
+        assert tm["capture"] > 0 and tm["inference"] > 0
+        assert tm["capture"] + tm["inference"] <= tm["score"]
