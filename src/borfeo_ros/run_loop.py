@@ -54,6 +54,9 @@ class Score:
     # Where the scoring time went, if the scorer says: waiting for frames, scoring them.
     capture_s: Optional[float] = None
     inference_s: Optional[float] = None
+    # Stamp of the last scored frame (the clock of not_before), if the scorer
+    # films: a retry then asks for frames after it, not the same frames again.
+    frame_stamp: Optional[float] = None
 
 
 @dataclass
@@ -174,6 +177,8 @@ class OptimizationRun:
                     timings[part] = timings.get(part, 0.0) + seconds
             if score.face_found:
                 break
+            if score.frame_stamp is not None:
+                not_before = max(not_before, score.frame_stamp + 1e-6)
             last_error = "no face found" + (": " + score.message if score.message else "")
             self.logger.warning("no face in the frame, attempt %d", attempt + 1)
         timings["score"] = time.monotonic() - t0

@@ -120,4 +120,5 @@ class ScorerClient:
             raise ScorerUnavailable(resp.message)
         s = resp.scores
         return Score(np.asarray(s.scores, dtype=float), bool(s.face_found), self.frame_at(s.header.stamp),
-                     s.backend, resp.message, capture_s=resp.wait_seconds, inference_s=resp.inference_seconds)
+                     s.backend, resp.message, capture_s=resp.wait_seconds, inference_s=resp.inference_seconds,
+                     frame_stamp=s.header.stamp.to_sec())

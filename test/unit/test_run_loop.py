@@ -2,6 +2,7 @@
 import json
 import os
 
+import numpy as np
 import pytest
 
 from borfeo_ros.expressions import ExpressionLibrary
@@ -231,3 +232,24 @@ def test_a_trial_records_where_the_scoring_time_went(tmp_path):
         tm = t["timings"]
         assert tm["capture"] > 0 and tm["inference"] > 0
         assert tm["capture"] + tm["inference"] <= tm["score"]
+
+
+def test_a_retry_after_no_face_asks_for_newer_frames(tmp_path):
+    """Scoring the same buffered frames again could not find the face either."""
+    from borfeo_ros.run_loop import Score
+    asked = []
+
+    def camera_scorer(not_before):
+        asked.append(not_before)
+        stamp = not_before + 0.1           # the first frame after not_before
+        found = len(asked) % 3 == 0          # the face shows on every third look
+        return Score(np.full(7, 1 / 7.0), found, None, "test", frame_stamp=stamp)
+
+    settings = RunSettings(emotion="sadness", n_trials=1, settle=0.0, score_retries=2)
+    log = RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness"})
+    run = OptimizationRun(settings, SPACE, ExpressionOptimizer(SPACE, n_initial=2, seed=0),
+                          InstantRobot(ROBOT.neutral), camera_scorer, log, ROBOT.neutral)
+    run.run()
+    assert read_trials(log.run_dir)[0][0]["status"] == "ok"
+    assert len(asked) == 3 and asked[0] < asked[1] < asked[2]
+    assert asked[1] == pytest.approx(asked[0] + 0.1, abs=1e-5)
