@@ -14,6 +14,7 @@
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3"/>
   <arg name="kappa" default="1.96"/>
+  <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
   <arg name="robot_file" default="config/nikola.yaml"/>
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
@@ -47,6 +48,7 @@
     <param name="settle" value="$(arg settle)"/>
     <param name="n_frames" value="$(arg n_frames)"/>
     <param name="kappa" value="$(arg kappa)"/>
+    <param name="gp_restarts" value="$(arg gp_restarts)"/>
     <param name="robot_file" value="$(arg robot_file)"/>
   </node>
 </launch>
