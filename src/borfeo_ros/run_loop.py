@@ -221,13 +221,15 @@ class OptimizationRun:
             record["image"] = self.log.save_image(index, score.image)
         record["timings"]["log"] = time.monotonic() - t0
         record["timings"]["trial"] = time.monotonic() - t_start
-        if face_lost:
-            self.robot.start_move(self.neutral)
-            if self._face_found_at_neutral():
-                record["failure_cause"] = "pose"
-                record["failure"] += " (found at neutral: the pose hides it)"
-        self.log.append(record)           # durable before the next pose
-        self.state.add(record)
+        try:
+            if face_lost:
+                self.robot.start_move(self.neutral)
+                if self._face_found_at_neutral():
+                    record["failure_cause"] = "pose"
+                    record["failure"] += " (found at neutral: the pose hides it)"
+        finally:
+            self.log.append(record)       # durable before the next pose, even if the robot went away
+            self.state.add(record)
         if self.settings.return_to_neutral and not face_lost:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()

@@ -253,3 +253,17 @@ def test_a_retry_after_no_face_asks_for_newer_frames(tmp_path):
     assert read_trials(log.run_dir)[0][0]["status"] == "ok"
     assert len(asked) == 3 and asked[0] < asked[1] < asked[2]
     assert asked[1] == pytest.approx(asked[0] + 0.1, abs=1e-5)
+
+
+def test_a_robot_lost_during_the_look_at_neutral_keeps_the_trial(tmp_path):
+    class RobotThatDiesOnTheWayBack(InstantRobot):
+        def wait_idle(self):
+            raise RobotUnavailable("controller stopped answering")
+
+    face = AnalyticFace(ROBOT, SPACE, PEAK, hides=lambda values: True)
+    run, log, _ = make_run(tmp_path, 5, face=face, robot=RobotThatDiesOnTheWayBack(ROBOT.neutral),
+                           score_retries=0, robot_retries=0, return_to_neutral=False)
+    with pytest.raises(RobotUnavailable):
+        run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert len(trials) == 1 and trials[0]["status"] == "failed" and trials[0]["failure_cause"] == "setup"
