@@ -157,10 +157,8 @@ class OptimizationRun:
         if self.should_stop():
             raise RunCancelled()
         t0 = time.monotonic()
-        if self.settings.settle > 0:
-            time.sleep(self.settings.settle)
+        not_before = self._settle(arrived)
         timings["settle"] = time.monotonic() - t0
-        not_before = arrived + self.settings.settle
         last_error = None
         score = None
         t0 = time.monotonic()
@@ -184,13 +182,17 @@ class OptimizationRun:
         timings["score"] = time.monotonic() - t0
         return score, last_error, timings
 
-    def _face_found_at_neutral(self):
-        """Wait for neutral and look again (after a pose showed no face)."""
-        arrived = self._robot(self.robot.wait_idle)
+    def _settle(self, arrived):
+        """Let the face settle after arriving; frames from the returned time on show it still."""
         if self.settings.settle > 0:
             time.sleep(self.settings.settle)
+        return arrived + self.settings.settle
+
+    def _face_found_at_neutral(self):
+        """Wait for neutral and look again (after a pose showed no face)."""
+        not_before = self._settle(self._robot(self.robot.wait_idle))
         try:
-            return self.score(arrived + self.settings.settle).face_found
+            return self.score(not_before).face_found
         except ScorerUnavailable:
             return False
 
