@@ -54,37 +54,36 @@ class OptimizeFaults(unittest.TestCase):
         self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= trials_before_fault - 1, 90))
         return scorer
 
-    def test_0_covered_camera(self):
-        """No face at the pose nor at neutral: the setup is at fault, nothing is told."""
-        scorer = self.start_run(seed=1, trials_before_fault=2)
+    def run_into_fault(self, seed, trials_before_fault, inject, undo=lambda: None):
+        """A run that got going, then `inject(scorer)`: it must abort, every trial it
+        reported on disk. Returns (result, trials)."""
+        scorer = self.start_run(seed, trials_before_fault)
         try:
-            rospy.set_param("/sim_nikola/lens_cap", True)
+            inject(scorer)
             self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
         finally:
-            rospy.set_param("/sim_nikola/lens_cap", False)
+            undo()
             stop(scorer)
         self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
         result = self.client.get_result()
-        self.assertIn("3 trials in a row failed", result.message)
         trials = trials_of(result.run_dir)
         self.assertEqual(len(trials), result.trials_done)
+        return result, trials
+
+    def test_0_covered_camera(self):
+        """No face at the pose nor at neutral: the setup is at fault, nothing is told."""
+        result, trials = self.run_into_fault(
+            1, 2, lambda scorer: rospy.set_param("/sim_nikola/lens_cap", True),
+            undo=lambda: rospy.set_param("/sim_nikola/lens_cap", False))
+        self.assertIn("3 trials in a row failed", result.message)
         last = trials[-3:]
         self.assertTrue(all(t["status"] == "failed" and t["failure_cause"] == "setup" for t in last))
         self.assertTrue(all("no face" in t["failure"] and t["objective"] is None for t in last))
         self.assertTrue(all(t["status"] == "ok" for t in trials[:2]))
 
     def test_1_scorer_killed_mid_run(self):
-        scorer = self.start_run(seed=2, trials_before_fault=3)
-        try:
-            stop(scorer, signal.SIGKILL)
-            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
-        finally:
-            stop(scorer, signal.SIGKILL)
-        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
-        result = self.client.get_result()
+        result, trials = self.run_into_fault(2, 3, lambda scorer: stop(scorer, signal.SIGKILL))
         self.assertIn("in a row failed", result.message)
-        trials = trials_of(result.run_dir)
-        self.assertEqual(len(trials), result.trials_done)
         failed = [t for t in trials if t["status"] == "failed"]
         self.assertEqual(len(failed), 3)
         self.assertTrue(all("scorer unavailable" in t["failure"] for t in failed))
@@ -92,19 +91,9 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
 
     def test_2_frozen_controller(self):
-        scorer = self.start_run(seed=3, trials_before_fault=2)
-        try:
-            rospy.set_param("/sim_nikola/freeze", True)
-            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
-        finally:
-            stop(scorer)
-        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
-        result = self.client.get_result()
+        result, trials = self.run_into_fault(3, 2, lambda scorer: rospy.set_param("/sim_nikola/freeze", True))
         self.assertIn("not answering", result.message)
-        trials = trials_of(result.run_dir)
-        self.assertEqual(len(trials), result.trials_done)
         self.assertTrue(all(t["status"] == "ok" for t in trials))
-
 
 if __name__ == "__main__":
     rostest.rosrun("borfeo", "optimize_faults", OptimizeFaults)

@@ -8,7 +8,7 @@ import pytest
 from borfeo_ros.expressions import ExpressionLibrary
 from borfeo_ros.optimizer import ExpressionOptimizer
 from borfeo_ros.robot import load_robot
-from borfeo_ros.run_loop import OptimizationRun, RobotUnavailable, RunSettings
+from borfeo_ros.run_loop import OptimizationRun, RobotUnavailable, RunAborted, RunSettings, Score
 from borfeo_ros.run_results import best_record
 from borfeo_ros.space import ParameterSpace
 from borfeo_ros.trial_log import RunLog, read_trials
@@ -101,7 +101,6 @@ def test_resume_after_a_torn_line_loses_and_repeats_nothing(tmp_path):
 
 
 def test_a_run_of_failures_ends_the_run(tmp_path):
-    from borfeo_ros.run_loop import RunAborted
     face = AnalyticFace(ROBOT, SPACE, PEAK, fail=set(range(4, 100)))
     run, log, _ = make_run(tmp_path, 20, face=face, score_retries=0, max_consecutive_failures=3)
     with pytest.raises(RunAborted, match="3 trials in a row failed"):
@@ -182,7 +181,6 @@ def test_without_the_telling_a_hidden_face_region_keeps_attracting_the_optimizer
 
 
 def test_a_face_lost_at_neutral_too_is_a_setup_failure_and_ends_the_run(tmp_path):
-    from borfeo_ros.run_loop import RunAborted
     face = AnalyticFace(ROBOT, SPACE, PEAK, blind_from=5)
     run, log, _ = make_run(tmp_path, 20, face=face, score_retries=0, max_consecutive_failures=3)
     with pytest.raises(RunAborted, match="3 trials in a row failed"):
@@ -193,7 +191,6 @@ def test_a_face_lost_at_neutral_too_is_a_setup_failure_and_ends_the_run(tmp_path
 
 
 def test_a_camera_that_loses_every_expression_ends_the_run_with_a_framing_hint(tmp_path):
-    from borfeo_ros.run_loop import RunAborted
     face = AnalyticFace(ROBOT, SPACE, PEAK, hides=lambda values: True)
     run, log, _ = make_run(tmp_path, 30, face=face, score_retries=0, max_consecutive_hidden_faces=6)
     with pytest.raises(RunAborted, match="lost at 6 poses in a row.*frames the whole face"):
@@ -236,7 +233,6 @@ def test_a_trial_records_where_the_scoring_time_went(tmp_path):
 
 def test_a_retry_after_no_face_asks_for_newer_frames(tmp_path):
     """Scoring the same buffered frames again could not find the face either."""
-    from borfeo_ros.run_loop import Score
     asked = []
 
     def camera_scorer(not_before):
