@@ -1,21 +1,21 @@
 <launch>
   <!-- The whole job: roslaunch borfeo optimize.launch emotion:=sadness
        The launch ends when the run ends. -->
-  <arg name="emotion" default="" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; empty: wait for actionlib goals on /borfeo/optimize"/>
-  <arg name="n_trials" default="100"/>
-  <arg name="n_initial" default="10"/>
-  <arg name="seed" default="0"/>
+  <arg name="emotion" default="none" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; none: wait for actionlib goals on /borfeo/optimize"/>
+  <arg name="n_trials" default="100" doc="trials per run, the initial ones included (100, as in the paper)"/>
+  <arg name="n_initial" default="10" doc="space-filling (Latin hypercube) trials before the GP guides the search"/>
+  <arg name="seed" default="0" doc="random seed of the optimizer (same seed, same proposals)"/>
   <arg name="sim" default="true" doc="true: the simulated Nikola and its camera; false: the real controller and camera_node"/>
-  <arg name="backend" default="minixception"/>
-  <arg name="runs_root" default="$(env HOME)/borfeo_runs"/>
-  <arg name="resume" default="" doc="a run directory to continue"/>
+  <arg name="backend" default="minixception" doc="emotion scorer: minixception (offline, default) | pyfeat (the paper's ResMaskNet, in the py-feat venv)"/>
+  <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
+  <arg name="resume" default="none" doc="a run directory to continue; none: a new run"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
   <arg name="objective" default="target" doc="target | normalized | margin"/>
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
-  <arg name="n_frames" default="3"/>
-  <arg name="kappa" default="1.96"/>
+  <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
+  <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
   <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
-  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
 
@@ -38,11 +38,11 @@
   </include>
 
   <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
-    <param name="emotion" value="$(arg emotion)"/>
+    <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>
     <param name="n_trials" value="$(arg n_trials)"/>
     <param name="n_initial" value="$(arg n_initial)"/>
     <param name="seed" value="$(arg seed)"/>
-    <param name="resume" value="$(arg resume)"/>
+    <param name="resume" value="$(eval '' if arg('resume') in ('none', '') else arg('resume'))"/>
     <param name="space" value="$(arg space)"/>
     <param name="objective" value="$(arg objective)"/>
     <param name="settle" value="$(arg settle)"/>

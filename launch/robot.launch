@@ -1,12 +1,12 @@
 <launch>
   <!-- Next to the real robot: the safety gate to its controller and the webcam. -->
-  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="device" default="0" doc="V4L2 device index or path, or a video file / image folder to replay"/>
-  <arg name="width" default="640"/>
-  <arg name="height" default="480"/>
-  <arg name="fps" default="30"/>
-  <arg name="idle_timeout" default="0"/>
-  <arg name="move_duration" default="0.8"/>
+  <arg name="width" default="640" doc="requested frame width, px"/>
+  <arg name="height" default="480" doc="requested frame height, px"/>
+  <arg name="fps" default="30" doc="requested frame rate (replayed footage is paced at it)"/>
+  <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
+  <arg name="move_duration" default="0.8" doc="s per move between poses"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>

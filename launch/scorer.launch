@@ -3,7 +3,7 @@
        (e.g. a GPU workstation); see the README. -->
   <arg name="backend" default="minixception" doc="minixception (offline, default) | pyfeat (the paper's)"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
-  <arg name="frame_timeout" default="5.0"/>
+  <arg name="frame_timeout" default="5.0" doc="s to wait for fresh camera frames before a score request fails"/>
   <arg name="face_box" default="[]" doc="fixed [x, y, w, h] face box; [] = detect"/>
 
   <node pkg="borfeo" type="scorer_node" name="scorer_node" output="screen" required="true">

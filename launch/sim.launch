@@ -1,10 +1,10 @@
 <launch>
   <!-- The simulated Nikola: stub controller + virtual camera, behind robot_bridge. -->
-  <arg name="robot_file" default="config/nikola.yaml"/>
+  <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="camera" default="true" doc="film the simulated face on camera/image_raw"/>
-  <arg name="camera_rate" default="30"/>
-  <arg name="runs_root" default="$(env HOME)/borfeo_runs"/>
-  <arg name="move_duration" default="0.8"/>
+  <arg name="camera_rate" default="30" doc="frames/s of the simulated camera"/>
+  <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
+  <arg name="move_duration" default="0.8" doc="s per move between poses"/>
   <arg name="tau" default="0.08" doc="actuator lag time constant, s"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
