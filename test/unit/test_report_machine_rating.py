@@ -178,3 +178,20 @@ def test_cli_with_injected_defaults(runs, tmp_path, monkeypatch):
     assert set(t["emotion"]) == {"disgust", "fear"} and set(t["condition"]) == {"prototype", "borfeo"}
     assert "fake 1" in open(os.path.join(out, "machine_rating.md")).read()
     assert M.main(["--out", out, "--emotions", "joy"]) == 2
+
+
+def test_borfeo_is_compared_with_the_better_prototype():
+    """Sadness as the issue found it: open 0.65, closed 0.01, borfeo 0.36 is -0.29, not +0.35."""
+    rows = [dict(emotion="sadness", condition="prototype", variant="closed", target_score=0.011),
+            dict(emotion="sadness", condition="prototype", variant="open", target_score=0.65),
+            dict(emotion="sadness", condition="borfeo", variant="run1", target_score=0.36),
+            dict(emotion="fear", condition="prototype", variant="closed", target_score=0.20),
+            dict(emotion="fear", condition="prototype", variant="open", target_score=0.10),
+            dict(emotion="fear", condition="borfeo", variant="run2", target_score=0.50)]
+    s = M.summarize(pd.DataFrame(rows))
+    assert s.loc["sadness", "best_prototype"] == pytest.approx(0.65)
+    assert s.loc["sadness", "borfeo_minus_best_prototype"] == pytest.approx(0.36 - 0.65)
+    assert s.loc["fear", "borfeo_minus_best_prototype"] == pytest.approx(0.30)
+    md = M.markdown_table(s)
+    assert "| sadness | 0.011 | 0.650 | 0.360 | 0.650 | -0.290 | 1 |" in md
+    assert "borfeo_minus_prototype" not in s.columns

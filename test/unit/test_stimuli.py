@@ -296,7 +296,9 @@ def test_export_then_analyse_round_trip(study):
 
 def test_cli_and_script(study, tmp_path, capsys):
     out = str(tmp_path / "cli")
-    assert X.main([study["runs"], "-o", out, "-p", study["protos"], "--participants", "3", "--seed", "5"]) == 0
+    # the test images are noise: whole frames, and the prototypes' scores not computed
+    assert X.main([study["runs"], "-o", out, "-p", study["protos"], "--participants", "3", "--seed", "5",
+                   "--crop", "frame", "--score", "none"]) == 0
     cap = capsys.readouterr()
     assert "15 stimuli" in cap.out and "half-written" in cap.err
     assert X.main([study["runs"], "-o", out]) == 2
@@ -304,7 +306,8 @@ def test_cli_and_script(study, tmp_path, capsys):
     script = os.path.join(REPO, "scripts", "export_stimuli")
     assert os.access(script, os.X_OK)
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    r = subprocess.run([sys.executable, script, study["dirs"][0], "-o", str(tmp_path / "s"), "-k", "2"],
+    r = subprocess.run([sys.executable, script, study["dirs"][0], "-o", str(tmp_path / "s"), "-k", "2",
+                        "--crop", "frame"],
                        cwd=str(tmp_path), env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert re.search(r"^2 stimuli", r.stdout, re.M)

@@ -26,7 +26,7 @@ import argparse
 import os
 import sys
 from dataclasses import dataclass, field
-from typing import Callable, List, Mapping, Optional
+from typing import Callable, List, Optional
 
 import numpy as np
 import pandas as pd
@@ -34,6 +34,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
 from borfeo_ros.analysis.report import ReportError, best_trial, prototype_trial, read_run, resolve_robot_file
 from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs
 
@@ -44,7 +45,6 @@ BAR_STYLE = {   # column -> (colour, hatch, legend)
     "prototype_open": ("#c7c7c7", "//", "prototype, mouth open"),
     "borfeo": ("#1f77b4", "", "BORFEO (optimized)"),
 }
-SCORE_COLUMNS = ["score_%s" % e for e in EMOTIONS]
 COLUMNS = ["emotion", "condition", "variant", "source", "trial_index", "target_score", "face_found"] + \
     SCORE_COLUMNS + ["image"]
 
@@ -77,21 +77,10 @@ class MachineRatingResult:
 
 def normalize_scores(result):
     """(7 floats in EMOTIONS order, face_found) from what a scorer returned."""
-    face = True
-    if hasattr(result, "scores"):
-        face = bool(getattr(result, "face_found", True))
-        result = result.scores
-    if isinstance(result, Mapping):
-        missing = [e for e in EMOTIONS if e not in result]
-        if missing:
-            raise MachineRatingError("scorer returned no score for %s" % ", ".join(missing))
-        vals = [result[e] for e in EMOTIONS]
-    else:
-        vals = list(np.asarray(result, dtype=float).ravel())
-    if len(vals) != len(EMOTIONS):
-        raise MachineRatingError("scorer returned %d scores, expected %d (%s)"
-                                 % (len(vals), len(EMOTIONS), ", ".join(EMOTIONS)))
-    return [float(v) for v in vals], face
+    try:
+        return seven_scores(result)
+    except ValueError as e:
+        raise MachineRatingError(str(e)) from None
 
 
 def _prototype_name(emotion, variant):
@@ -223,7 +212,12 @@ def _column(row):
 
 
 def summarize(table):
-    """emotion x column: the target score (BORFEO: mean over runs), plus n_borfeo and the difference."""
+    """emotion x column: the target score (BORFEO: mean over runs), n_borfeo, the best prototype, the difference.
+
+    Columns: prototype, prototype_open (and other variants), borfeo, ...,
+    n_borfeo, best_prototype (the higher of the target's prototype scores)
+    and borfeo_minus_best_prototype.
+    """
     t = table.assign(column=table.apply(_column, axis=1))
     cols = [c for c in BAR_STYLE if c in set(t["column"])] + sorted(set(t["column"]) - set(BAR_STYLE))
     emotions = [e for e in EMOTIONS if e in set(t["emotion"])]
@@ -231,8 +225,12 @@ def summarize(table):
     s = s.reindex(index=emotions, columns=cols)
     s.columns.name = None
     s["n_borfeo"] = t[t["condition"] == "borfeo"].groupby("emotion").size().reindex(emotions).fillna(0).astype(int)
-    if "borfeo" in s and "prototype" in s:
-        s["borfeo_minus_prototype"] = s["borfeo"] - s["prototype"]
+    protos = [c for c in cols if c.startswith("prototype")]
+    if protos:
+        # BORFEO is compared with the better of the target's prototypes (sadness: the open one can win)
+        s["best_prototype"] = s[protos].max(axis=1, skipna=True)
+        if "borfeo" in s:
+            s["borfeo_minus_best_prototype"] = s["borfeo"] - s["best_prototype"]
     return s
 
 
@@ -282,7 +280,7 @@ def markdown_table(summary, scorer_label=""):
         lines += ["Target-emotion score (%s)." % scorer_label, ""]
     lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for e, row in summary.iterrows():
-        cells = [e] + [("%+.3f" if c == "borfeo_minus_prototype" else "%.3f") % row[c]
+        cells = [e] + [("%+.3f" if c.startswith("borfeo_minus") else "%.3f") % row[c]
                        if pd.notna(row[c]) else "\u2013" for c in cols] + [str(int(row["n_borfeo"]))]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -365,7 +363,10 @@ def build_parser():
     p.add_argument("runs", nargs="*", help="run folders or folders of runs (none: prototypes only)")
     p.add_argument("-o", "--out", required=True, help="output folder")
     p.add_argument("--emotions", help="comma-separated emotions (default: those of the runs)")
-    p.add_argument("--open", action="store_true", help="also the mouth-open prototypes (prototype_<e>_open)")
+    p.add_argument("--open", action="store_true", default=True,
+                   help="also the mouth-open prototypes (prototype_<e>_open; the default)")
+    p.add_argument("--closed-only", dest="open", action="store_false",
+                   help="only the mouth-closed prototypes")
     p.add_argument("--backend", help="scoring backend (default: the runs' scorer, else minixception)")
     p.add_argument("--image-source", choices=IMAGE_SOURCES, default="render",
                    help="render: render every expression with the simulated face (default); run: score the "

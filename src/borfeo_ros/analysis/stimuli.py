@@ -42,7 +42,9 @@ import pandas as pd
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
 from borfeo_ros.analysis.ratings import RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
 
 DEFAULT_K = 3
 # Euclidean distance between two 35-value actuator vectors (0..255 each).
@@ -224,6 +226,9 @@ def discover_runs(paths):
 def find_prototypes(folder):
     """Prototype images of a folder: ``<emotion>_<variant>.png`` or ``<emotion>/<variant>.png``.
 
+    ``render_prototypes --frames`` names are read too: ``prototype_<emotion>.png``
+    is variant ``closed``, ``prototype_<emotion>_open.png`` variant ``open``.
+
     Returns {emotion: {variant: {"image": path, "machine_score": float or None}}};
     machine scores come from an optional ``scores.csv`` (target, variant,
     machine_score) in the folder.  Other files are ignored.
@@ -246,6 +251,12 @@ def find_prototypes(folder):
                 s, e = os.path.splitext(f)
                 if e.lower() in IMAGE_EXTS:
                     add(entry.lower(), s, os.path.join(p, f))
+        elif ext.lower() in IMAGE_EXTS and stem.lower().startswith("prototype_"):
+            # render_prototypes --frames: prototype_<emotion>.png (closed), prototype_<emotion>_open.png
+            rest = stem[len("prototype_"):]
+            emo, _, variant = rest.partition("_")
+            if emo.lower() in EMOTIONS:
+                add(emo.lower(), variant or "closed", p)
         elif ext.lower() in IMAGE_EXTS and "_" in stem and stem.split("_", 1)[0].lower() in EMOTIONS:
             emo, variant = stem.split("_", 1)
             add(emo.lower(), variant, p)
@@ -267,8 +278,8 @@ def find_prototypes(folder):
                     raise StimulusExportError("%s: line %d, column 'machine_score': %r is not a number"
                                               % (scores_path, reader.line_num, row["machine_score"])) from None
     if not protos:
-        raise StimulusExportError("%s: no prototype images (<emotion>_<variant>.png or <emotion>/<variant>.png)"
-                                  % folder)
+        raise StimulusExportError("%s: no prototype images (<emotion>_<variant>.png, <emotion>/<variant>.png or "
+                                  "prototype_<emotion>[_open].png)" % folder)
     return protos
 
 
@@ -351,9 +362,44 @@ def _robot_key(meta):
     return (robot.get("name"), robot.get("sha256"))
 
 
+def _read_image(path, what):
+    import cv2
+    img = cv2.imread(os.fspath(path), cv2.IMREAD_COLOR)
+    if img is None:
+        raise StimulusExportError("%s: cannot read image %s" % (what, path))
+    return img
+
+
+def score_prototypes(protos, score):
+    """Fill each prototype's ``scores`` (7 floats, NaN without a face) and ``machine_score`` with ``score``.
+
+    ``score``: callable BGR image -> a scorer's answer (see
+    :func:`analysis.scores.seven_scores`).  Returns notes (faces not found).
+    """
+    notes = []
+    for emo in sorted(protos):
+        for var, spec in sorted(protos[emo].items()):
+            try:
+                vals, face = seven_scores(score(_read_image(spec["image"], "prototype %s/%s" % (emo, var))))
+            except ValueError as e:
+                raise StimulusExportError("prototype %s/%s: %s" % (emo, var, e)) from None
+            if not face:
+                notes.append("prototype %s/%s: the scorer found no face; no machine score" % (emo, var))
+                vals = [float("nan")] * len(EMOTIONS)
+            spec["scores"] = dict(zip(EMOTIONS, vals))
+            spec["machine_score"] = spec["scores"][emo] if face else None
+    return notes
+
+
+def _n_run_trials(run):
+    """Trials the optimizer ran (warm-start seed trials count; a skipped half-written line does not)."""
+    return len(run.trials)
+
+
 def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEFAULT_MIN_DISTANCE,
                    n_participants=DEFAULT_PARTICIPANTS, seed=0, phases=DEFAULT_PHASES, emotions=None,
-                   overwrite=False, allow_mixed_robots=False):
+                   overwrite=False, allow_mixed_robots=False, min_trials=0, min_score=None, crop="frame",
+                   crop_size=DEFAULT_CROP_SIZE, score=None, scorer_label=None, landmarks=None):
     """Export a stimulus set; returns an :class:`ExportResult`.
 
     ``runs``: run folders or folders of runs (several runs of one emotion are
@@ -365,7 +411,22 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     ``emotions``: restrict to these.  ``out_dir`` must be empty or new
     unless ``overwrite``.  Runs of different robots (name/sha256 in run.yaml)
     are an error unless ``allow_mixed_robots``.
+
+    ``min_trials``: runs with fewer trials are left out (noted).
+    ``min_score``: a trial is eligible only if its target score
+    (``scores[target]``, else its objective) is at least this.
+    ``crop``: "frame" copies the images as they are; "face" writes
+    ``crop_size`` square face crops aligned on the eyes
+    (:mod:`analysis.face_crop`; ``landmarks`` replaces its landmark finder).
+    ``score``: callable BGR -> scores that computes the prototypes' machine
+    scores (all seven; a ``scores.csv`` is then not needed and not read).
     """
+    if crop not in CROP_MODES:
+        raise StimulusExportError("crop must be one of %s, got %r" % (", ".join(CROP_MODES), crop))
+    if int(min_trials) < 0:
+        raise StimulusExportError("min_trials must be >= 0, got %r" % (min_trials,))
+    if min_score is not None and not finite_number(min_score):
+        raise StimulusExportError("min_score must be a number, got %r" % (min_score,))
     if isinstance(runs, (str, os.PathLike)):
         runs = [runs]
     run_dirs = discover_runs([os.fspath(r) for r in runs])
@@ -377,8 +438,13 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
         if bad:
             raise StimulusExportError("unknown emotion(s) %s; expected %s" % (", ".join(bad), ", ".join(EMOTIONS)))
         loaded = [r for r in loaded if r.emotion in emotions]
+    short = [r for r in loaded if _n_run_trials(r) < int(min_trials)]
+    for r in short:
+        notes.append("%s: %d trials < min_trials %d; left out" % (r.name, _n_run_trials(r), int(min_trials)))
+    loaded = [r for r in loaded if r not in short]
     if not loaded:
-        raise StimulusExportError("no runs%s" % (" of %s" % ", ".join(emotions) if emotions else ""))
+        raise StimulusExportError("no runs%s%s" % (" of %s" % ", ".join(emotions) if emotions else "",
+                                                   " with at least %d trials" % int(min_trials) if short else ""))
     robots = {_robot_key(r.meta) for r in loaded}
     if len(robots) > 1:
         msg = "runs of different robots: %s" % "; ".join(
@@ -399,15 +465,19 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
         protos = {e: v for e, v in protos.items() if e in emotions}
     if protos and set(protos) != set(by_emotion):
         raise StimulusExportError(
-            "runs and prototypes must cover the same emotions; runs only: %s; prototypes only: %s"
+            "runs and prototypes must cover the same emotions; runs only: %s; prototypes only: %s%s"
             % (", ".join(e for e in EMOTIONS if e in by_emotion and e not in protos) or "-",
-               ", ".join(e for e in EMOTIONS if e in protos and e not in by_emotion) or "-"))
+               ", ".join(e for e in EMOTIONS if e in protos and e not in by_emotion) or "-",
+               "" if not short else " (left out as shorter than min_trials %d: %s)"
+               % (int(min_trials), ", ".join(r.name for r in short))))
+    if protos and score is not None:
+        notes.extend(score_prototypes(protos, score))
     if not protos:
         notes.append("no prototypes given: exporting borfeo stimuli only")
 
     stimuli = []
     for emo in [e for e in EMOTIONS if e in by_emotion]:
-        candidates = []
+        candidates, low = [], 0
         for r in by_emotion[emo]:
             for t in r.trials:
                 if t.get("phase", "model") not in phases:
@@ -420,7 +490,14 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
                     if not os.path.isfile(os.path.join(r.path, img)):
                         notes.append("%s: trial %s: image %s missing; not eligible" % (r.name, t["index"], img))
                         continue
+                if min_score is not None and finite_number(t.get("objective")):
+                    ts = (t.get("scores") or {}).get(emo)
+                    if float(ts if finite_number(ts) else t["objective"]) < float(min_score):
+                        low += 1
+                        continue
                 candidates.append(dict(t, _run=r))
+        if low:
+            notes.append("%s: %d trials below min_score %g; not eligible" % (emo, low, float(min_score)))
         chosen = select_dissimilar(candidates, k, min_distance)
         if len(chosen) < k:
             notes.append("%s: only %d of %d stimuli at min_distance %g (%d eligible trials)"
@@ -434,7 +511,8 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
             stimuli.append(dict(condition="borfeo", target=emo, variant="rank%d" % rank, source_run=r.name,
                                 trial_index=int(t["index"]), machine_score=float(score) if finite_number(score) else None,
                                 objective=float(t["objective"]),
-                                original_image=os.path.abspath(os.path.join(r.path, t["image"]))))
+                                original_image=os.path.abspath(os.path.join(r.path, t["image"])),
+                                **_score_cells(scores)))
         for var in sorted(protos.get(emo, {})):
             spec = protos[emo][var]
             img = os.fspath(spec["image"])
@@ -443,7 +521,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
             ms = spec.get("machine_score")
             stimuli.append(dict(condition="prototype", target=emo, variant=var, source_run="", trial_index=None,
                                 machine_score=float(ms) if finite_number(ms) else None, objective=None,
-                                original_image=os.path.abspath(img)))
+                                original_image=os.path.abspath(img), **_score_cells(spec.get("scores"))))
     if not stimuli:
         raise StimulusExportError("no stimuli: no eligible trials in %s" % ", ".join(r.name for r in loaded))
 
@@ -452,7 +530,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     width = max(3, len(str(len(stimuli))))
     for number, i in enumerate(perm, 1):
         s = stimuli[i]
-        ext = os.path.splitext(s["original_image"])[1].lower() or ".png"
+        ext = ".png" if crop == "face" else (os.path.splitext(s["original_image"])[1].lower() or ".png")
         s["stimulus"] = "stim_%0*d" % (width, number)
         s["image"] = "stimuli/%s%s" % (s["stimulus"], ext)
 
@@ -471,11 +549,14 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     os.makedirs(os.path.join(out_dir, "stimuli"), exist_ok=True)
     for s in stimuli:
         dst = os.path.join(out_dir, s["image"])
-        shutil.copyfile(s["original_image"], dst)
+        if crop == "face":
+            _write_face_crop(s, dst, crop_size, landmarks)
+        else:
+            shutil.copyfile(s["original_image"], dst)
         s["image_sha256"] = _sha256(dst)
 
     cols = ["stimulus", "image", "condition", "target", "variant", "source_run", "trial_index", "machine_score",
-            "objective", "original_image", "image_sha256"]
+            "objective", "original_image", "image_sha256"] + SCORE_COLUMNS
     manifest = pd.DataFrame(stimuli)[cols].sort_values("stimulus").reset_index(drop=True)
     manifest["trial_index"] = manifest["trial_index"].astype("Int64")
     orders = presentation_orders(manifest["stimulus"].tolist(), n_participants, seed)
@@ -485,6 +566,9 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     quest.to_csv(os.path.join(out_dir, "questionnaire.csv"), index=False)
     info = dict(
         seed=int(seed), k=int(k), min_distance=float(min_distance), phases=list(phases),
+        min_trials=int(min_trials), min_score=None if min_score is None else float(min_score),
+        crop=crop, crop_size=int(crop_size) if crop == "face" else None,
+        prototype_scorer=scorer_label if score is not None and protos else None,
         n_participants=int(n_participants), participants=participant_ids(n_participants),
         n_stimuli=len(stimuli),
         counts={e: {c: int(((manifest["target"] == e) & (manifest["condition"] == c)).sum())
@@ -495,6 +579,29 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     with open(os.path.join(out_dir, "export.yaml"), "w") as f:
         yaml.safe_dump(info, f, sort_keys=False, default_flow_style=False)
     return ExportResult(out_dir=out_dir, manifest=manifest, orders=orders, questionnaire=quest, notes=notes)
+
+
+def _score_cells(scores):
+    """score_<emotion> columns from a {emotion: p} mapping (NaN where unknown)."""
+    scores = scores or {}
+    return {c: float(scores[e]) if finite_number(scores.get(e)) else float("nan")
+            for c, e in zip(SCORE_COLUMNS, EMOTIONS)}
+
+
+def _write_face_crop(s, dst, size, landmarks):
+    import cv2
+    what = "%s (%s %s %s)" % (s["original_image"], s["condition"], s["target"], s["variant"])
+    img = _read_image(s["original_image"], what)
+    try:
+        face = align_face(img, size=int(size), landmarks=landmarks)
+    except FaceCropError as e:
+        raise StimulusExportError("%s: cannot crop the face: %s (crop='frame' / --crop frame exports whole frames)"
+                                  % (what, e)) from None
+    except RuntimeError as e:   # the landmark model is not installed
+        raise StimulusExportError("face crops need the face-mesh landmarks: %s "
+                                  "(or crop='frame' / --crop frame)" % e) from None
+    if not cv2.imwrite(dst, face):
+        raise StimulusExportError("%s: cannot write" % dst)
 
 
 def build_parser():
@@ -518,7 +625,38 @@ def build_parser():
     p.add_argument("--include-seed", action="store_true", help="let 'seed'-phase trials be chosen too")
     p.add_argument("--overwrite", action="store_true", help="replace a non-empty output folder")
     p.add_argument("--allow-mixed-robots", action="store_true")
+    p.add_argument("--min-trials", type=int, default=0,
+                   help="leave out runs with fewer trials (default 0: keep all; a short run's best is rarely a "
+                        "good stimulus)")
+    p.add_argument("--min-score", type=float, default=None,
+                   help="a trial is eligible only if its target score is at least this (default: no limit)")
+    p.add_argument("--crop", choices=CROP_MODES, default="face",
+                   help="face: square face crops, eyes at a fixed place (default); frame: the whole camera frames")
+    p.add_argument("--crop-size", type=int, default=DEFAULT_CROP_SIZE,
+                   help="side of the face crops in pixels (default %d)" % DEFAULT_CROP_SIZE)
+    p.add_argument("--score", default=None,
+                   help="scoring backend for the prototypes' machine scores (default: the runs' scorer, else "
+                        "minixception); 'none' to read DIR/scores.csv instead")
     return p
+
+
+def _cli_scorer(name, run_paths):
+    """(score callable, label) of backend ``name``, or of the runs' own scorer when None."""
+    if not name:
+        backends = set()
+        for d in discover_runs(run_paths):
+            meta = load_run(d).meta
+            sc = meta.get("scorer")
+            if isinstance(sc, dict) and sc.get("backend"):
+                backends.add(str(sc["backend"]))
+        name = backends.pop() if len(backends) == 1 else "minixception"
+    from borfeo_ros.scoring import BackendUnavailable, make_backend
+    try:
+        backend = make_backend(name)
+    except (BackendUnavailable, ValueError, ImportError) as e:
+        raise StimulusExportError("scorer %r for the prototypes' machine scores: %s (--score none reads "
+                                  "scores.csv instead)" % (name, e)) from None
+    return backend.score, ("%s %s" % (getattr(backend, "name", name), getattr(backend, "version", ""))).strip()
 
 
 def main(argv=None):
@@ -527,10 +665,15 @@ def main(argv=None):
     phases = DEFAULT_PHASES + (("seed",) if args.include_seed else ())
     emotions = [e for e in args.emotions.split(",") if e.strip()] if args.emotions else None
     try:
+        score, label = None, None
+        if args.prototypes and (args.score or "").lower() != "none":
+            score, label = _cli_scorer(args.score, args.runs)
         res = export_stimuli(args.runs, args.out, prototypes=args.prototypes, k=args.k,
                              min_distance=args.min_distance, n_participants=args.participants, seed=args.seed,
                              phases=phases, emotions=emotions, overwrite=args.overwrite,
-                             allow_mixed_robots=args.allow_mixed_robots)
+                             allow_mixed_robots=args.allow_mixed_robots, min_trials=args.min_trials,
+                             min_score=args.min_score, crop=args.crop, crop_size=args.crop_size, score=score,
+                             scorer_label=label)
     except StimulusExportError as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
