@@ -1,0 +1,311 @@
+"""Human ratings as the objective: collecting them per trial, and a scorer that waits for them.
+
+The paper's limit is machine-perceived emotion; this module lets people rate
+the robot's face while it holds a trial's pose. It is plain Python (no rospy):
+the optimizer node offers `RatingCollector.submit` as a ROS service and
+publishes `RatingCollector.snapshot()`; the web console and a lab's own tools
+(PsychoPy, a script) call that service.
+
+Rules, one place for all of them:
+* one trial at a time is open for ratings; a rating names its trial, so a
+  late rating (for a finished trial) or one for a trial not yet shown is
+  refused with a message, never counted for the wrong face;
+* one rating per rater per trial; values are integers 1..7 (1 = not at all,
+  7 = very much, as in the paper's study); only the emotions the trial asks
+  for are accepted;
+* a trial closes when `min_raters` raters have rated it; with a timeout and
+  too few raters it closes as failed: the loop writes a failed trial and the
+  model is told nothing (never a made-up score);
+* a rating r maps to (r - 1) / 6 in 0..1, the scale of the machine scores, so
+  the loop's objectives (target, normalized, margin) apply unchanged.
+
+`RatedScorer` is the loop's `score(not_before)` for `objective: human` and
+`blend`: it scores the frame with the machine scorer (for the image, and for
+the machine-vs-human comparison), waits for the ratings and returns a
+`RatedScore` whose seven scores are what the objective is computed from:
+the mapped mean ratings (human), or per emotion
+(1 - w) * machine + w * mapped mean rating (blend; an emotion not asked about
+keeps its machine score).
+"""
+
+from __future__ import annotations
+
+import re
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable, Dict, List, Optional, Sequence
+
+import numpy as np
+
+from .emotions import EMOTIONS, emotion_index
+from .run_loop import RunCancelled, Score, ScorerUnavailable
+from .trial_log import utc_now
+
+RATING_MIN = 1
+RATING_MAX = 7
+MODES = ("human", "blend")
+RATER_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,39}$")
+
+
+def rating_to_unit(rating: float) -> float:
+    """A 1..7 rating on the machine scores' 0..1 scale: (r - 1) / 6."""
+    return (float(rating) - RATING_MIN) / (RATING_MAX - RATING_MIN)
+
+
+class RatingRefused(ValueError):
+    """A rating that is not counted; `code` names the rule for programs."""
+
+    def __init__(self, code: str, message: str):
+        super().__init__(message)
+        self.code = code
+        self.message = message
+
+
+class RatingsTimedOut(ScorerUnavailable):
+    """Too few raters before the timeout: the trial fails, nothing is told to the model."""
+
+
+@dataclass
+class _OpenTrial:
+    trial: int
+    emotion: str
+    emotions: List[str]
+    min_raters: int
+    opened: float
+    ratings: List[dict] = field(default_factory=list)
+
+
+class RatingCollector:
+    """Thread-safe: `submit` comes from service threads, `wait_for` from the loop."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic,
+                 on_change: Callable[[dict], None] = lambda snapshot: None):
+        self._clock = clock
+        self._on_change = on_change
+        self._cond = threading.Condition()
+        self._open: Optional[_OpenTrial] = None
+        self._finished: Dict[int, str] = {}    # trial -> "rated" | "timed out" | "cancelled"
+        self._last: Optional[int] = None
+
+    # -- the loop's side -----------------------------------------------------------------------
+    def open(self, trial: int, emotion: str, emotions: Sequence[str], min_raters: int = 1) -> None:
+        """Start collecting for `trial` (the face now holds its pose)."""
+        emotion_index(emotion)
+        emotions = list(emotions)
+        for e in emotions:
+            emotion_index(e)
+        if emotion not in emotions:
+            raise ValueError("the rated emotions %s must include the target %r" % (emotions, emotion))
+        if int(min_raters) < 1:
+            raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
+        with self._cond:
+            if self._open is not None:
+                raise RuntimeError("trial %d is still open for ratings" % self._open.trial)
+            if trial in self._finished:
+                raise ValueError("trial %d was rated already" % trial)
+            self._open = _OpenTrial(int(trial), emotion, emotions, int(min_raters), self._clock())
+            snapshot = self._snapshot()
+        self._on_change(snapshot)
+
+    def wait_for(self, trial: int, timeout: Optional[float] = None,
+                 should_stop: Callable[[], bool] = lambda: False, poll: float = 0.2) -> List[dict]:
+        """Block until the open trial has its raters; return its ratings and close it.
+
+        Raises RatingsTimedOut after `timeout` s (None: wait as long as it
+        takes) and RunCancelled when `should_stop()` says so; either closes
+        the trial, so ratings arriving later are refused as late."""
+        deadline = None if timeout is None else self._clock() + float(timeout)
+        failure = None
+        with self._cond:
+            current = self._require_open(trial)
+            while len(current.ratings) < current.min_raters:
+                if should_stop():
+                    failure = ("cancelled", RunCancelled())
+                    break
+                remaining = poll if deadline is None else min(poll, deadline - self._clock())
+                if remaining <= 0:
+                    failure = ("timed out", RatingsTimedOut("%d of %d raters rated trial %d within %g s" % (
+                        len(current.ratings), current.min_raters, trial, timeout)))
+                    break
+                self._cond.wait(remaining)
+            ratings = list(current.ratings)
+            snapshot = self._close(failure[0] if failure else "rated")
+        self._on_change(snapshot)
+        if failure:
+            raise failure[1]
+        return ratings
+
+    def _require_open(self, trial):
+        if self._open is None or self._open.trial != trial:
+            raise RuntimeError("trial %d is not open for ratings" % trial)
+        return self._open
+
+    def _close(self, how):
+        self._finished[self._open.trial] = how
+        self._last = self._open.trial
+        self._open = None
+        self._cond.notify_all()
+        return self._snapshot()
+
+    # -- the raters' side ----------------------------------------------------------------------
+    def submit(self, trial, rater, ratings) -> dict:
+        """Count one rater's ratings for one trial; raises RatingRefused."""
+        if isinstance(trial, bool) or not isinstance(trial, int):
+            raise RatingRefused("bad_request", "trial must be an integer trial index, got %r" % (trial,))
+        if not isinstance(rater, str) or not RATER_PATTERN.match(rater):
+            raise RatingRefused("bad_rater", "rater must be an id of 1..40 letters, digits or _.@- "
+                                "(starting with a letter or digit), got %r" % (rater,))
+        if not isinstance(ratings, dict) or not ratings:
+            raise RatingRefused("bad_request", "ratings must be an object of emotion -> 1..7, "
+                                "e.g. {\"sadness\": 5}")
+        with self._cond:
+            current = self._open
+            if current is None or current.trial != trial:
+                raise self._wrong_trial(trial, current)
+            clean = {}
+            for emotion, value in ratings.items():
+                if emotion not in EMOTIONS:
+                    raise RatingRefused("unknown_emotion", "unknown emotion %r; expected one of %s" % (
+                        emotion, ", ".join(EMOTIONS)))
+                if emotion not in current.emotions:
+                    raise RatingRefused("emotion_not_asked", "trial %d asks about %s, not %r" % (
+                        trial, ", ".join(current.emotions), emotion))
+                if (isinstance(value, bool) or not isinstance(value, (int, float))
+                        or value != int(value) or not RATING_MIN <= value <= RATING_MAX):
+                    raise RatingRefused("out_of_range", "%s: %r is not a whole number %d..%d "
+                                        "(1 = not at all, 7 = very much)" % (
+                                            emotion, value, RATING_MIN, RATING_MAX))
+                clean[emotion] = int(value)
+            missing = [e for e in current.emotions if e not in clean]
+            if missing:
+                raise RatingRefused("missing_emotion", "trial %d asks about every one of %s; "
+                                    "missing: %s" % (trial, ", ".join(current.emotions), ", ".join(missing)))
+            if any(r["rater"] == rater for r in current.ratings):
+                raise RatingRefused("duplicate", "rater %s has rated trial %d already "
+                                    "(one rating per rater per trial)" % (rater, trial))
+            entry = {"rater": rater, "ratings": clean, "time": utc_now()}
+            current.ratings.append(entry)
+            self._cond.notify_all()
+            snapshot = self._snapshot()
+        self._on_change(snapshot)
+        return dict(entry)
+
+    def _wrong_trial(self, trial, current):
+        if trial in self._finished:
+            return RatingRefused("late", "trial %d is finished (%s); %s" % (
+                trial, self._finished[trial], "trial %d is open now" % current.trial
+                if current is not None else "no trial awaits ratings now"))
+        if current is None:
+            return RatingRefused("not_awaiting", "no trial awaits ratings now%s" % (
+                " (the last was trial %d)" % self._last if self._last is not None else ""))
+        return RatingRefused("wrong_trial", "trial %d is not open for ratings; trial %d is" % (
+            trial, current.trial))
+
+    # -- what the pages show -------------------------------------------------------------------
+    def snapshot(self) -> dict:
+        with self._cond:
+            return self._snapshot()
+
+    def _snapshot(self):
+        current = self._open
+        if current is None:
+            return {"awaiting": False, "trial": None, "last_trial": self._last,
+                    "last_outcome": self._finished.get(self._last)}
+        return {"awaiting": True, "trial": current.trial, "emotion": current.emotion,
+                "emotions": list(current.emotions), "min_raters": current.min_raters,
+                "raters": [r["rater"] for r in current.ratings],
+                "waiting_s": round(self._clock() - current.opened, 3), "last_trial": self._last,
+                "last_outcome": self._finished.get(self._last)}
+
+
+def summarize(ratings: Sequence[dict], emotions: Sequence[str]) -> dict:
+    """Mean, standard deviation (n - 1; 0 for one rater) and count per emotion."""
+    out = {}
+    for e in emotions:
+        values = np.array([r["ratings"][e] for r in ratings if e in r["ratings"]], dtype=float)
+        if values.size:
+            out[e] = {"mean": float(values.mean()), "sd": float(values.std(ddof=1)) if values.size > 1 else 0.0,
+                      "n": int(values.size)}
+    return out
+
+
+@dataclass
+class RatedScore(Score):
+    """A Score whose seven values come (partly) from people; `record` goes into the trial."""
+
+    record: dict = field(default_factory=dict)
+
+
+class RatedScorer:
+    """The loop's `score(not_before)` for objective human or blend.
+
+    `machine_score(not_before)` is the machine scorer (a Score or
+    ScorerUnavailable); `trial_index()` the index of the trial being scored
+    (the loop's len(state.trials)). A retry for a trial whose ratings timed
+    out fails again at once: people are not asked twice for one pose."""
+
+    def __init__(self, collector: RatingCollector, machine_score: Callable[[float], Score], emotion: str,
+                 mode: str = "human", human_weight: float = 0.5, min_raters: int = 1,
+                 timeout: Optional[float] = None, rate_all_emotions: bool = False,
+                 trial_index: Callable[[], int] = lambda: 0,
+                 should_stop: Callable[[], bool] = lambda: False):
+        if mode not in MODES:
+            raise ValueError("mode must be one of %s, got %r" % (", ".join(MODES), mode))
+        emotion_index(emotion)
+        if not 0.0 <= float(human_weight) <= 1.0:
+            raise ValueError("human_weight must be in 0..1, got %r" % (human_weight,))
+        if int(min_raters) < 1:
+            raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
+        if timeout is not None and not float(timeout) > 0:
+            raise ValueError("rating_timeout must be positive (or unset: wait), got %r" % (timeout,))
+        self.collector = collector
+        self.machine_score = machine_score
+        self.emotion = emotion
+        self.mode = mode
+        self.human_weight = float(human_weight)
+        self.min_raters = int(min_raters)
+        self.timeout = None if timeout is None else float(timeout)
+        self.emotions = list(EMOTIONS) if rate_all_emotions else [emotion]
+        self.trial_index = trial_index
+        self.should_stop = should_stop
+        self._timed_out = {}    # trial -> why
+
+    def __call__(self, not_before: float) -> RatedScore:
+        index = self.trial_index()
+        if index in self._timed_out:
+            raise RatingsTimedOut(self._timed_out[index])
+        machine = self.machine_score(not_before)
+        if self.mode == "blend" and not machine.face_found:
+            return RatedScore(**_score_fields(machine))  # the loop looks again, as without people
+        self.collector.open(index, self.emotion, self.emotions, self.min_raters)
+        try:
+            ratings = self.collector.wait_for(index, self.timeout, self.should_stop)
+        except RatingsTimedOut as e:
+            self._timed_out[index] = str(e)
+            raise
+        summary = summarize(ratings, self.emotions)
+        human = np.array([rating_to_unit(summary[e]["mean"]) if e in summary else np.nan for e in EMOTIONS])
+        machine_scores = np.asarray(machine.scores, dtype=float)
+        if self.mode == "human":
+            scores = np.where(np.isnan(human), 0.0, human)
+        else:
+            w = self.human_weight
+            scores = np.where(np.isnan(human), machine_scores, (1 - w) * machine_scores + w * human)
+        fields = _score_fields(machine)
+        fields.update(scores=scores, face_found=True)
+        record = {
+            "ratings": ratings,
+            "human": {"emotions": list(self.emotions), "summary": summary,
+                      "scores": {e: float(h) for e, h in zip(EMOTIONS, human) if not np.isnan(h)},
+                      "weight": 1.0 if self.mode == "human" else self.human_weight},
+            "machine": {"scores": {e: float(s) for e, s in zip(EMOTIONS, machine_scores)},
+                        "face_found": bool(machine.face_found), "backend": machine.backend},
+        }
+        return RatedScore(record=record, **fields)
+
+
+def _score_fields(score: Score) -> dict:
+    return {"scores": score.scores, "face_found": score.face_found, "image": score.image,
+            "backend": score.backend, "message": score.message, "capture_s": score.capture_s,
+            "inference_s": score.inference_s, "frame_stamp": score.frame_stamp}
