@@ -288,7 +288,8 @@ def test_tool_disagreement_is_detected(monkeypatch):
         t = real(c)
         t.loc[0, "F"] += 1e-3
         return t
-    monkeypatch.setattr(R, "statsmodels_rm_anova", off)
+    from borfeo_ros.analysis import ratings_stats   # where two_way_rm_anova looks it up
+    monkeypatch.setattr(ratings_stats, "statsmodels_rm_anova", off)
     with pytest.raises(R.AnalysisError, match="disagree"):
         R.two_way_rm_anova(cells)
 
