@@ -1,0 +1,145 @@
+// The live console: everything comes from /api/events (see docs/web.md).
+"use strict";
+(function () {
+  const B = window.borfeo, $ = B.$;
+  let trials = [], live = null, chart = null, cameraSeq = -1, cameraLoading = false, emotionsFilled = false;
+
+  function chartData() {
+    const xs = [], ys = [], best = [];
+    let b = null;
+    trials.slice().sort(function (a, c) { return a.index - c.index; }).forEach(function (t) {
+      xs.push(t.index);
+      ys.push(t.objective === null ? null : t.objective);
+      if (t.objective !== null && (b === null || t.objective > b)) b = t.objective;
+      best.push(b);
+    });
+    return [xs, ys, best];
+  }
+
+  function drawChart() {
+    const data = chartData();
+    const width = Math.max(300, $("chart").clientWidth || 600);
+    if (!chart) {
+      chart = new uPlot({
+        width: width, height: 260,
+        scales: { x: { time: false }, y: { range: [0, 1] } },
+        axes: [{ label: "trial", incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500] }, { label: "objective" }],
+        series: [{ label: "trial" },
+                 { label: "objective", stroke: "#2f6fdf", width: 0, points: { show: true, size: 7, fill: "#2f6fdf" } },
+                 { label: "best so far", stroke: "#1e8e3e", width: 2, points: { show: false } }],
+      }, data, $("chart"));
+      window.addEventListener("resize", function () { chart.setSize({ width: Math.max(300, $("chart").clientWidth), height: 260 }); });
+    } else {
+      chart.setData(data);
+    }
+  }
+
+  function drawScores(t) {
+    const box = $("scores");
+    if (!t) { box.innerHTML = '<span class="msg">no trial yet</span>'; return; }
+    $("scores-title").textContent = "Scores of trial " + t.index + (t.phase ? " (" + t.phase + ")" : "");
+    box.innerHTML = "";
+    (live ? live.emotions : Object.keys(t.scores || {})).forEach(function (e) {
+      const v = (t.scores || {})[e];
+      const name = document.createElement("span");
+      name.textContent = e;
+      if (e === t.emotion) name.className = "target";
+      const bar = document.createElement("div");
+      bar.className = "bar";
+      const fill = document.createElement("span");
+      fill.style.width = (100 * Math.max(0, Math.min(1, v || 0))).toFixed(1) + "%";
+      bar.appendChild(fill);
+      const num = document.createElement("span");
+      num.className = "num";
+      num.textContent = B.fmt(v);
+      box.appendChild(name); box.appendChild(bar); box.appendChild(num);
+    });
+  }
+
+  function drawBest() {
+    const box = $("best");
+    if (!live || !live.best.length) { box.innerHTML = '<span class="msg">none yet</span>'; return; }
+    const key = live.best.map(function (b) { return b.index + ":" + (b.image || ""); }).join(",");
+    if (box.dataset.key === key) return;
+    box.dataset.key = key;
+    box.innerHTML = "";
+    live.best.forEach(function (b, n) {
+      const fig = document.createElement("figure");
+      if (b.image) { const img = document.createElement("img"); img.src = b.image; img.alt = "trial " + b.index; fig.appendChild(img); }
+      const cap = document.createElement("figcaption");
+      cap.textContent = "#" + (n + 1) + ": trial " + b.index + ", " + B.fmt(b.objective);
+      fig.appendChild(cap);
+      box.appendChild(fig);
+    });
+  }
+
+  function drawCamera() {
+    if (!live || !live.camera.seq || live.camera.seq === cameraSeq || cameraLoading) return;
+    cameraLoading = true;
+    const seq = live.camera.seq, img = $("camera");
+    img.onload = img.onerror = function () { cameraLoading = false; cameraSeq = seq; };
+    img.src = "/api/camera.jpg?seq=" + seq;
+    $("camera-info").textContent = live.camera.rate_hz ? "camera " + live.camera.rate_hz.toFixed(1) + " Hz (shown at most 5 Hz)" : "";
+  }
+
+  function drawRun() {
+    const run = live.run, cur = live.current_trial;
+    const st = $("run-status");
+    st.textContent = run.status + (run.message ? ": " + run.message : "");
+    st.className = "status-" + run.status;
+    $("run-emotion").textContent = run.emotion || "–";
+    const n = run.n_trials ? " of " + run.n_trials : "";
+    $("run-trial").textContent = cur ? (cur.index + 1) + n + " (" + run.trials_done + " done)" : run.trials_done + n + " done";
+    $("run-phase").textContent = cur ? cur.phase + (live.last_trial ? "; last trial: " + live.last_trial.phase : "") : "–";
+    $("run-elapsed").textContent = B.fmtTime(run.elapsed_s);
+    $("run-eta").textContent = run.eta_s === null ? "–" : B.fmtTime(run.eta_s) + (run.seconds_per_trial ? " (" + run.seconds_per_trial + " s per trial)" : "");
+    $("run-best").textContent = live.best.length ? B.fmt(live.best[0].objective) + " (trial " + live.best[0].index + ")" : "–";
+    const r = live.ratings;
+    $("run-ratings").textContent = r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters + " raters" : "not awaiting";
+    $("run-dir").textContent = run.run_dir || "–";
+    $("last-error").textContent = live.last_error ? live.last_error.source + ": " + live.last_error.message : "none";
+    $("headline").textContent = run.status === "idle" ? "no run" : (run.emotion || "?") + ", " + run.status;
+    if (!emotionsFilled) {
+      const sel = $("start-emotion");
+      live.emotions.forEach(function (e) { const o = document.createElement("option"); o.value = o.textContent = e; sel.appendChild(o); });
+      sel.value = "sadness";
+      emotionsFilled = true;
+    }
+  }
+
+  function render() {
+    if (!live) return;
+    drawRun();
+    drawScores(live.last_trial);
+    drawChart();
+    drawBest();
+    drawCamera();
+  }
+
+  B.stream({
+    snapshot: function (s) { trials = s.trials; live = s; render(); },
+    trials: function (list) {
+      list.forEach(function (t) {
+        const i = trials.findIndex(function (x) { return x.index === t.index; });
+        if (i >= 0) trials[i] = t; else trials.push(t);
+      });
+    },
+    live: function (l) { live = l; render(); },
+  });
+
+  function say(text, bad) { const m = $("control-msg"); m.textContent = text; m.className = bad ? "msg error" : "msg"; }
+  async function act(url, body) {
+    const r = await B.post(url, body);
+    say(r.ok ? r.data.message : r.data.error, !r.ok);
+  }
+  $("start-form").addEventListener("submit", function (ev) {
+    ev.preventDefault();
+    const f = new FormData(ev.target);
+    act("/api/runs", { emotion: f.get("emotion"), n_trials: Number(f.get("n_trials")), seed: f.get("seed") === "" ? null : Number(f.get("seed")) });
+  });
+  $("cancel").addEventListener("click", function () { act("/api/runs/cancel", {}); });
+  $("expression-form").addEventListener("submit", function (ev) {
+    ev.preventDefault();
+    act("/api/expression", { name: $("expression-name").value });
+  });
+})();

@@ -1,0 +1,95 @@
+// The rater's page: one rating per trial, 1..7, through POST /api/ratings.
+"use strict";
+(function () {
+  const B = window.borfeo, $ = B.$;
+  const ADJECTIVE = { anger: "angry", disgust: "disgusted", fear: "afraid", happiness: "happy",
+                      sadness: "sad", surprise: "surprised", neutral: "neutral" };
+  const KEY = "borfeo.rater";
+  let rater = localStorage.getItem(KEY) || "", shownTrial = null, sentTrial = null, live = null;
+
+  function showRater() {
+    $("rater-id").value = rater;
+    $("rater-id").disabled = !!rater;
+    $("rater-save").hidden = !!rater;
+    $("rater-change").hidden = !rater;
+    $("who").textContent = rater ? "rater " + rater : "no rater id yet";
+  }
+  $("rater-form").addEventListener("submit", function (ev) {
+    ev.preventDefault();
+    const v = $("rater-id").value.trim();
+    if (!$("rater-id").checkValidity() || !v) { $("rating-msg").textContent = "a rater id is letters, digits or _.@- (up to 40)"; return; }
+    rater = v; localStorage.setItem(KEY, rater); showRater(); render();
+  });
+  $("rater-change").addEventListener("click", function () { rater = ""; localStorage.removeItem(KEY); showRater(); render(); });
+
+  function scale(emotion) {
+    const block = document.createElement("div");
+    block.className = "emotion-block";
+    const h = document.createElement("h3");
+    h.textContent = ADJECTIVE[emotion] || emotion;
+    block.appendChild(h);
+    const row = document.createElement("div");
+    row.className = "scale";
+    for (let v = 1; v <= 7; v++) {
+      const label = document.createElement("label");
+      const input = document.createElement("input");
+      input.type = "radio"; input.name = emotion; input.value = String(v); input.required = true;
+      input.id = "rate-" + emotion + "-" + v;
+      label.appendChild(input);
+      label.appendChild(document.createTextNode(String(v)));
+      row.appendChild(label);
+    }
+    block.appendChild(row);
+    const ends = document.createElement("div");
+    ends.className = "scale-ends";
+    ends.innerHTML = "<span>1 = not at all</span><span>7 = very much</span>";
+    block.appendChild(ends);
+    return block;
+  }
+
+  function render() {
+    const r = live && live.ratings, form = $("rating-form");
+    if (!r || !r.awaiting) {
+      form.hidden = true; shownTrial = null;
+      $("trial-title").textContent = live && live.run.status === "running" ? "The robot is moving" : "No run awaits ratings";
+      $("question").textContent = "Waiting for the robot's next face…";
+      return;
+    }
+    $("trial-title").textContent = "Trial " + r.trial;
+    if (!rater) { form.hidden = true; $("question").textContent = "Enter your rater id first."; return; }
+    if (sentTrial === r.trial || (r.raters || []).indexOf(rater) >= 0) {
+      form.hidden = true;
+      $("question").textContent = "Thank you. Wait for the next face.";
+      return;
+    }
+    if (shownTrial !== r.trial) {
+      shownTrial = r.trial;
+      $("question").textContent = r.emotions.length === 1
+        ? "How " + (ADJECTIVE[r.emotion] || r.emotion) + " does the robot's face look?"
+        : "How much does the robot's face look like each of these?";
+      const box = $("scales");
+      box.innerHTML = "";
+      r.emotions.forEach(function (e) { box.appendChild(scale(e)); });
+      $("rating-msg").textContent = "";
+      form.hidden = false;
+    }
+  }
+
+  $("rating-form").addEventListener("submit", async function (ev) {
+    ev.preventDefault();
+    const r = live.ratings, ratings = {};
+    r.emotions.forEach(function (e) {
+      const c = document.querySelector('input[name="' + e + '"]:checked');
+      if (c) ratings[e] = Number(c.value);
+    });
+    const trial = shownTrial;
+    const res = await B.post("/api/ratings", { trial: trial, rater: rater, ratings: ratings });
+    const msg = $("rating-msg");
+    if (res.ok) { sentTrial = trial; msg.textContent = "Rating for trial " + trial + " counted."; msg.className = "msg"; }
+    else { msg.textContent = res.data.error; msg.className = "msg error"; if (res.data.code === "duplicate" || res.data.code === "late") sentTrial = trial; }
+    render();
+  });
+
+  showRater();
+  B.stream({ snapshot: function (s) { live = s; render(); }, live: function (l) { live = l; render(); } });
+})();
