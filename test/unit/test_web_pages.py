@@ -1,0 +1,101 @@
+"""The console and rater pages in a real headless Chromium, against the real app.
+
+Ratings go through the page's own form into a real RatingCollector, and the
+RatedScorer (the loop's scorer for objective human) returns what was rated.
+"""
+
+import threading
+
+import pytest
+
+from borfeo_ros.ratings_collector import RatedScorer, RatingCollector
+from borfeo_web.access import resolve_access
+from borfeo_web.console import Controls, EventHub, connect, make_console_app
+from borfeo_web.server import WebServer
+from borfeo_web.state import ConsoleState
+from test_web_api import trial
+from test_web_ratings_collector import Machine
+from web_browser import new_browser, wait_for
+
+
+class CollectorControls(Controls):
+    def __init__(self, collector):
+        self.collector = collector
+
+    def submit_rating(self, trial, rater, ratings):
+        return self.collector.submit(trial, rater, ratings)
+
+
+@pytest.fixture
+def site():
+    collector = RatingCollector()
+    state = ConsoleState()
+    collector._on_change = state.set_ratings
+    hub = EventHub(interval=0.05)
+    server = WebServer(make_console_app(state, CollectorControls(collector), hub),
+                       resolve_access("127.0.0.1", 0), shutdown_timeout=0.5).start()
+    connect(state, server, hub)
+    browsers = []
+
+    def browser():
+        b = new_browser()
+        browsers.append(b)
+        return b
+
+    yield server, state, collector, browser
+    for b in browsers:
+        b.quit()
+    server.stop()
+
+
+def text(driver, element_id):
+    return driver.find_element("id", element_id).get_attribute("textContent").strip()
+
+
+def test_two_browsers_follow_the_run_as_trials_arrive(site):
+    server, state, _, browser = site
+    first, second = browser(), browser()
+    first.get(server.local_url("/"))
+    wait_for(first, lambda d: text(d, "conn") == "live")
+    state.run_started("sadness", 5, "action")
+    for i, obj in enumerate([0.21, 0.64, 0.43]):
+        state.add_trial(trial(i, obj))
+    wait_for(first, lambda d: text(d, "run-trial") == "4 of 5 (3 done)", message=text(first, "run-trial"))
+    assert text(first, "run-best") == "0.640 (trial 1)"
+    assert "Scores of trial 2" in text(first, "scores-title")
+    second.get(server.local_url("/"))  # joins late: gets everything from the snapshot
+    wait_for(second, lambda d: text(d, "run-trial") == "4 of 5 (3 done)")
+    state.add_trial(trial(3, 0.9))
+    for b in (first, second):
+        wait_for(b, lambda d: text(d, "run-best") == "0.900 (trial 3)")
+        points = b.execute_script("return document.querySelector('#chart .u-over') !== null")
+        assert points
+    first.refresh()  # a reload loses nothing
+    wait_for(first, lambda d: text(d, "run-best") == "0.900 (trial 3)")
+
+
+def test_a_rater_rates_through_the_form_and_the_scorer_gets_exactly_that(site):
+    server, state, collector, browser = site
+    state.run_started("sadness", 2, "action")
+    tablet = browser()
+    tablet.get(server.local_url("/rate"))
+    wait_for(tablet, lambda d: text(d, "conn") == "live")
+    tablet.find_element("id", "rater-id").send_keys("R7")
+    tablet.find_element("id", "rater-save").click()
+    wait_for(tablet, lambda d: text(d, "who") == "rater R7")
+
+    scores = []
+    scorer = RatedScorer(collector, Machine(), "sadness", trial_index=lambda: len(scores))
+    loop = threading.Thread(target=lambda: [scores.append(scorer(0.0)) for _ in range(2)])
+    loop.start()
+    for value in (2, 6):
+        wait_for(tablet, lambda d: d.find_element("id", "rating-form").is_displayed())
+        assert text(tablet, "question") == "How sad does the robot's face look?"
+        tablet.execute_script("document.getElementById('rate-sadness-%d').click()" % value)
+        tablet.find_element("id", "submit-rating").click()
+        wait_for(tablet, lambda d: "Thank you" in text(d, "question") or "counted" in text(d, "rating-msg"))
+    loop.join(10)
+    assert [s.record["ratings"][0]["ratings"] for s in scores] == [{"sadness": 2}, {"sadness": 6}]
+    assert [s.record["ratings"][0]["rater"] for s in scores] == ["R7", "R7"]
+    tablet.refresh()  # the id is kept by the browser
+    wait_for(tablet, lambda d: text(d, "who") == "rater R7")
