@@ -32,6 +32,14 @@ if [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
   fi
 fi
 
+# Noetic (Python 3.8) without a Noetic machine: vermin -t=3.8- over the code,
+# and requirements-noetic*.txt resolved for cp38 manylinux wheels (needs the
+# package registry; about a minute). See test/noetic/test_python38.py.
+echo "== Noetic: Python 3.8 code check and requirements resolution"
+mkdir -p "$RESULTS/borfeo"
+"$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
+  --junitxml="$RESULTS/borfeo/pytest-noetic.xml" || fail "Noetic checks"
+
 echo "== catkin_test_results"
 summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
 echo "$summary" | grep -v -E '^(Skipping|Ignoring)' | tail -40
