@@ -30,6 +30,7 @@ keeps its machine score).
 
 from __future__ import annotations
 
+import math
 import re
 import threading
 import time
@@ -60,6 +61,22 @@ class RatingRefused(ValueError):
         super().__init__(message)
         self.code = code
         self.message = message
+
+
+def check_trial(trial) -> int:
+    """A trial index as a rating names it; RatingRefused otherwise."""
+    if isinstance(trial, bool) or not isinstance(trial, int) or trial < 0:
+        raise RatingRefused("bad_request", "trial must be a trial index (0, 1, ...), got %r" % (trial,))
+    return trial
+
+
+def check_value(emotion: str, value) -> int:
+    """A rating value as an int 1..7; RatingRefused otherwise (3.5, "5", true are refused)."""
+    if (isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value)
+            or value != int(value) or not RATING_MIN <= value <= RATING_MAX):
+        raise RatingRefused("out_of_range", "%s: %r is not a whole number %d..%d "
+                            "(1 = not at all, 7 = very much)" % (emotion, value, RATING_MIN, RATING_MAX))
+    return int(value)
 
 
 class RatingsTimedOut(ScorerUnavailable):
@@ -151,8 +168,7 @@ class RatingCollector:
     # -- the raters' side ----------------------------------------------------------------------
     def submit(self, trial, rater, ratings) -> dict:
         """Count one rater's ratings for one trial; raises RatingRefused."""
-        if isinstance(trial, bool) or not isinstance(trial, int):
-            raise RatingRefused("bad_request", "trial must be an integer trial index, got %r" % (trial,))
+        check_trial(trial)
         if not isinstance(rater, str) or not RATER_PATTERN.match(rater):
             raise RatingRefused("bad_rater", "rater must be an id of 1..40 letters, digits or _.@- "
                                 "(starting with a letter or digit), got %r" % (rater,))
@@ -171,12 +187,7 @@ class RatingCollector:
                 if emotion not in current.emotions:
                     raise RatingRefused("emotion_not_asked", "trial %d asks about %s, not %r" % (
                         trial, ", ".join(current.emotions), emotion))
-                if (isinstance(value, bool) or not isinstance(value, (int, float))
-                        or value != int(value) or not RATING_MIN <= value <= RATING_MAX):
-                    raise RatingRefused("out_of_range", "%s: %r is not a whole number %d..%d "
-                                        "(1 = not at all, 7 = very much)" % (
-                                            emotion, value, RATING_MIN, RATING_MAX))
-                clean[emotion] = int(value)
+                clean[emotion] = check_value(emotion, value)
             missing = [e for e in current.emotions if e not in clean]
             if missing:
                 raise RatingRefused("missing_emotion", "trial %d asks about every one of %s; "

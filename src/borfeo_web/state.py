@@ -72,6 +72,11 @@ class ConsoleState:
                 self._error = {"message": message, "source": "run", "time": self._clock()}
         self._changed("run")
 
+    def set_n_trials(self, n_trials: Optional[int]) -> None:
+        with self._lock:
+            self._run["n_trials"] = n_trials
+        self._changed("run")
+
     def set_run_dir(self, run_dir: str) -> None:
         with self._lock:
             self._run["run_dir"] = run_dir

@@ -45,7 +45,8 @@ def test_every_refusal_has_its_code_and_a_message_and_the_trial_goes_on():
     cases = [
         (0, "R1", {"sadness": 0}, "out_of_range"), (0, "R1", {"sadness": 8}, "out_of_range"),
         (0, "R1", {"sadness": 3.5}, "out_of_range"), (0, "R1", {"sadness": "5"}, "out_of_range"),
-        (0, "R1", {"sadness": True}, "out_of_range"), (0, "R1", {"joy": 5}, "unknown_emotion"),
+        (0, "R1", {"sadness": True}, "out_of_range"), (0, "R1", {"sadness": float("nan")}, "out_of_range"),
+        (0, "R1", {"sadness": float("inf")}, "out_of_range"), (-1, "R1", {"sadness": 5}, "bad_request"), (0, "R1", {"joy": 5}, "unknown_emotion"),
         (0, "R1", {"anger": 5}, "emotion_not_asked"), (3, "R1", {"sadness": 5}, "wrong_trial"),
         ("0", "R1", {"sadness": 5}, "bad_request"), (0, "R1", {}, "bad_request"),
         (0, "", {"sadness": 5}, "bad_rater"), (0, "a b", {"sadness": 5}, "bad_rater"),

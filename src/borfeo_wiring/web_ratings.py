@@ -1,0 +1,61 @@
+"""Human ratings over ROS: the optimizer's RatingCollector as a service and a latched topic.
+
+optimizer_node (objective human or blend) creates one RatingService: raters'
+tools call `borfeo/submit_rating` (SubmitRating), and `borfeo/rating_request`
+(RatingRequest, latched) says which trial awaits ratings. The collector is
+the one place that decides whether a rating counts; the web console and a
+lab's own scripts are just callers.
+"""
+
+import rospy
+
+from borfeo.msg import RatingRequest
+from borfeo.srv import SubmitRating, SubmitRatingResponse
+from borfeo_ros.ratings_collector import RatingCollector, RatingRefused
+
+SUBMIT = "borfeo/submit_rating"
+REQUEST = "borfeo/rating_request"
+
+
+def request_msg(snapshot):
+    last = snapshot.get("last_trial")
+    return RatingRequest(awaiting=bool(snapshot.get("awaiting")), trial=int(snapshot.get("trial") or 0),
+                         emotion=snapshot.get("emotion") or "", emotions=list(snapshot.get("emotions") or []),
+                         min_raters=int(snapshot.get("min_raters") or 0),
+                         raters=list(snapshot.get("raters") or []),
+                         waiting_seconds=float(snapshot.get("waiting_s") or 0.0),
+                         last_trial=-1 if last is None else int(last),
+                         last_outcome=snapshot.get("last_outcome") or "")
+
+
+def snapshot_from_msg(msg):
+    """The collector's snapshot, back from a RatingRequest (for the console)."""
+    snapshot = {"awaiting": bool(msg.awaiting), "trial": int(msg.trial) if msg.awaiting else None,
+                "last_trial": None if msg.last_trial < 0 else int(msg.last_trial),
+                "last_outcome": msg.last_outcome or None}
+    if msg.awaiting:
+        snapshot.update(emotion=msg.emotion, emotions=list(msg.emotions), min_raters=int(msg.min_raters),
+                        raters=list(msg.raters), waiting_s=float(msg.waiting_seconds))
+    return snapshot
+
+
+class RatingService:
+    def __init__(self):
+        self.pub = rospy.Publisher(REQUEST, RatingRequest, queue_size=10, latch=True)
+        self.collector = RatingCollector(on_change=lambda snap: self.pub.publish(request_msg(snap)))
+        self.pub.publish(request_msg(self.collector.snapshot()))
+        self.service = rospy.Service(SUBMIT, SubmitRating, self._submit)
+
+    def _submit(self, req):
+        if len(req.emotions) != len(req.values):
+            return SubmitRatingResponse(accepted=False, code="bad_request",
+                                        message="emotions and values must be lists of the same length")
+        try:
+            entry = self.collector.submit(int(req.trial), req.rater, dict(zip(req.emotions, req.values)))
+        except RatingRefused as e:
+            return SubmitRatingResponse(accepted=False, code=e.code, message=e.message)
+        return SubmitRatingResponse(accepted=True, code="", message="rating of trial %d by %s counted" % (
+            req.trial, req.rater), time=entry["time"])
+
+    def shutdown(self):
+        self.service.shutdown()
