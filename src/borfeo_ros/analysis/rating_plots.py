@@ -6,7 +6,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from borfeo_ros.analysis.ratings import CONDITIONS
+from borfeo_ros.analysis.ratings_io import CONDITIONS
 
 COLORS = {"prototype": "#8c8c8c", "borfeo": "#1f77b4"}
 MARKERS = {"prototype": "o", "borfeo": "s"}
@@ -98,4 +98,36 @@ def plot_correlation(stimuli, correlation, path, measure="target", ylabel="mean 
         ax.grid(alpha=0.3)
         ax.legend(fontsize=6, frameon=False, ncol=2)
     fig.tight_layout()
+    return _save(fig, path)
+
+
+def plot_confusion(matrices, path, title="Which emotion raters saw (highest rating) per target"):
+    """Heat maps side by side, one per condition: target (rows) x seen emotion (columns), shares 0..1.
+
+    ``matrices``: {condition: DataFrame} from ``study_stats.confusion_matrix``.
+    """
+    conds = [c for c in CONDITIONS if c in matrices] + [c for c in matrices if c not in CONDITIONS]
+    first = matrices[conds[0]]
+    fig = Figure(figsize=(4.6 * len(conds) + 0.8, 0.45 * len(first.index) + 2.2))
+    axes = [fig.add_subplot(1, len(conds), i + 1) for i in range(len(conds))]
+    im = None
+    for ax, cond in zip(axes, conds):
+        m = matrices[cond]
+        v = m.to_numpy(float)
+        im = ax.imshow(v, cmap="Blues", vmin=0.0, vmax=1.0, aspect="auto")
+        ax.set_xticks(range(len(m.columns)))
+        ax.set_xticklabels(list(m.columns), rotation=45, ha="right", fontsize=8)
+        ax.set_yticks(range(len(m.index)))
+        ax.set_yticklabels(list(m.index), fontsize=8)
+        for i in range(v.shape[0]):
+            for j in range(v.shape[1]):
+                if v[i, j] >= 0.005:
+                    ax.text(j, i, "%.2f" % v[i, j], ha="center", va="center", fontsize=7,
+                            color="white" if v[i, j] > 0.6 else "black",
+                            fontweight="bold" if m.index[i] == m.columns[j] else "normal")
+        ax.set_title(cond, fontsize=10)
+        ax.set_xlabel("seen (highest rating)", fontsize=8)
+    axes[0].set_ylabel("target emotion", fontsize=8)
+    fig.colorbar(im, ax=axes, fraction=0.025, pad=0.02)
+    fig.suptitle(title, fontsize=10)
     return _save(fig, path)

@@ -46,6 +46,7 @@ from borfeo_ros.analysis.ratings_stats import (  # noqa: F401
     normalized_cells, pingouin_rm_anova, simple_effects, statsmodels_rm_anova, stimulus_means, stimulus_scores,
     target_cells, two_way_rm_anova)
 from borfeo_ros.analysis.tables import to_markdown  # noqa: F401
+from borfeo_ros.analysis import study_stats
 
 # --------------------------------------------------------------------------
 # The whole study
@@ -67,12 +68,38 @@ class StudyAnalysis:
     padjust: str = "holm"
     alpha: float = 0.05
     has_machine_scores: bool = False
+    recognition: Optional[pd.DataFrame] = None
+    confusion: Dict[str, pd.DataFrame] = field(default_factory=dict)
+    mixed: Dict[str, study_stats.MixedResult] = field(default_factory=dict)
+    mixed_vs_anova: Dict[str, pd.DataFrame] = field(default_factory=dict)
+    icc: Optional[pd.DataFrame] = None
+    rater_agreement: Optional[pd.DataFrame] = None
+    power: Optional[pd.DataFrame] = None
+    attention: Optional[pd.DataFrame] = None
+    attention_dropped: bool = False
+    notes: List[str] = field(default_factory=list)
 
 
-def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05):
-    """Run the whole analysis on validated ratings (from :func:`load_ratings`)."""
+def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05, attention=None, drop_inattentive=False,
+                  max_failed_checks=0, mixed=True):
+    """Run the whole analysis on validated ratings (from :func:`load_ratings`).
+
+    ``attention``: the questionnaire's attention checks (a path or
+    :func:`study_stats.load_attention`'s table); participants failing more
+    than ``max_failed_checks`` are reported, and left out when
+    ``drop_inattentive``.  ``mixed=False`` skips the mixed model (seconds
+    per measure on a 40 x 40 study).
+    """
     if manifest is not None and (not isinstance(manifest, pd.DataFrame) or "line" not in manifest.columns):
         manifest = load_manifest(manifest)
+    att = None
+    if attention is not None:
+        checks = attention if isinstance(attention, pd.DataFrame) else study_stats.load_attention(attention)
+        att = study_stats.attention_failures(checks, max_failed_checks)
+        failing = att[att["fails"] & att["participant"].isin(set(ratings["participant"]))]["participant"]
+        if drop_inattentive and len(failing):
+            ratings = study_stats.drop_participants(
+                ratings, failing, "failed more than %d attention check(s)" % int(max_failed_checks))
     stim = stimulus_means(ratings, manifest)
     res = StudyAnalysis(source=ratings.attrs.get("source", "<ratings>"),
                         participants=sorted(ratings["participant"].unique().tolist()),
@@ -87,6 +114,20 @@ def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05):
         res.anova[m] = two_way_rm_anova(cells, measure=m)
         res.simple[m] = simple_effects(cells, padjust=padjust, alpha=alpha)
         res.correlation[m] = machine_human_correlation(stim, m) if res.has_machine_scores else None
+        if mixed:
+            try:
+                res.mixed[m] = study_stats.mixed_model(ratings, m)
+            except (RuntimeError, np.linalg.LinAlgError, ValueError) as e:
+                res.notes.append("mixed model of the %s measure failed: %s" % (m, e))
+            else:
+                res.mixed_vs_anova[m] = study_stats.compare_with_anova(res.mixed[m], res.anova[m].table, alpha)
+                res.notes.extend(res.mixed[m].notes)
+    res.recognition = study_stats.recognition(ratings)
+    res.confusion = {c: study_stats.confusion_matrix(ratings, c) for c in CONDITIONS}
+    if len(res.participants) >= 2:
+        res.icc, res.rater_agreement = study_stats.rater_reliability(ratings)
+    res.power = study_stats.power_analysis(res.cells["target"], alpha=alpha)
+    res.attention, res.attention_dropped = att, bool(drop_inattentive)
     return res
 
 
@@ -126,6 +167,18 @@ def write_report(analysis, out_dir, plots=True):
         table(a.simple[m], "simple_effects_%s" % m)
         if a.correlation[m] is not None:
             table(a.correlation[m], "correlation_%s" % m)
+        if m in a.mixed:
+            table(a.mixed[m].fixed, "mixed_%s" % m)
+            table(a.mixed_vs_anova[m], "mixed_vs_anova_%s" % m)
+    table(a.recognition, "recognition")
+    for c, cm in a.confusion.items():
+        table(cm.reset_index(), "confusion_%s" % c)
+    if a.icc is not None:
+        table(a.icc, "icc")
+        table(a.rater_agreement, "rater_agreement")
+    table(a.power, "power")
+    if a.attention is not None:
+        table(a.attention, "attention")
     figs = {}
     if plots:
         from borfeo_ros.analysis import rating_plots
@@ -141,6 +194,10 @@ def write_report(analysis, out_dir, plots=True):
                                               ylabel="mean human " + MEASURE_TITLES[m])
                 written.append(p)
                 figs["correlation_" + m] = p
+        p = os.path.join(out_dir, "confusion.png")
+        rating_plots.plot_confusion(a.confusion, p)
+        written.append(p)
+        figs["confusion"] = p
     p = os.path.join(out_dir, "summary.md")
     with open(p, "w") as f:
         f.write(summary_markdown(a, figs))
@@ -185,17 +242,88 @@ def summary_markdown(a, figs=None):
                     to_markdown(a.correlation[m])]
             if "correlation_" + m in figs:
                 out += ["![correlation](%s)" % os.path.basename(figs["correlation_" + m]), ""]
+        if m in a.mixed:
+            out += _mixed_markdown(a.mixed[m], a.mixed_vs_anova[m], a.alpha)
     if not a.has_machine_scores:
         out += ["", "No machine scores (no manifest, or no `machine_score` values): correlation skipped."]
+    out += _reviewer_markdown(a, figs)
     return "\n".join(out) + "\n"
 
 
+def _mixed_markdown(mx, cmp, alpha):
+    c, i, v = mx.condition, mx.interaction, mx.variances
+    out = ["Linear mixed model (statsmodels MixedLM, REML, %s; participants and stimuli as crossed random "
+           "intercepts, %d ratings%s):" % (mx.method, mx.n_obs, "" if mx.converged else ", NOT converged"), "",
+           "- borfeo - prototype = %.3f (SE %.3f), z = %.2f, p %s" % (c["estimate"], c["se"], c["z"], _p(c["p"])),
+           "- condition x emotion: Wald chi2(%d) = %.2f, p %s" % (i["df"], i["chi2"], _p(i["p"])),
+           "- variances: participant %.3g, stimulus %.3g, residual %.3g"
+           % (v["participant"], v["stimulus"], v["residual"]), "",
+           to_markdown(cmp)]
+    for r in cmp.itertuples():
+        if r.agree is False:
+            out += ["**The mixed model and the RM-ANOVA disagree on %s** (alpha %g): RM-ANOVA p %s, mixed model "
+                    "p %s. The RM-ANOVA averages the photos of a cell and generalises over participants only; the "
+                    "mixed model also treats the photos as a sample, so a difference carried by these particular "
+                    "photos does not count as an effect of the condition there." % (r.effect, alpha, _p(r.p_rm_anova),
+                                                                                     _p(r.p_mixed)), ""]
+    if all(r.agree for r in cmp.itertuples()):
+        out += ["The mixed model agrees with the RM-ANOVA on the condition effect and the interaction "
+                "(alpha %g)." % alpha, ""]
+    return out
+
+
+def _reviewer_markdown(a, figs):
+    out = ["", "## Recognition", "",
+           "The emotion a rater saw is the one they rated highest (a tie shares the vote). Recognition rate per "
+           "target:", "", to_markdown(a.recognition), "Confusion matrices (rows: target, columns: emotion seen; "
+           "each row sums to 1):", ""]
+    for c, m in a.confusion.items():
+        out += ["%s:" % c, "", to_markdown(m.reset_index(), digits=2)]
+    if "confusion" in figs:
+        out += ["![confusion](%s)" % os.path.basename(figs["confusion"]), ""]
+    if a.icc is not None:
+        agree = a.rater_agreement
+        out += ["## Rater reliability", "",
+                "Intraclass correlations over the %d rated items (stimulus x rated emotion), raters = "
+                "participants (pingouin intraclass_corr). ICC(A,1): one rater; ICC(A,k): the mean of all %d."
+                % (a.icc["df1"].iloc[0] + 1, len(a.participants)), "", to_markdown(a.icc),
+                "Raters least in agreement with the others (Pearson r with the mean of the other raters):", "",
+                to_markdown(agree.head(5))]
+    if a.attention is not None:
+        fail = a.attention[a.attention["fails"]]
+        out += ["## Attention checks", "",
+                "%d participant(s) answered checks; %d failed (more than the allowed failures): %s. %s"
+                % (len(a.attention), len(fail), ", ".join(fail["participant"]) or "none",
+                   "They are left out of every analysis above." if a.attention_dropped and len(fail) else
+                   ("They are still in the analysis (analyze_ratings --drop-inattentive leaves them out)."
+                    if len(fail) else "")), "", to_markdown(a.attention)]
+    pw = a.power
+    main = pw.iloc[0]
+    out += ["## Power for the next study", "",
+            "Paired borfeo - prototype differences of the target rating per participant (Cohen's dz), at the "
+            "observed effect size; per emotion at alpha / %d (Bonferroni). Observed effect sizes are noisy: "
+            "take the n as a planning figure." % len(a.emotions), "",
+            to_markdown(pw),
+            "- condition, all emotions: dz = %.2f, power now %.2f with %d participants; %s participants for 80%% "
+            "power, %s for 90%%." % (main["dz"], main["power_now"], main["n"], _fmt_n(main["n_for_80"]),
+                                      _fmt_n(main["n_for_90"]))]
+    if a.notes:
+        out += ["", "## Notes", ""] + ["- %s" % n for n in a.notes]
+    return out
+
+
+def _fmt_n(n):
+    return "%d" % n if np.isfinite(n) else "n/a (no effect to detect)"
+
+
 def run_analysis(ratings_path, out_dir, manifest_path=None, on_incomplete="error", padjust="holm",
-                 alpha=0.05, plots=True):
+                 alpha=0.05, plots=True, attention_path=None, drop_inattentive=False, max_failed_checks=0,
+                 mixed=True):
     """Load, validate, analyse and write the report; returns the :class:`StudyAnalysis`."""
     manifest = load_manifest(manifest_path) if manifest_path else None
     ratings = load_ratings(ratings_path, manifest=manifest, on_incomplete=on_incomplete)
-    analysis = analyze_study(ratings, manifest, padjust=padjust, alpha=alpha)
+    analysis = analyze_study(ratings, manifest, padjust=padjust, alpha=alpha, attention=attention_path,
+                             drop_inattentive=drop_inattentive, max_failed_checks=max_failed_checks, mixed=mixed)
     write_report(analysis, out_dir, plots=plots)
     return analysis
 
@@ -219,6 +347,13 @@ def build_parser():
     p.add_argument("--demo", metavar="DIR",
                    help="write a synthetic study (ratings.csv, manifest.csv) to DIR and analyse it into DIR/analysis")
     p.add_argument("--seed", type=int, default=0, help="seed of --demo")
+    p.add_argument("--attention", metavar="CSV",
+                   help="attention checks (the questionnaire's attention.csv; default: attention.csv beside "
+                        "the ratings file, when there is one)")
+    p.add_argument("--drop-inattentive", action="store_true",
+                   help="leave out participants who failed more than --max-failed-checks attention checks")
+    p.add_argument("--max-failed-checks", type=int, default=0, help="failed checks allowed (default 0)")
+    p.add_argument("--no-mixed", action="store_true", help="skip the mixed model (faster)")
     return p
 
 
@@ -234,9 +369,16 @@ def main(argv=None):
         if not args.ratings or not args.out:
             build_parser().error("RATINGS and --out are required (or --demo DIR)")
         ratings_path, manifest_path, out = args.ratings, args.manifest, args.out
+    attention = args.attention or study_stats.attention_path_beside(ratings_path)
+    if attention and not args.attention:
+        print("attention checks: %s" % attention, file=sys.stderr)
+    if args.drop_inattentive and not attention:
+        build_parser().error("--drop-inattentive needs attention checks (--attention CSV)")
     try:
         a = run_analysis(ratings_path, out, manifest_path=manifest_path, on_incomplete=args.on_incomplete,
-                         padjust=args.padjust, alpha=args.alpha, plots=not args.no_plots)
+                         padjust=args.padjust, alpha=args.alpha, plots=not args.no_plots, attention_path=attention,
+                         drop_inattentive=args.drop_inattentive, max_failed_checks=args.max_failed_checks,
+                         mixed=not args.no_mixed)
     except RatingsFileError as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
