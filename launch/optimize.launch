@@ -7,6 +7,7 @@
   <arg name="seed" default="0" doc="random seed of the optimizer (same seed, same proposals)"/>
   <arg name="sim" default="true" doc="true: the simulated Nikola and its camera; false: the real controller and camera_node"/>
   <arg name="backend" default="minixception" doc="emotion scorer: minixception (offline, default) | pyfeat (the paper's ResMaskNet, in the py-feat venv)"/>
+  <arg name="python" default="auto" doc="interpreter of scorer_node; auto: the py-feat venv's for backend pyfeat (see scorer.launch)"/>
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="resume" default="none" doc="a run directory to continue; none: a new run"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
@@ -34,6 +35,7 @@
 
   <include file="$(find borfeo)/launch/scorer.launch">
     <arg name="backend" value="$(arg backend)"/>
+    <arg name="python" value="$(arg python)"/>
     <arg name="n_frames" value="$(arg n_frames)"/>
   </include>
 
