@@ -135,6 +135,8 @@ class WebNode:
             port=self.server.port, path="/rate"))
         rospy.loginfo(message)
         print(message, flush=True)
+        # For tools and tests that start the node on port 0 (any free port).
+        rospy.set_param("~bound_port", self.server.port)
         if self.access.needs_token:
             rospy.loginfo("web_node: bound to %s, reachable from other machines: every request needs the "
                           "token above (ROS 1 itself has no authentication)", self.access.host)

@@ -1,0 +1,34 @@
+"""Shared by the web rostests: the console's URL, a browser on it, the page's text."""
+
+import os
+import sys
+import time
+
+import rospy
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "unit"))
+from web_browser import new_browser, wait_for  # noqa: E402  (test/unit/web_browser.py)
+
+__all__ = ["console_url", "open_page", "text", "wait_for"]
+
+
+def console_url(path="/", timeout=60.0):
+    """web_node's URL once it listens (it is started on port 0 and says where)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        port = rospy.get_param("/web_node/bound_port", None)
+        if port:
+            return "http://127.0.0.1:%d%s" % (port, path)
+        time.sleep(0.2)
+    raise AssertionError("web_node did not report its port within %.0f s" % timeout)
+
+
+def open_page(path="/"):
+    browser = new_browser()
+    browser.get(console_url(path))
+    wait_for(browser, lambda d: text(d, "conn") == "live", message="the event stream did not connect")
+    return browser
+
+
+def text(driver, element_id):
+    return driver.find_element("id", element_id).get_attribute("textContent").strip()
