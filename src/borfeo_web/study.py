@@ -1,0 +1,202 @@
+"""The rating-study questionnaire in the browser: ``rosrun borfeo rating_study <export dir>``.
+
+No robot and no ROS graph: an aiohttp app on the console's server pieces
+(``borfeo_web.server.WebServer`` behind ``borfeo_web.access``: loopback by
+default, a token for a LAN bind, so several participants can take part at
+once from the lab's tablets).  The page (``static/study/``) shows a consent
+page and the instructions, then each participant's faces in their order from
+``orders.csv`` with the seven 1..7 scales, and attention checks every
+``--attention-every`` faces.  Answers go to disk as they are given
+(:mod:`borfeo_web.study_store`), in the files ``analyze_ratings`` reads.
+
+JSON API (every refusal is a 4xx with ``{"error": reason}``):
+
+    GET  /api/study                      title, consent, instructions, emotions, scale labels, faces per participant
+    POST /api/start   {participant?}     start or resume (no code: the next unused one) -> progress
+    POST /api/answer  {participant, stimulus, kind, ratings: {emotion: 1..7}} -> progress
+    GET  /api/progress?participant=P01   -> progress
+    GET  /stimulus/<name>                the face image of a stimulus of the manifest
+
+progress = {participant, done, total, finished, next: {kind, stimulus, image,
+check, rated, expected} or null}.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+import yaml
+from aiohttp import web
+
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.stimuli import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
+
+from .access import DEFAULT_HOST, resolve_access
+from .server import ServerError, WebServer
+from .study_store import DEFAULT_ATTENTION_EVERY, Refused, StudyError, StudyStore
+
+STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static", "study")
+DEFAULT_PORT = 8090
+DEFAULT_TEXT = {
+    "title": "How does this face look?",
+    "consent": ("You are invited to take part in a study on facial expressions of a robot. You will see photos "
+                "of the robot's face and rate, for each photo, how much it shows each of seven emotions. It takes "
+                "about {minutes} minutes. Your answers are stored under a code, not your name. You may stop at "
+                "any time; with your code you can continue later."),
+    "instructions": ("Each page shows one face. For each of the seven words, choose how well it describes the "
+                     "face, from {min} = {min_label} to {max} = {max_label}. There are no right or wrong answers: "
+                     "go by your first impression. Some pages ask you to choose a given value on one scale: "
+                     "please do exactly that."),
+}
+SECONDS_PER_FACE = 20
+
+
+def study_texts(store):
+    """Title, consent and instructions: ``<export>/study.yaml`` (keys title, consent, instructions) or defaults."""
+    texts = dict(DEFAULT_TEXT)
+    path = os.path.join(store.export_dir, "study.yaml")
+    if os.path.isfile(path):
+        with open(path) as f:
+            given = yaml.safe_load(f) or {}
+        if not isinstance(given, dict):
+            raise StudyError("%s: expected a mapping with title, consent, instructions" % path)
+        unknown = set(given) - set(texts)
+        if unknown:
+            raise StudyError("%s: unknown key(s) %s; known: %s" % (path, ", ".join(sorted(unknown)),
+                                                                  ", ".join(texts)))
+        texts.update({k: str(v) for k, v in given.items()})
+    n = max(len(v) for v in store.orders.values())
+    fmt = dict(minutes=max(1, round(n * SECONDS_PER_FACE / 60.0)), min=RATING_MIN, max=RATING_MAX,
+               min_label=SCALE_MIN_LABEL, max_label=SCALE_MAX_LABEL)
+    return {k: v.format(**fmt) for k, v in texts.items()}
+
+
+def _progress_json(p):
+    item = p.pop("item")
+    nxt = None
+    if item is not None:
+        nxt = dict(kind=item.kind, stimulus=item.stimulus, image="/stimulus/%s" % item.stimulus, check=item.check,
+                   rated=item.rated, expected=item.expected,
+                   rated_question=QUESTION_ADJECTIVES.get(item.rated) if item.rated else None)
+    p["next"] = nxt
+    return p
+
+
+def _refused(e: Refused):
+    return web.json_response({"error": e.message}, status=e.status)
+
+
+async def _body(request):
+    try:
+        body = await request.json()
+    except (json.JSONDecodeError, UnicodeDecodeError):
+        raise Refused(400, "the request body must be JSON") from None
+    if not isinstance(body, dict):
+        raise Refused(400, "the request body must be a JSON object")
+    return body
+
+
+def make_app(store: StudyStore) -> web.Application:
+    """The aiohttp application of one study (the token middleware is added by WebServer)."""
+    texts = study_texts(store)
+    info = dict(texts, emotions=list(EMOTIONS), adjectives=[QUESTION_ADJECTIVES[e] for e in EMOTIONS],
+                scale_min=RATING_MIN, scale_max=RATING_MAX, min_label=SCALE_MIN_LABEL, max_label=SCALE_MAX_LABEL,
+                faces=max(len(v) for v in store.orders.values()), attention_every=store.attention_every)
+
+    async def index(request):
+        return web.FileResponse(os.path.join(STATIC, "index.html"), headers={"Cache-Control": "no-store"})
+
+    async def api_study(request):
+        return web.json_response(info)
+
+    async def api_start(request):
+        try:
+            body = await _body(request)
+            code = body.get("participant")
+            if code is not None and not isinstance(code, str):
+                raise Refused(400, "participant must be a code such as P01")
+            return web.json_response(_progress_json(store.start(code)))
+        except Refused as e:
+            return _refused(e)
+
+    async def api_answer(request):
+        try:
+            body = await _body(request)
+            for k in ("participant", "stimulus", "ratings"):
+                if k not in body:
+                    raise Refused(400, "missing %r in the answer" % k)
+            kind = body.get("kind", "stimulus")
+            if kind not in ("stimulus", "attention"):
+                raise Refused(400, "kind must be stimulus or attention, got %r" % (kind,))
+            # The store writes and fsyncs synchronously: answers are serialized on the server's loop.
+            p = store.answer(str(body["participant"]), str(body["stimulus"]), body["ratings"], kind=kind)
+            return web.json_response(_progress_json(p))
+        except Refused as e:
+            return _refused(e)
+
+    async def api_progress(request):
+        try:
+            return web.json_response(_progress_json(store.progress(request.query.get("participant", ""))))
+        except Refused as e:
+            return _refused(e)
+
+    async def stimulus(request):
+        name = request.match_info["name"]
+        r = store.key.get(name)
+        if r is None:
+            return web.json_response({"error": "no stimulus %r in this study" % name}, status=404)
+        return web.FileResponse(os.path.join(store.export_dir, r.image))
+
+    app = web.Application()
+    app.router.add_get("/", index)
+    app.router.add_get("/api/study", api_study)
+    app.router.add_post("/api/start", api_start)
+    app.router.add_post("/api/answer", api_answer)
+    app.router.add_get("/api/progress", api_progress)
+    app.router.add_get("/stimulus/{name}", stimulus)
+    app.router.add_static("/static/study/", STATIC)
+    return app
+
+
+def build_parser():
+    p = argparse.ArgumentParser(prog="rating_study", description=__doc__.split("\n\n")[0])
+    p.add_argument("export", help="the export_stimuli output folder (manifest.csv, orders.csv, stimuli/)")
+    p.add_argument("--responses", help="folder of ratings.csv, attention.csv, sessions.csv (default "
+                                       "<export>/responses; an earlier study there is continued)")
+    p.add_argument("--host", default=DEFAULT_HOST, help="bind address (default %s: this machine only; 0.0.0.0 "
+                                                        "for the LAN, which needs the token)" % DEFAULT_HOST)
+    p.add_argument("--port", type=int, default=DEFAULT_PORT, help="port (default %d)" % DEFAULT_PORT)
+    p.add_argument("--token", default=None, help="access token (default: generated for a non-loopback bind)")
+    p.add_argument("--attention-every", type=int, default=DEFAULT_ATTENTION_EVERY,
+                   help="an attention check after every N faces (default %d; 0: none)" % DEFAULT_ATTENTION_EVERY)
+    p.add_argument("--seed", type=int, default=0, help="seed of the attention checks' scales and values")
+    return p
+
+
+def main(argv=None):
+    """``rating_study`` command line: serve until interrupted; returns the exit status (2: unusable input)."""
+    args = build_parser().parse_args(argv)
+    try:
+        store = StudyStore(args.export, args.responses, attention_every=args.attention_every, seed=args.seed)
+        access = resolve_access(args.host, args.port, args.token)
+        server = WebServer(make_app(store), access).start()
+    except (StudyError, ValueError, ServerError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
+    n = len(store.orders)
+    print("rating study of %s: %d participants, %d faces each; answers in %s"
+          % (store.export_dir, n, max(len(v) for v in store.orders.values()), store.dir))
+    print("open %s" % server.url, flush=True)
+    try:
+        while server.running:
+            time.sleep(0.5)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        server.stop()
+    return 0

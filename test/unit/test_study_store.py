@@ -1,0 +1,113 @@
+"""The rating study's on-disk state: answers as given, restart in the middle, no overwriting."""
+
+import csv
+import json
+import os
+import urllib.error
+import urllib.request
+
+import pytest
+
+from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_web.access import resolve_access
+from borfeo_web.server import WebServer
+from borfeo_web.study import make_app
+from borfeo_web.study_store import Refused, StudyError, StudyStore, plan
+
+from test_stimuli import make_prototypes, make_run
+
+
+@pytest.fixture
+def export(tmp_path):
+    runs = [make_run(tmp_path / "runs", e, seed=j) for j, e in enumerate(["sadness", "fear"])]
+    out = str(tmp_path / "export")
+    X.export_stimuli(runs, out, prototypes=make_prototypes(tmp_path, ["sadness", "fear"]), k=1, n_participants=2)
+    return out
+
+
+def ones(v=3):
+    return {e: v for e in EMOTIONS}
+
+
+def test_answers_restart_and_refusals(export):
+    s = StudyStore(export, attention_every=4)
+    p = s.start()
+    assert p["participant"] == "P01" and p["done"] == 0 and p["item"].stimulus == s.orders["P01"][0]
+    with pytest.raises(Refused) as e:
+        s.answer("P01", s.orders["P01"][1], ones())             # not the next page
+    assert e.value.status == 409 and "not the next page" in e.value.message
+    for bad, what in (({"anger": 3}, "seven emotions"), (dict(ones(), anger=8), "1..7"),
+                      (dict(ones(), anger=True), "integer"), (dict(ones(), anger="3"), "integer")):
+        with pytest.raises(Refused, match=what):
+            s.answer("P01", s.orders["P01"][0], bad)
+    s.answer("P01", s.orders["P01"][0], ones(5))
+    with pytest.raises(Refused, match="answered already"):
+        s.answer("P01", s.orders["P01"][0], ones(1))
+    with pytest.raises(Refused) as e:
+        s.start("P99")
+    assert e.value.status == 404
+
+    # A new server on the same folder continues where P01 stopped.
+    s2 = StudyStore(export, attention_every=4)
+    assert s2.progress("P01")["item"].stimulus == s.orders["P01"][1]
+    assert s2.start()["participant"] == "P02"                   # P01 is taken
+    for item in s2.plans["P01"][1:]:
+        vals = ones(2)
+        if item.kind == "attention":
+            vals[item.rated] = item.expected
+        s2.answer("P01", item.stimulus, vals, kind=item.kind)
+    assert s2.progress("P01")["finished"]
+    with pytest.raises(Refused, match="has finished"):
+        s2.start("P01")
+    with pytest.raises(Refused, match="has finished"):
+        StudyStore(export, attention_every=4).answer("P01", s.orders["P01"][0], ones())
+    with open(s2.ratings_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    assert len(rows) == len(EMOTIONS) * len(s.orders["P01"])
+    assert [r["rating"] for r in rows[:7]] == ["5"] * 7
+    with open(s2.attention_path, newline="") as f:
+        assert len(list(csv.DictReader(f))) == len(s.orders["P01"]) // 4
+
+
+def test_plan_is_stable_and_checks_placed():
+    a = plan(["s1", "s2", "s3", "s4", "s5"], "P01", attention_every=2, seed=3)
+    assert [i.kind for i in a] == ["stimulus", "stimulus", "attention", "stimulus", "stimulus", "attention",
+                                   "stimulus"]
+    assert a == plan(["s1", "s2", "s3", "s4", "s5"], "P01", attention_every=2, seed=3)
+    assert all(2 <= i.expected <= 6 and i.rated in EMOTIONS for i in a if i.kind == "attention")
+    assert [i.kind for i in plan(["s1", "s2"], "P01", attention_every=0)] == ["stimulus", "stimulus"]
+
+
+def test_bad_export_folders(tmp_path, export):
+    with pytest.raises(StudyError, match="no such folder"):
+        StudyStore(str(tmp_path / "nope"))
+    os.remove(os.path.join(export, "orders.csv"))
+    with pytest.raises(StudyError, match="orders.csv"):
+        StudyStore(export)
+
+
+def test_http_api_refuses_with_reasons(export):
+    store = StudyStore(export, attention_every=0)
+    with WebServer(make_app(store), resolve_access("127.0.0.1", 0)) as server:
+        def call(path, body=None):
+            req = urllib.request.Request(server.local_url(path), data=None if body is None else
+                                         json.dumps(body).encode(), headers={"Content-Type": "application/json"})
+            try:
+                with urllib.request.urlopen(req, timeout=10) as r:
+                    return r.status, json.loads(r.read())
+            except urllib.error.HTTPError as e:
+                return e.code, json.loads(e.read())
+        assert call("/api/study")[1]["emotions"] == list(EMOTIONS)
+        status, p = call("/api/start", {})
+        assert status == 200 and p["next"]["image"] == "/stimulus/" + store.orders["P01"][0]
+        assert call("/api/answer", {"participant": "P01"})[0] == 400
+        status, err = call("/api/answer", {"participant": "P01", "stimulus": store.orders["P01"][1],
+                                           "ratings": ones()})
+        assert status == 409 and "next page" in err["error"]
+        status, p = call("/api/answer", {"participant": "P01", "stimulus": store.orders["P01"][0],
+                                         "ratings": ones()})
+        assert status == 200 and p["done"] == 1
+        assert call("/stimulus/stim_999")[0] == 404
+        with urllib.request.urlopen(server.local_url(p["next"]["image"]), timeout=10) as r:
+            assert r.read()[:4] == b"\x89PNG"
