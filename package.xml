@@ -26,6 +26,9 @@
   <exec_depend>std_srvs</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>cv_bridge</exec_depend>
+  <exec_depend>camera_calibration_parsers</exec_depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>topic_tools</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
 

@@ -19,6 +19,7 @@
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
+  <arg name="camera_info_url" default="none" doc="real robot only: the camera's calibration (file:///abs/path.yaml, package://pkg/path.yaml); none: a fixed pinhole model"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
@@ -31,6 +32,7 @@
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="device" value="$(arg camera_device)"/>
+    <arg name="camera_info_url" value="$(arg camera_info_url)"/>
   </include>
 
   <include file="$(find borfeo)/launch/scorer.launch">

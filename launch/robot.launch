@@ -5,6 +5,8 @@
   <arg name="width" default="640" doc="requested frame width, px"/>
   <arg name="height" default="480" doc="requested frame height, px"/>
   <arg name="fps" default="30" doc="requested frame rate (replayed footage is paced at it)"/>
+  <arg name="camera_info_url" default="none" doc="the camera's calibration, camera_info_manager style (file:///abs/path.yaml, package://pkg/path.yaml, ${NAME} = camera_name); none: a fixed pinhole model (fx = image width)"/>
+  <arg name="camera_name" default="camera" doc="the camera's name (${NAME} in camera_info_url)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
   <arg name="move_duration" default="0.8" doc="s per move between poses"/>
 
@@ -19,5 +21,7 @@
     <param name="width" value="$(arg width)"/>
     <param name="height" value="$(arg height)"/>
     <param name="fps" value="$(arg fps)"/>
+    <param name="camera_info_url" value="$(eval '' if arg('camera_info_url') in ('none', '') else arg('camera_info_url'))"/>
+    <param name="camera_name" value="$(arg camera_name)"/>
   </node>
 </launch>
