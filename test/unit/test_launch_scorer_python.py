@@ -1,7 +1,7 @@
 """backend:=pyfeat runs scorer_node with the py-feat venv's interpreter.
 
 The launch files are loaded by roslaunch's own XML loader (no roscore), and
-tools/pyfeat_python, the launch-prefix, is run for real: it hands its
+tools/pyfeat_python.sh, the launch-prefix, is run for real: it hands its
 arguments to the venv's python3, or says what to run when there is no venv.
 """
 
@@ -14,7 +14,7 @@ from roslaunch.config import ROSLaunchConfig
 from roslaunch.xmlloader import XmlLoader
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-WRAPPER = os.path.join(REPO, "tools", "pyfeat_python")
+WRAPPER = os.path.join(REPO, "tools", "pyfeat_python.sh")
 
 
 def scorer_prefix(monkeypatch, launch, *args):
@@ -30,8 +30,8 @@ def scorer_prefix(monkeypatch, launch, *args):
 def test_pyfeat_runs_in_the_pyfeat_venv_and_minixception_in_the_workspace(monkeypatch, launch):
     assert scorer_prefix(monkeypatch, launch) == ""
     assert scorer_prefix(monkeypatch, launch, "backend:=minixception") == ""
-    prefix = scorer_prefix(monkeypatch, launch, "backend:=pyfeat")
-    assert os.path.realpath(prefix) == os.path.realpath(WRAPPER)
+    shell, script = scorer_prefix(monkeypatch, launch, "backend:=pyfeat").split(" ")
+    assert shell == "bash" and os.path.realpath(script) == os.path.realpath(WRAPPER)
 
 
 @pytest.mark.parametrize("launch", ["scorer.launch", "optimize.launch"])
@@ -43,7 +43,7 @@ def test_the_python_argument_overrides_the_choice(monkeypatch, launch):
 
 def run_wrapper(venv, *args):
     env = dict(os.environ, BORFEO_PYFEAT_VENV=str(venv))
-    return subprocess.run([WRAPPER] + list(args), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+    return subprocess.run(["bash", WRAPPER] + list(args), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                           universal_newlines=True, env=env, timeout=30)
 
 

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The py-feat venv's interpreter, as roslaunch's launch-prefix of scorer_node:
-# with backend:=pyfeat, scorer.launch runs `tools/pyfeat_python <scorer_node> ...`,
+# with backend:=pyfeat, scorer.launch runs `bash tools/pyfeat_python.sh <scorer_node> ...`,
 # since the main venv lacks py-feat's dependencies (torchvision, timm, ...).
 # The venv: $BORFEO_PYFEAT_VENV, else .venv-pyfeat in this repository, made by
 # tools/setup_pyfeat.sh. A missing or unfinished venv is told, with what to run.
