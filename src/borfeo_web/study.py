@@ -175,12 +175,45 @@ def build_parser():
     p.add_argument("--attention-every", type=int, default=DEFAULT_ATTENTION_EVERY,
                    help="an attention check after every N faces (default %d; 0: none)" % DEFAULT_ATTENTION_EVERY)
     p.add_argument("--seed", type=int, default=0, help="seed of the attention checks' scales and values")
+    p.add_argument("--jspsych", metavar="DIR", help="instead of serving: write the study as a jsPsych 7 timeline "
+                                                    "(timeline.js, index.html, stimuli/) into DIR")
+    p.add_argument("--from-jspsych", metavar="JSON", nargs="+",
+                   help="instead of serving: turn jsPsych data files into <responses>/ratings.csv")
     return p
+
+
+def _offline(args):
+    """--jspsych / --from-jspsych; returns the exit status."""
+    from borfeo_ros.analysis import jspsych
+    from borfeo_ros.analysis.ratings_io import RatingsFileError
+    try:
+        if args.jspsych:
+            paths = jspsych.write_jspsych(args.export, args.jspsych)
+            print("jsPsych study -> %s (copy jsPsych 7's dist files into %s/jspsych/)"
+                  % (", ".join(paths), args.jspsych))
+            return 0
+        manifest = os.path.join(args.export, "manifest.csv")
+        import pandas as pd
+        table = pd.concat([jspsych.ratings_from_jspsych(f, manifest) for f in args.from_jspsych])
+        out_dir = args.responses or os.path.join(args.export, "responses")
+        out = os.path.join(out_dir, "ratings.csv")
+        if os.path.exists(out):
+            print("error: %s exists; give another --responses folder" % out, file=sys.stderr)
+            return 2
+        os.makedirs(out_dir, exist_ok=True)
+        table.to_csv(out, index=False)
+        print("%d ratings of %d participants -> %s" % (len(table), table["participant"].nunique(), out))
+        return 0
+    except (RatingsFileError, OSError, ValueError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
 
 
 def main(argv=None):
     """``rating_study`` command line: serve until interrupted; returns the exit status (2: unusable input)."""
     args = build_parser().parse_args(argv)
+    if args.jspsych or args.from_jspsych:
+        return _offline(args)
     try:
         store = StudyStore(args.export, args.responses, attention_every=args.attention_every, seed=args.seed)
         access = resolve_access(args.host, args.port, args.token)
