@@ -40,6 +40,7 @@ from typing import Callable, Dict, List, Optional, Sequence
 import numpy as np
 
 from .emotions import EMOTIONS, emotion_index
+from .objective import OBJECTIVES
 from .run_loop import RunCancelled, Score, ScorerUnavailable
 from .trial_log import utc_now
 
@@ -259,7 +260,7 @@ class RatedScorer:
     def __init__(self, collector: RatingCollector, machine_score: Callable[[float], Score], emotion: str,
                  mode: str = "human", human_weight: float = 0.5, min_raters: int = 1,
                  timeout: Optional[float] = None, rate_all_emotions: bool = False,
-                 trial_index: Callable[[], int] = lambda: 0,
+                 objective: str = "target", trial_index: Callable[[], int] = lambda: 0,
                  should_stop: Callable[[], bool] = lambda: False):
         if mode not in MODES:
             raise ValueError("mode must be one of %s, got %r" % (", ".join(MODES), mode))
@@ -268,6 +269,11 @@ class RatedScorer:
             raise ValueError("human_weight must be in 0..1, got %r" % (human_weight,))
         if int(min_raters) < 1:
             raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
+        if objective not in OBJECTIVES:
+            raise ValueError("human_objective must be one of %s, got %r" % (", ".join(OBJECTIVES), objective))
+        if objective != "target" and not rate_all_emotions:
+            raise ValueError("human_objective %s compares the target with the other emotions: it needs "
+                             "rate_all_emotions" % objective)
         if timeout is not None and not float(timeout) > 0:
             raise ValueError("rating_timeout must be positive (or unset: wait), got %r" % (timeout,))
         self.collector = collector

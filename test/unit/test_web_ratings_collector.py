@@ -195,7 +195,9 @@ def test_a_timed_out_trial_is_not_asked_again_on_the_loops_retry():
 
 
 @pytest.mark.parametrize("kwargs,words", [(dict(mode="crowd"), "mode"), (dict(human_weight=1.5), "human_weight"),
-                                          (dict(min_raters=0), "min_raters"), (dict(timeout=0), "rating_timeout")])
+                                          (dict(min_raters=0), "min_raters"), (dict(timeout=0), "rating_timeout"),
+                                          (dict(objective="best"), "human_objective"),
+                                          (dict(objective="normalized"), "needs rate_all_emotions")])
 def test_bad_settings_name_themselves(kwargs, words):
     with pytest.raises(ValueError, match=words):
         RatedScorer(RatingCollector(), Machine(), "sadness", **kwargs)
