@@ -27,3 +27,21 @@ def objective_value(scores, emotion, kind="target"):
     if kind == "margin":
         return float(scores[i] - np.delete(scores, i).max())
     raise ValueError("objective must be one of %s, got %r" % (", ".join(OBJECTIVES), kind))
+
+
+# Objectives that need a model of people's ratings (`~human_model:=FILE`,
+# borfeo_ros.analysis.human_model.load_human_model), not only the scores.
+MODEL_OBJECTIVES = ("human_model",)
+
+
+def model_objective_value(scores, emotion, model):
+    """`human_model`: the mean human rating `model` predicts from the seven scores, on 0..1.
+
+    `model` is a loaded HumanModel (checked against the run's scorer with
+    `model.check_scorer(backend, version)` when the run starts).
+    """
+    scores = np.asarray(scores, dtype=float)
+    if scores.shape != (len(EMOTIONS),):
+        raise ValueError("expected %d scores, got shape %s" % (len(EMOTIONS), scores.shape))
+    emotion_index(emotion)
+    return float(model.objective(scores, emotion))
