@@ -21,7 +21,6 @@ No ROS here.
 
 import argparse
 import datetime
-import hashlib
 import json
 import os
 import sys
@@ -35,19 +34,12 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.human_model import (EmotionModel, HumanModel, HumanModelError, model_to_dict)
 from borfeo_ros.analysis.ratings_io import RatingsFileError, load_manifest, load_ratings
 from borfeo_ros.analysis.scores import SCORE_COLUMNS
+from borfeo_ros.analysis.stimuli import file_sha256
 from borfeo_ros.analysis.tables import to_markdown
 
 ALPHAS = tuple(float(a) for a in np.logspace(-3, 3, 13))
 DEFAULT_FOLDS = 5
 HELPS_MARGIN = 0.02
-
-
-def _sha256(path):
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for chunk in iter(lambda: f.read(1 << 16), b""):
-            h.update(chunk)
-    return h.hexdigest()
 
 
 def study_scorer(export_dir):
@@ -187,7 +179,7 @@ def run(export_dir, out_path, ratings_path=None, folds=DEFAULT_FOLDS, seed=0, sc
     ratings = load_ratings(ratings_path, manifest=manifest, on_incomplete=on_incomplete)
     scorer = scorer or study_scorer(export_dir)
     study = dict(export_dir=os.path.abspath(export_dir), ratings=os.path.abspath(ratings_path),
-                 ratings_sha256=_sha256(ratings_path))
+                 ratings_sha256=file_sha256(ratings_path))
     model, table, notes = fit_human_model(ratings, manifest, scorer, folds=folds, seed=seed, study=study)
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     with open(out_path, "w") as f:

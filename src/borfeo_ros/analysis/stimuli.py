@@ -315,7 +315,8 @@ class ExportResult:
     notes: List[str]
 
 
-def _sha256(path):
+def file_sha256(path):
+    """Hex SHA-256 of a file's bytes."""
     h = hashlib.sha256()
     with open(path, "rb") as f:
         for chunk in iter(lambda: f.read(1 << 16), b""):
@@ -553,7 +554,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
             _write_face_crop(s, dst, crop_size, landmarks)
         else:
             shutil.copyfile(s["original_image"], dst)
-        s["image_sha256"] = _sha256(dst)
+        s["image_sha256"] = file_sha256(dst)
 
     cols = ["stimulus", "image", "condition", "target", "variant", "source_run", "trial_index", "machine_score",
             "objective", "original_image", "image_sha256"] + SCORE_COLUMNS
