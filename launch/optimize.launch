@@ -20,6 +20,8 @@
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
   <arg name="camera_info_url" default="none" doc="real robot only: the camera's calibration (file:///abs/path.yaml, package://pkg/path.yaml); none: a fixed pinhole model"/>
+  <arg name="record" default="false" doc="true: rosbag records the run (commands, states, scores, trials, the camera at record_camera_rate) into its run directory as run.bag"/>
+  <arg name="record_camera_rate" default="1" doc="with record: camera frames per second kept in the bag (topic_tools throttle)"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
@@ -40,6 +42,18 @@
     <arg name="python" value="$(arg python)"/>
     <arg name="n_frames" value="$(arg n_frames)"/>
   </include>
+
+  <!-- record:=true: the bag starts in <runs_root>/bags/ and is moved to <run dir>/run.bag when the run ends. -->
+  <group if="$(arg record)">
+    <node pkg="topic_tools" type="throttle" name="record_camera_throttle"
+          args="messages camera/image_raw $(arg record_camera_rate) borfeo/record/image_raw"/>
+    <node pkg="borfeo" type="run_recorder" name="run_recorder" output="screen">
+      <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>
+      <param name="resume" value="$(eval '' if arg('resume') in ('none', '') else arg('resume'))"/>
+      <rosparam param="topics">[/borfeo/record/image_raw, /camera/camera_info, /borfeo/command, /borfeo/actuator_state,
+        /borfeo/scores, /borfeo/trials, /rc/command, /rc/return, /borfeo/optimize/goal, /borfeo/optimize/result, /rosout]</rosparam>
+    </node>
+  </group>
 
   <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
     <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>

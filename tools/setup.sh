@@ -25,7 +25,7 @@ APT_PACKAGES=(
   ros-std-srvs libstd-srvs-dev python3-std-srvs
   python3-actionlib libactionlib-dev ros-actionlib-msgs libactionlib-msgs-dev python3-actionlib-msgs
   python3-cv-bridge python3-venv python3-pip
-  python3-camera-calibration-parsers python3-rosbag topic-tools
+  python3-camera-calibration-parsers python3-rosbag topic-tools libtopic-tools-dev
   chromium chromium-driver
 )
 

@@ -1,45 +1,34 @@
-"""Every argument a launch file declares is documented for `roslaunch --ros-args`.
+"""Every argument of every launch file is documented for `roslaunch --ros-args`.
 
-roslaunch lists an argument without `doc=` as "undocumented", and one whose
-default is empty (or absent) under "Required Arguments" (arg_dump tests
-`if not default`), so both are caught here, by parsing the XML itself.
+The arguments are read by roslaunch's own arg_dump.get_args, the function
+behind --ros-args: an argument without `doc=` is listed there as
+"undocumented", and one without a non-empty default under "Required Arguments" (arg_dump tests
+`if not default`). Both are failures here. (A constant, `value=`, is not
+listed unless its value is empty.)
 """
 
 import glob
 import os
-import xml.etree.ElementTree as ET
 
 import pytest
+from roslaunch.arg_dump import get_args
 
-LAUNCH_DIR = os.path.join(os.path.dirname(__file__), "..", "..", "launch")
-LAUNCH_FILES = sorted(glob.glob(os.path.join(LAUNCH_DIR, "*.launch")))
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+LAUNCH_FILES = sorted(glob.glob(os.path.join(REPO, "launch", "*.launch")))
 
 
-def declared_args(root):
-    """The <arg> elements a user can set: not inside an <include> (those pass
-    values on) and without value= (a constant)."""
-    found = []
-
-    def walk(element):
-        for child in element:
-            if child.tag == "include":
-                continue
-            if child.tag == "arg" and "value" not in child.attrib:
-                found.append(child)
-            walk(child)
-
-    walk(root)
-    return found
+@pytest.fixture(autouse=True)
+def borfeo_on_the_package_path(monkeypatch):
+    monkeypatch.setenv("ROS_PACKAGE_PATH", REPO)  # $(find borfeo) in the files: found by package.xml
 
 
 def problems(path):
     out = []
-    for arg in declared_args(ET.parse(path).getroot()):
-        name = arg.get("name")
-        if not (arg.get("doc") or "").strip():
+    for name, (doc, default) in sorted(get_args([path]).items()):
+        if not (doc or "").strip():
             out.append("%s: no doc=" % name)
-        if not arg.get("default"):
-            out.append("%s: empty or no default (roslaunch --ros-args shows it as required)" % name)
+        if not default:
+            out.append("%s: no default, or an empty one (roslaunch --ros-args lists it as required)" % name)
     return out
 
 
@@ -58,13 +47,15 @@ def test_an_undocumented_or_empty_argument_is_reported(tmp_path):
     bad.write_text('<launch>\n'
                    '  <arg name="good" default="1" doc="fine"/>\n'
                    '  <arg name="bare" default="1"/>\n'
-                   '  <arg name="empty" default="" doc="shown as required"/>\n'
+                   '  <arg name="empty" default="" doc="listed as required"/>\n'
+                   '  <arg name="blank" default="1" doc="  "/>\n'
                    '  <arg name="constant" value="2"/>\n'
-                   '  <group if="true"><arg name="nested" default="3" doc=" "/></group>\n'
-                   '  <include file="x.launch"><arg name="passed" value="$(arg good)"/></include>\n'
+                   '  <arg name="empty_constant" value="$(arg empty)" doc="listed as required too"/>\n'
                    '</launch>\n')
+    required = "no default, or an empty one (roslaunch --ros-args lists it as required)"
     assert problems(str(bad)) == [
         "bare: no doc=",
-        "empty: empty or no default (roslaunch --ros-args shows it as required)",
-        "nested: no doc=",
+        "blank: no doc=",
+        "empty: " + required,
+        "empty_constant: " + required,
     ]
