@@ -126,6 +126,9 @@ class ConsoleState:
 
     def set_ratings(self, snapshot: dict) -> None:
         with self._lock:
+            if snapshot.get("awaiting") and self._run["status"] != "running":
+                # The first trial of a run this console did not see start awaits ratings.
+                self._start(snapshot.get("emotion"), None, "observed")
             self._ratings = dict(snapshot)
         self._changed("ratings")
 

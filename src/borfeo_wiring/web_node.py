@@ -157,9 +157,7 @@ class WebNode:
     def _on_trial(self, msg):
         trial = trial_from_msg(msg)
         self.state.add_trial(trial)
-        run = self.state.live()["run"]
-        if run["n_trials"] is None:  # a run this node did not see start (the optimizer's ~emotion)
-            self.state.set_n_trials(int(rospy.get_param(self.optimizer_ns + "/n_trials", 0)) or None)
+        run = self._observed_n_trials()
         run_dir = run["run_dir"]
         if run_dir is None and run["started"] is not None:
             run_dir = find_run_dir(self.runs_root, trial["emotion"], run["started"])
@@ -168,6 +166,14 @@ class WebNode:
         record = trial_record(run_dir, trial["index"]) if run_dir else None
         if record:
             self.state.annotate_trial(trial["index"], **record)
+
+    def _observed_n_trials(self):
+        """A run this node did not see start (the optimizer's ~emotion) has the node's n_trials."""
+        run = self.state.live()["run"]
+        if run["status"] == "running" and run["n_trials"] is None:
+            self.state.set_n_trials(int(rospy.get_param(self.optimizer_ns + "/n_trials", 0)) or None)
+            run = self.state.live()["run"]
+        return run
 
     def _on_actuator(self, msg):
         error = msg.last_error
@@ -180,6 +186,7 @@ class WebNode:
 
     def _on_rating_request(self, msg):
         self.state.set_ratings(snapshot_from_msg(msg))
+        self._observed_n_trials()
 
     def _on_image(self, msg):
         now = time.monotonic()

@@ -188,3 +188,20 @@ def test_the_stream_starts_with_a_snapshot_then_sends_only_new_trials(console):
     # a browser that (re)connects now gets everything again
     again = read_events(server, 1)[0]
     assert again[0] == "snapshot" and [t["index"] for t in again[1]["trials"]] == [0, 1]
+
+
+def test_a_run_started_before_the_console_is_picked_up_from_its_first_trial_or_rating():
+    state = ConsoleState()
+    state.set_ratings({"awaiting": True, "trial": 0, "emotion": "fear", "emotions": ["fear"],
+                       "min_raters": 1, "raters": []})
+    live = state.live()
+    assert live["run"]["status"] == "running" and live["run"]["source"] == "observed"
+    assert live["current_trial"] == {"index": 0, "awaiting_ratings": True, "phase": "rating"}
+    state.run_ended("succeeded")
+    before = state.live()["generation"]
+    state.add_trial(trial(0, 0.5, emotion="anger"))  # the next run's first trial
+    live = state.live()
+    assert live["run"]["emotion"] == "anger" and live["generation"] == before + 1
+    assert [t["index"] for t in state.snapshot()["trials"]] == [0]
+    with pytest.raises(ValueError, match="run status"):
+        state.run_ended("exploded")
