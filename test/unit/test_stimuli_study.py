@@ -127,8 +127,10 @@ def test_face_crop_injected_landmarks(tmp_path):
 def test_alignment_maps_eyes_to_their_places():
     m = C.alignment((100.0, 200.0), (180.0, 220.0), size=400)
     pts = np.array([[100.0, 200.0, 1.0], [180.0, 220.0, 1.0]]) @ m.T
-    assert pts[0] == pytest.approx([200 - 0.18 * 400, 160])
-    assert pts[1] == pytest.approx([200 + 0.18 * 400, 160])
+    half = C.EYE_DISTANCE / 2 * 400
+    assert pts[0] == pytest.approx([200 - half, C.EYE_Y * 400])
+    assert pts[1] == pytest.approx([200 + half, C.EYE_Y * 400])
+    assert np.hypot(*(pts[1] - pts[0])) == pytest.approx(C.EYE_DISTANCE * 400)
     with pytest.raises(C.FaceCropError):
         C.alignment((5, 5), (5.5, 5), size=100)
 
@@ -147,6 +149,7 @@ def test_face_crop_of_the_simulated_face():
         crop = C.align_face(img, size=300)
         assert crop.shape == (300, 300, 3)
         eyes.append(np.array(C.eye_corners(crop)))
-    target = np.array([[150 - 0.18 * 300, 120], [150 + 0.18 * 300, 120]])
+    half = C.EYE_DISTANCE / 2 * 300
+    target = np.array([[150 - half, C.EYE_Y * 300], [150 + half, C.EYE_Y * 300]])
     for e in eyes:
         assert np.abs(e - target).max() < 6

@@ -16,10 +16,11 @@ import cv2
 import numpy as np
 
 DEFAULT_SIZE = 400
-# Outer eye corners in the crop, as fractions of its side: the face (brows to
-# chin, about 1.7 eye distances tall) then spans about 0.22..0.84 of the height.
-EYE_Y = 0.40
-EYE_DISTANCE = 0.36
+# Outer eye corners in the crop, as fractions of its side: the face (hairline
+# 0.5 eye distances above the eyes, chin 1.2 below, 1.6 wide) then spans about
+# 0.17..0.89 of the height and two thirds of the width.
+EYE_Y = 0.38
+EYE_DISTANCE = 0.42
 RIGHT_EYE_OUTER, LEFT_EYE_OUTER = 33, 263
 CROP_MODES = ("face", "frame")
 

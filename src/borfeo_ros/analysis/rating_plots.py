@@ -108,7 +108,10 @@ def plot_confusion(matrices, path, title="Which emotion raters saw (highest rati
     """
     conds = [c for c in CONDITIONS if c in matrices] + [c for c in matrices if c not in CONDITIONS]
     first = matrices[conds[0]]
-    fig = Figure(figsize=(4.6 * len(conds) + 0.8, 0.45 * len(first.index) + 2.2))
+    height = 0.42 * len(first.index) + 2.4
+    fig = Figure(figsize=(4.4 * len(conds) + 1.6, height))
+    # room below for the rotated emotion names, between the panels for the row labels
+    fig.subplots_adjust(left=0.1, right=0.88, bottom=1.3 / height, top=1 - 0.6 / height, wspace=0.45)
     axes = [fig.add_subplot(1, len(conds), i + 1) for i in range(len(conds))]
     im = None
     for ax, cond in zip(axes, conds):
@@ -128,6 +131,7 @@ def plot_confusion(matrices, path, title="Which emotion raters saw (highest rati
         ax.set_title(cond, fontsize=10)
         ax.set_xlabel("seen (highest rating)", fontsize=8)
     axes[0].set_ylabel("target emotion", fontsize=8)
-    fig.colorbar(im, ax=axes, fraction=0.025, pad=0.02)
+    cax = fig.add_axes([0.9, 1.3 / height, 0.015, 1 - 1.9 / height])
+    fig.colorbar(im, cax=cax)
     fig.suptitle(title, fontsize=10)
     return _save(fig, path)
