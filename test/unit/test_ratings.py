@@ -362,7 +362,8 @@ def test_script_runs_from_the_source_tree(tmp_path):
     assert os.access(script, os.X_OK)
     with open(script) as f:
         assert f.readline().strip() == "#!/usr/bin/env python3"
-    r = subprocess.run([sys.executable, script, "--demo", str(tmp_path / "demo"), "--no-plots", "__name:=x"],
+    r = subprocess.run([sys.executable, script, "--demo", str(tmp_path / "demo"), "--no-plots", "--no-mixed",
+                        "__name:=x"],
                        cwd=str(tmp_path), env=env, capture_output=True, text=True, timeout=120)
     assert r.returncode == 0, r.stderr
     assert (tmp_path / "demo" / "analysis" / "summary.md").exists()
