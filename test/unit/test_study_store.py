@@ -111,3 +111,46 @@ def test_http_api_refuses_with_reasons(export):
         assert call("/stimulus/stim_999")[0] == 404
         with urllib.request.urlopen(server.local_url(p["next"]["image"]), timeout=10) as r:
             assert r.read()[:4] == b"\x89PNG"
+
+
+def test_participants_answer_at_the_same_time(export):
+    """Two participants' answers arrive interleaved: each face's seven rows stay together, in each order."""
+    import threading
+    store = StudyStore(export, attention_every=3)
+    errors = []
+    with WebServer(make_app(store), resolve_access("127.0.0.1", 0)) as server:
+        def post(path, body):
+            req = urllib.request.Request(server.local_url(path), data=json.dumps(body).encode(),
+                                         headers={"Content-Type": "application/json"})
+            with urllib.request.urlopen(req, timeout=10) as r:
+                return json.loads(r.read())
+
+        def participant(code, value):
+            try:
+                p = post("/api/start", {"participant": code})
+                while p["next"] is not None:
+                    n = p["next"]
+                    vals = ones(value)
+                    if n["kind"] == "attention":
+                        vals[n["rated"]] = n["expected"]
+                    p = post("/api/answer", dict(participant=code, stimulus=n["stimulus"], kind=n["kind"],
+                                                 ratings=vals))
+            except Exception as e:   # reported below, in the test's thread
+                errors.append((code, e))
+        threads = [threading.Thread(target=participant, args=(c, v)) for c, v in (("P01", 2), ("P02", 6))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(60)
+    assert not errors
+    with open(store.ratings_path, newline="") as f:
+        rows = list(csv.DictReader(f))
+    for k in range(0, len(rows), 7):
+        block = rows[k:k + 7]
+        assert len({(r["participant"], r["stimulus"]) for r in block}) == 1
+        assert [r["rated"] for r in block] == list(EMOTIONS)
+    for code, v in (("P01", "2"), ("P02", "6")):
+        mine = [r for r in rows if r["participant"] == code]
+        assert [r["stimulus"] for r in mine[::7]] == store.orders[code]
+        assert {r["rating"] for r in mine} == {v}
+    assert store.finished == {"P01", "P02"}
