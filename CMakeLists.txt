@@ -14,11 +14,14 @@ add_message_files(FILES
   ActuatorCommand.msg
   ActuatorState.msg
   EmotionScores.msg
+  RatingRequest.msg
   Trial.msg
 )
 add_service_files(FILES
+  FaceLease.srv
   ScoreImage.srv
   SetExpression.srv
+  SubmitRating.srv
 )
 add_action_files(FILES
   Optimize.action
@@ -33,19 +36,26 @@ catkin_install_python(PROGRAMS
   nodes/camera_node
   nodes/optimizer_node
   nodes/robot_bridge
+  nodes/run_recorder
   nodes/scorer_node
   nodes/sim_nikola
+  nodes/web_node
   scripts/analyze_ratings
   scripts/calibrate_face
   scripts/export_stimuli
+  scripts/fit_human_model
   scripts/machine_rating
   scripts/make_face_twin
+  scripts/rating_study
   scripts/render_prototypes
   scripts/report
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch
   DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# scorer.launch's launch-prefix for backend:=pyfeat (bash $(find borfeo)/tools/pyfeat_python.sh).
+install(FILES tools/pyfeat_python.sh
+  DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/tools)
 
 if(CATKIN_ENABLE_TESTING)
   find_package(rostest REQUIRED)

@@ -84,7 +84,7 @@ def timed_log_class():
 
 
 def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
-    from borfeo_ros.run_loop import OptimizationRun, RunSettings, Score
+    from borfeo_ros.run_loop import Arrival, OptimizationRun, RunSettings, Score
     from borfeo_ros.trial_log import read_trials
 
     bump = Bump(space, seed)
@@ -94,13 +94,16 @@ def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
 
         def move(self, values):
             self.pose = list(values)
-            return time.monotonic()
+            return Arrival(time.monotonic(), self.pose)
 
         def start_move(self, values):
             self.pose = list(values)
 
         def wait_idle(self):
-            return time.monotonic()
+            return Arrival(time.monotonic(), self.pose)
+
+        def verify(self, arrival):
+            return self.pose
 
     rig = Rig()
 

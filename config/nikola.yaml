@@ -82,9 +82,15 @@ linear_limits:
 # Gaze and head are left out of the optimization (as in the paper).
 fixed: [3, 4, 5, 33, 34, 35]
 
-# Optional per-axis speed limit (units per second) enforced by robot_bridge
-# when it plans a move; empty: no limit beyond the move duration.
-speed_limits: {}
+# Units per second an axis may move, enforced by robot_bridge on every move
+# whatever duration a caller asks for (a shorter one is stretched). The
+# authors move in 20 steps 25-50 ms apart: 0.5-1 s for a move; a full swing
+# (255 units) in the fastest of those, 0.5 s, is 510 units/s.
+speed_limits: {default: 510}
+
+# How far (units) a measured position may be from its target and count as
+# arrived. Potentiometer noise on the stub is ~1 unit; 10 is 4% of the range.
+arrival_tolerance: {default: 10}
 
 # Parameter spaces for the optimizer. Bounds narrower than the axis range
 # are search bounds, not safety bounds (the human-coded prototypes use the
@@ -107,7 +113,11 @@ search_bounds:
 controller:
   protocol: nikola_json        # nikola_json | actuator_command | uint8_multi_array
   command_topic: rc/command
+  feedback: true               # PotentioVals on return_topic: arrival is measured
   return_topic: rc/return
-  move_duration: 0.8           # s, default when a command says 0
-  move_steps: 20
+  output_rate: 25              # Hz: one step every 40 ms while moving (published: 25-50 ms)
+  move_duration: 0.8           # s, default when a command says 0 (20 steps)
+  max_move_duration: 30        # s: a longer request is refused
   easing: linear               # linear | smooth
+  feedback_timeout: 0.5        # s without PotentioVals: the feedback is stale
+  arrival_timeout: 2.0         # s after the last step for every axis to be within tolerance

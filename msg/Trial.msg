@@ -1,9 +1,20 @@
+# One trial of a run, as it was written to trials.jsonl.
+# header.stamp: when the trial was written.
+std_msgs/Header header
 uint32 index
+uint32 n_trials
 string emotion
 # seed / initial / model
 string phase
+# ok / failed; a failed trial's cause: pose (hid the face) | setup (camera,
+# scorer) | robot (the face did not do what it was told)
+string status
+string failure_cause
+string failure
 float32[] params
 uint8[] values
+# The positions measured when the trial was scored (empty: open loop or failed).
+uint8[] measured
 EmotionScores scores
 float32 objective
 float32 best_objective

@@ -1,17 +1,19 @@
-"""Smooth moves between poses, in steps, that stay safe on the way.
+"""Moves between poses in steps that cannot hurt the robot.
 
-Between two safe poses, bounds and linear limits hold on any interpolated
-pose (they are convex; intermediate values are floored so sums never grow),
-but antagonists do not: going from x8 active to x9 active would pass through
-both active. So an incoming antagonist is held at zero until the outgoing
-one has reached zero.
+A move is a list of poses, one per controller tick. No axis moves more than
+its speed limit allows in one tick, whatever duration was asked for (a short
+request is stretched, never obeyed with a jump). Between two safe poses,
+bounds and linear limits hold on every interpolated pose (they are convex;
+values are floored so sums never grow), but antagonists do not: from x8
+active to x9 active would pass through both active. Such a move is planned in
+two legs: the outgoing antagonist ramps down to zero while the incoming one
+holds at zero, then the incoming one ramps up.
 """
 
 import math
 
+from .robot import EASINGS
 from .safety import validate
-
-EASINGS = ("linear", "smooth")
 
 
 def ease(t, easing):
@@ -22,72 +24,138 @@ def ease(t, easing):
     raise ValueError("easing must be one of %s, got %r" % (", ".join(EASINGS), easing))
 
 
-def plan_move(robot, start, target, steps, easing="linear"):
-    """The poses of a move, `steps` of them, the last one being `target`."""
-    if steps < 1:
-        raise ValueError("a move needs at least one step")
+def max_steps_per_tick(robot, rate):
+    """Per axis (0-based list): the most units it may move in one tick at `rate` Hz."""
+    return [max(1, int(math.floor(robot.speed_limits[a.id] / float(rate) + 1e-9))) for a in robot.axes]
+
+
+def _leg(start, target, n, easing):
+    poses = []
+    for k in range(1, n + 1):
+        s = ease(k / float(n), easing)
+        poses.append([int(math.floor(a + (b - a) * s + 1e-9)) for a, b in zip(start, target)])
+    poses[-1] = list(target)
+    return poses
+
+
+def _largest_step(start, poses):
+    worst, previous = [0] * len(start), start
+    for pose in poses:
+        worst = [max(w, abs(p - q)) for w, p, q in zip(worst, pose, previous)]
+        previous = pose
+    return worst
+
+
+def _ticks_for(start, target, max_step, easing, at_least):
+    """The fewest ticks (>= at_least) whose steps all stay within max_step."""
+    peak = 1.5 if easing == "smooth" else 1.0      # the curve's steepest slope
+    n = max([1, at_least] + [int(math.ceil(abs(b - a) * peak / m)) for a, b, m in zip(start, target, max_step)])
+    while any(s > m for s, m in zip(_largest_step(start, _leg(start, target, n, easing)), max_step)):
+        n += 1
+    return n
+
+
+def handover_pose(robot, start, target):
+    """`target` with every incoming antagonist held at zero, or None if no pair switches."""
+    mid, switched = list(target), False
+    for a, b in robot.antagonists:
+        for out_axis, in_axis in ((a, b), (b, a)):
+            if start[out_axis - 1] > 0 and target[in_axis - 1] > 0:
+                mid[in_axis - 1] = 0
+                switched = True
+    return mid if switched else None
+
+
+def plan_move(robot, start, target, max_step, ticks=1, easing="linear"):
+    """The poses of a move from `start` to the safe `target`, one per tick.
+
+    `ticks` is what the caller asked for (duration x rate); the plan takes
+    more when the speed limits (`max_step` units per tick, per axis) need it.
+    """
     ease(0.0, easing)   # reject an unknown easing before planning
     start, target = [int(v) for v in start], [int(v) for v in target]
+    if start == target:
+        return []
+    mid = handover_pose(robot, start, target)
+    waypoints = [start] + ([mid] if mid is not None else []) + [target]
+    legs = len(waypoints) - 1
     poses = []
-    for k in range(1, steps + 1):
-        s = ease(k / float(steps), easing)
-        pose = [int(math.floor(a + (b - a) * s + 1e-9)) for a, b in zip(start, target)]
-        if k == steps:
-            pose = list(target)
-        for a, b in robot.antagonists:
-            i, j = a - 1, b - 1
-            if pose[i] > 0 and pose[j] > 0:
-                # Hold back whichever is rising towards its target.
-                if target[i] > start[i]:
-                    pose[i] = 0
-                else:
-                    pose[j] = 0
-        poses.append(pose)
+    for a, b in zip(waypoints, waypoints[1:]):
+        poses += _leg(a, b, _ticks_for(a, b, max_step, easing, int(math.ceil(ticks / float(legs)))), easing)
     for pose in poses:
         problems = validate(robot, pose)
-        if problems:   # cannot happen for safe endpoints; never send it if it does
+        if problems:   # cannot happen from a safe start; never send it if it does
             raise ValueError("planned pose is unsafe: " + "; ".join(p.message for p in problems))
     return poses
 
 
-class MotionPlayer:
-    """Time-driven execution of moves: a node calls `poll(now)` from a timer.
+def safe_start(robot, measured):
+    """The measured pose made safe to plan from: inside bounds, antagonists and
+    linear limits respected (sensor noise can show both of a pair slightly active).
 
-    A new command during a move starts from the last pose sent, so the face
-    never jumps.
+    Only the axes at fault change, towards zero, by as little as the rule needs.
+    """
+    pose = [min(max(int(v), a.min), a.max) for v, a in zip(measured, robot.axes)]
+    for a, b in robot.antagonists:
+        if pose[a - 1] > 0 and pose[b - 1] > 0:
+            weaker = a if pose[a - 1] <= pose[b - 1] else b
+            pose[weaker - 1] = max(0, robot.axis(weaker).min)
+    for limit in robot.linear_limits:
+        excess = sum(pose[a - 1] for a in limit.axes) - limit.max
+        for axis_id in sorted(limit.axes, key=lambda a: -pose[a - 1]):
+            if excess <= 0:
+                break
+            cut = min(excess, pose[axis_id - 1] - robot.axis(axis_id).min)
+            pose[axis_id - 1] -= cut
+            excess -= cut
+    return pose
+
+
+class MotionPlayer:
+    """Plays moves one pose per controller tick; a node calls `tick()` at the
+    controller's rate. A new move replaces the one in progress (latest command
+    wins) and starts from the last pose sent, or from the measured pose when the
+    face was at rest, so the face never jumps and a command stream never starves
+    the output.
     """
 
-    def __init__(self, robot, start, default_duration=0.8, steps=20, easing="linear"):
+    def __init__(self, robot, start, rate, default_duration=0.8, easing="linear"):
         self.robot = robot
+        self.rate = float(rate)
         self.default_duration = float(default_duration)
-        self.steps = int(steps)
         self.easing = easing
         ease(0.0, easing)
-        self.current = [int(v) for v in start]
+        self.max_step = max_steps_per_tick(robot, self.rate)
+        self.current = [int(v) for v in start]   # the last pose sent (or the start)
         self.target = list(self.current)
         self._poses = []
-        self._times = []
 
     @property
     def moving(self):
         return bool(self._poses)
 
-    def start(self, target, duration, now):
-        """Plan a move to a safe `target`; `duration` 0 means the default."""
-        duration = self.default_duration if not duration or duration <= 0 else float(duration)
-        poses = plan_move(self.robot, self.current, target, self.steps, self.easing)
-        dt = duration / len(poses)
-        self._poses = poses
-        self._times = [now + dt * (k + 1) for k in range(len(poses))]
-        self.target = list(poses[-1])
-        return duration
+    @property
+    def remaining_s(self):
+        return len(self._poses) / self.rate
 
-    def poll(self, now):
-        """The pose to send now, or None. Skips steps that are overdue."""
-        due = None
-        while self._times and self._times[0] <= now + 1e-9:
-            self._times.pop(0)
-            due = self._poses.pop(0)
-        if due is not None:
-            self.current = due
-        return due
+    def start(self, target, duration=0.0, start=None):
+        """Plan a move to a safe `target`; returns its duration in seconds."""
+        duration = self.default_duration if not duration else float(duration)
+        if start is not None:
+            self.current = [int(v) for v in start]
+        self._poses = plan_move(self.robot, self.current, target, self.max_step,
+                                int(round(duration * self.rate)), self.easing)
+        self.target = [int(v) for v in target]
+        return len(self._poses) / self.rate
+
+    def stop(self):
+        """Hold the last pose sent."""
+        self._poses = []
+        self.target = list(self.current)
+
+    def tick(self):
+        """The next pose to send, or None when at rest."""
+        if not self._poses:
+            return None
+        self.current = self._poses.pop(0)
+        return self.current

@@ -49,6 +49,27 @@ class SpaceSpec:
     description: str = ""
 
 
+PROTOCOLS = ("nikola_json", "actuator_command", "uint8_multi_array")
+EASINGS = ("linear", "smooth")
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """How robot_bridge talks to the robot's own controller, and what it may trust."""
+    protocol: str = "nikola_json"
+    command_topic: str = "rc/command"
+    # Feedback: the controller reports measured positions on return_topic. Without it a
+    # move counts as arrived when its last step is sent (open loop), stated in run.yaml.
+    feedback: bool = False
+    return_topic: str = ""
+    output_rate: float = 25.0         # Hz: steps sent to the controller while moving
+    move_duration: float = 0.8        # s, when a command asks for 0
+    max_move_duration: float = 30.0   # s: a longer request is refused
+    easing: str = "linear"
+    feedback_timeout: float = 0.5     # s without feedback: stale
+    arrival_timeout: float = 2.0      # s after the last step for the measured pose to arrive
+
+
 @dataclass
 class RobotModel:
     name: str
@@ -57,10 +78,12 @@ class RobotModel:
     antagonists: List[Tuple[int, int]]
     linear_limits: List[LinearLimit]
     fixed: Tuple[int, ...]
-    speed_limits: Dict[int, float]
+    speed_limits: Dict[int, float]          # every axis: units per second
     spaces: Dict[str, SpaceSpec]
     search_bounds: Dict[int, Tuple[int, int]]
-    controller: dict = field(default_factory=dict)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    # Every axis: how far (units) a measured position may be from its target and count as there.
+    arrival_tolerance: Dict[int, int] = field(default_factory=dict)
     description: str = ""
     source: Optional[str] = None
     sha256: Optional[str] = None
@@ -157,6 +180,48 @@ def _parse_axes(raw):
     return axes
 
 
+def _per_axis(raw, key, ids, convert):
+    """{axis: value} for every axis from `N` or `{default: N, axis: N, ...}`."""
+    if not isinstance(raw, dict):
+        raw = {"default": raw}
+    if "default" not in raw:
+        _fail(key, "needs a default for the axes it does not name: {default: N, axis: N, ...}")
+    out = dict.fromkeys(ids, convert(raw["default"], key + ".default"))
+    for a, v in raw.items():
+        if a != "default":
+            out[_axis_ref(a, key, ids)] = convert(v, "%s.%s" % (key, a))
+    return out
+
+
+def _positive(value, key):
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
+        _fail(key, "expected a positive number, got %r" % (value,))
+    return float(value)
+
+
+def _parse_controller(raw):
+    if not isinstance(raw, dict):
+        _fail("controller", "expected a mapping")
+    known = ControllerSpec.__dataclass_fields__
+    for k in raw:
+        if k not in known:
+            _fail("controller.%s" % k, "unknown key (known: %s)" % ", ".join(known))
+    spec = ControllerSpec(**raw)
+    if spec.protocol not in PROTOCOLS:
+        _fail("controller.protocol", "expected one of %s, got %r" % (", ".join(PROTOCOLS), spec.protocol))
+    if spec.easing not in EASINGS:
+        _fail("controller.easing", "expected one of %s, got %r" % (", ".join(EASINGS), spec.easing))
+    if not isinstance(spec.feedback, bool):
+        _fail("controller.feedback", "expected true or false")
+    if spec.feedback and not spec.return_topic:
+        _fail("controller.return_topic", "feedback: true needs the topic the controller reports positions on")
+    for name in ("output_rate", "move_duration", "max_move_duration", "feedback_timeout", "arrival_timeout"):
+        _positive(getattr(spec, name), "controller." + name)
+    if spec.move_duration > spec.max_move_duration:
+        _fail("controller.move_duration", "longer than max_move_duration")
+    return spec
+
+
 def _parse_spaces(raw, ids, fixed):
     spaces = {}
     if not isinstance(raw, dict):
@@ -208,12 +273,12 @@ def robot_from_dict(data, source=None, sha256=None):
 
     fixed = tuple(_axis_ref(a, "fixed", ids) for a in data.get("fixed", []) or [])
 
-    speed_limits = {}
-    for a, v in (data.get("speed_limits") or {}).items():
-        _axis_ref(a, "speed_limits", ids)
-        if not isinstance(v, (int, float)) or v <= 0:
-            _fail("speed_limits.%s" % a, "expected a positive number (units per second)")
-        speed_limits[a] = float(v)
+    # Required: a move is never faster than this, whatever duration a caller asks for.
+    if data.get("speed_limits") is None:
+        _fail("speed_limits", "missing: units per second each axis may move, {default: N, axis: N, ...}")
+    speed_limits = _per_axis(data["speed_limits"], "speed_limits", ids, _positive)
+    tolerance = _per_axis(data.get("arrival_tolerance", 8), "arrival_tolerance", ids,
+                          lambda v, k: _int(v, k) if _int(v, k) >= 0 else _fail(k, "expected >= 0"))
 
     search_bounds = {}
     for a, bounds in (data.get("search_bounds") or {}).items():
@@ -232,7 +297,8 @@ def robot_from_dict(data, source=None, sha256=None):
     robot = RobotModel(
         name=str(data["name"]), axes=axes, mirrors=mirrors, antagonists=antagonists,
         linear_limits=limits, fixed=fixed, speed_limits=speed_limits, spaces=spaces,
-        search_bounds=search_bounds, controller=dict(data.get("controller") or {}),
+        search_bounds=search_bounds, controller=_parse_controller(data.get("controller") or {}),
+        arrival_tolerance=tolerance,
         description=str(data.get("description", "")), source=source, sha256=sha256)
 
     # The neutral pose is where the face rests and returns to: it must be safe.

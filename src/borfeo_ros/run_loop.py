@@ -6,9 +6,14 @@ and so is logging, so the loop runs without ROS.
 
 Order within a trial, chosen so that nothing paid for is lost and the robot
 does not wait for the model when it need not:
-  ask -> move to the pose, settle -> score -> write the trial (fsync)
-  -> start the move back to neutral -> tell (GP fit runs during the move)
-  -> wait for neutral.
+  ask -> move to the pose (arrival measured), settle -> score -> verify that
+  the face held the pose -> write the trial (fsync) -> start the move back to
+  neutral -> tell (GP fit runs during the move) -> wait for neutral.
+A trial counts only if the robot did what it was told: the measured pose
+reached the target and stayed there, nobody else moved the face, the
+feedback never lapsed, no fault. Otherwise it is a failed trial
+(failure_cause "robot"), never told to the optimizer: a wrong point in the
+model is worse than a missing one.
 A trial whose frames show no face is written after one more look, at
 neutral: found there, the pose hid the face (failure_cause "pose", told to
 the optimizer as a bad point); not found, the camera or the scene is at
@@ -19,7 +24,7 @@ import itertools
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Callable, List, Optional
+from typing import Any, Callable, List, Optional
 
 import numpy as np
 
@@ -30,6 +35,30 @@ from .trial_log import utc_now
 
 class RobotUnavailable(RuntimeError):
     """The robot refused a command or stopped answering."""
+
+
+class RobotFault(RobotUnavailable):
+    """The robot reports a fault (a controller error, a publisher bypassing the
+    safety gate) and refuses moves until it is cleared; retrying cannot help."""
+
+
+class FaceTaken(RobotUnavailable):
+    """The run lost the face: the operator took it back, or the lease expired."""
+
+
+class TrialInvalid(RuntimeError):
+    """The face did not do what this trial told it (pose not reached, moved by
+    someone else, feedback lapsed): the trial cannot be trusted, the run goes on."""
+
+
+@dataclass
+class Arrival:
+    """A move that arrived: when (the clock of not_before), and where the face was measured."""
+    stamp: float
+    measured: Optional[List[int]] = None     # None: the robot has no feedback (open loop)
+    seconds: float = 0.0                     # from the command to the measured arrival
+    max_error: float = 0.0                   # largest |measured - target| at arrival
+    snapshot: Any = None                     # the robot's own record, for verify()
 
 
 class ScorerUnavailable(RuntimeError):
@@ -76,6 +105,13 @@ class RunSettings:
     # Poses in a row that hid a face seen at neutral: the optimizer learns from
     # each, so more are allowed; so many mean the camera frames the face badly.
     max_consecutive_hidden_faces: int = 10
+    # A robot fault (controller error, bypass of the gate): "abort" the run, or
+    # "pause" until it is cleared (/borfeo/clear_fault) and go on.
+    on_robot_fault: str = "abort"
+
+    def __post_init__(self):
+        if self.on_robot_fault not in ("abort", "pause"):
+            raise ValueError("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
 
 
 @dataclass
@@ -99,8 +135,11 @@ class RunState:
 
 
 class OptimizationRun:
-    """Drives trials; `robot` has move(values) -> arrival time, start_move(values),
-    wait_idle() -> arrival time; `score(not_before)` returns a Score or raises ScorerUnavailable."""
+    """Drives trials. `robot` has move(values) -> Arrival, start_move(values),
+    wait_idle() -> Arrival, verify(arrival) -> the measured pose now (None open
+    loop; raises TrialInvalid if the face did not hold the pose), and, for
+    on_robot_fault "pause", wait_fault_cleared(should_stop). `score(not_before)`
+    returns a Score or raises ScorerUnavailable."""
 
     def __init__(self, settings, space, optimizer, robot, score, log, neutral,
                  seeds=(), logger=None, should_stop: Callable[[], bool] = lambda: False,
@@ -138,26 +177,31 @@ class OptimizationRun:
 
     # ---- one trial --------------------------------------------------------
     def _robot(self, action, *args):
-        """Run a robot action; on failure pause and retry a bounded number of times."""
+        """Run a robot action; when the robot does not answer, pause and retry a
+        bounded number of times (a fault or a lost face is not retried)."""
         for attempt in range(self.settings.robot_retries + 1):
             try:
                 return action(*args)
+            except (RobotFault, FaceTaken):
+                raise
             except RobotUnavailable as e:
                 if attempt == self.settings.robot_retries or self.should_stop():
                     raise
                 self.logger.warning("robot unavailable (%s); pausing %.1f s", e, self.settings.robot_retry_wait)
                 time.sleep(self.settings.robot_retry_wait)
 
-    def _measure(self, values):
-        """Move, settle, score: (Score, timings); raises after bounded retries."""
-        timings = {}
+    def _measure(self, values, timings):
+        """Move, settle, score, verify: (Score, error, Arrival, measured pose).
+
+        Raises TrialInvalid when the face did not do what it was told, and
+        RobotUnavailable (after bounded retries) when the robot is gone."""
         t0 = time.monotonic()
-        arrived = self._robot(self.robot.move, values)
+        arrival = self._robot(self.robot.move, values)
         timings["move"] = time.monotonic() - t0
         if self.should_stop():
             raise RunCancelled()
         t0 = time.monotonic()
-        not_before = self._settle(arrived)
+        not_before = self._settle(arrival.stamp)
         timings["settle"] = time.monotonic() - t0
         last_error = None
         score = None
@@ -180,7 +224,9 @@ class OptimizationRun:
             last_error = "no face found" + (": " + score.message if score.message else "")
             self.logger.warning("no face in the frame, attempt %d", attempt + 1)
         timings["score"] = time.monotonic() - t0
-        return score, last_error, timings
+        # After scoring: the face held the pose through the frames that were scored.
+        measured = self.robot.verify(arrival)
+        return score, last_error, arrival, measured
 
     def _settle(self, arrived):
         """Let the face settle after arriving; frames from the returned time on show it still."""
@@ -188,20 +234,41 @@ class OptimizationRun:
             time.sleep(self.settings.settle)
         return arrived + self.settings.settle
 
+    def _wait_neutral(self):
+        """Wait for the face to be back at neutral (its arrival time; None if it
+        did not get there: the next trial's own arrival check covers that)."""
+        try:
+            return self._robot(self.robot.wait_idle).stamp
+        except TrialInvalid as e:
+            self.logger.warning("the move back to neutral did not arrive: %s", e)
+            return None
+
     def _face_found_at_neutral(self):
         """Wait for neutral and look again (after a pose showed no face)."""
-        not_before = self._settle(self._robot(self.robot.wait_idle))
+        arrived = self._wait_neutral()
+        if arrived is None:
+            return False
         try:
-            return self.score(not_before).face_found
+            return self.score(self._settle(arrived)).face_found
         except ScorerUnavailable:
             return False
 
     def _trial(self, index, params, phase, seed_label, ask_time):
         values = self.space.to_values(params)
         t_start = time.monotonic()
-        score, error, timings = self._measure(values)
+        timings = {}
+        score, error, arrival, measured = None, None, None, None
+        robot_error = fatal = None
+        try:
+            score, error, arrival, measured = self._measure(values, timings)
+        except TrialInvalid as e:
+            robot_error = str(e)
+        except RobotUnavailable as e:      # gone, faulted or taken: the run cannot go on as it was
+            robot_error, fatal = str(e), e
         timings["ask"] = ask_time
         timings["tell_previous"] = self._last_tell
+        if robot_error is not None:
+            score, error = None, "robot: " + robot_error
         ok = score is not None and score.face_found
         face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
@@ -209,10 +276,14 @@ class OptimizationRun:
         record = {
             "index": index, "phase": phase, "emotion": self.settings.emotion,
             "params": [int(p) for p in params], "values": [int(v) for v in values],
+            "measured": measured,
+            "arrival": None if arrival is None else {
+                "feedback": arrival.measured is not None, "seconds": round(arrival.seconds, 3),
+                "max_error": arrival.max_error},
             "scores": {e: float(s) for e, s in zip(EMOTIONS, scores)},
             "objective": objective, "face_found": ok,
             "status": "ok" if ok else "failed", "failure": None if ok else error,
-            "failure_cause": None if ok else "setup",
+            "failure_cause": None if ok else ("robot" if robot_error is not None else "setup"),
             "image": None, "backend": score.backend if score is not None else "",
             "stamp": utc_now(), "timings": timings,
         }
@@ -232,6 +303,10 @@ class OptimizationRun:
         finally:
             self.log.append(record)       # durable before the next pose, even if the robot went away
             self.state.add(record)
+        if fatal is not None:
+            self.optimizer.mark_failed(params)
+            self._after_robot_failure(fatal)
+            return record
         if self.settings.return_to_neutral and not face_lost:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()
@@ -243,8 +318,21 @@ class OptimizationRun:
             self.optimizer.mark_failed(params)
         self._last_tell = time.monotonic() - t0
         if self.settings.return_to_neutral:
-            self._robot(self.robot.wait_idle)
+            self._wait_neutral()
         return record
+
+    def _after_robot_failure(self, error):
+        """A robot that is gone, faulted or taken: end the run, or pause until a
+        fault is cleared when the run was told to."""
+        if isinstance(error, RobotFault) and self.settings.on_robot_fault == "pause":
+            self.logger.error("robot fault: %s; paused until it is cleared "
+                              "(rosservice call /borfeo/clear_fault)", error)
+            self.robot.wait_fault_cleared(self.should_stop)
+            if self.should_stop():
+                raise RunCancelled()
+            self.logger.info("robot fault cleared; the run goes on")
+            return
+        raise error
 
     def _check_failure_streak(self):
         streak = list(itertools.takewhile(lambda t: t["status"] != "ok", reversed(self.state.trials)))
@@ -289,6 +377,8 @@ class OptimizationRun:
             try:
                 self.robot.start_move(self.neutral)
                 self.robot.wait_idle()
-            except RobotUnavailable as e:
+            except FaceTaken:
+                pass                      # the operator has the face now
+            except (RobotUnavailable, TrialInvalid) as e:
                 self.logger.error("could not return the face to neutral: %s", e)
         return self.state

@@ -6,6 +6,8 @@ objective, keeping a trial only if its 35 actuator values are at least
 `min_distance` (Euclidean, actuator units) from every one kept before.
 """
 
+import collections
+
 from .analysis.stimuli import select_dissimilar
 from .emotions import EMOTIONS
 
@@ -51,10 +53,15 @@ def save_to_library(library, record, run_dir, scorer):
     return names
 
 
-def summary_text(trials, record, emotion, elapsed, scorer):
+def summary_text(trials, record, emotion, elapsed, scorer, feedback=True):
     ok = [t for t in trials if t.get("status") == "ok"]
+    causes = collections.Counter(t.get("failure_cause") or "?" for t in trials if t.get("status") != "ok")
     lines = ["# Run summary: %s" % emotion, "",
-             "- trials: %d (%d failed)" % (len(trials), len(trials) - len(ok)),
+             "- trials: %d (%d failed%s)" % (len(trials), len(trials) - len(ok), "".join(
+                 ", %d %s" % (n, cause) for cause, n in sorted(causes.items()))),
+             "- arrival: " + ("measured (controller feedback): every ok trial was scored at its pose" if feedback
+                              else "OPEN LOOP: the robot file says its controller reports no positions; "
+                                   "poses were sent, not verified"),
              "- scorer: %s" % scorer,
              "- time: %.1f s (%.2f s per trial)" % (elapsed, elapsed / max(1, len(trials)))]
     if record is None:

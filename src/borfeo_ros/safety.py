@@ -14,7 +14,7 @@ from .robot import ACTUATOR_MAX, ACTUATOR_MIN
 
 @dataclass(frozen=True)
 class Violation:
-    kind: str               # length | type | range | bounds | antagonist | linear_limit | speed
+    kind: str               # length | type | range | bounds | antagonist | linear_limit
     axes: Tuple[int, ...]   # 1-based axis ids involved (empty for length)
     message: str
 
@@ -70,21 +70,6 @@ def validate(robot, values):
             out.append(Violation("linear_limit", limit.axes, "%s broken: %s = %d"
                                  % (limit.describe(),
                                     " + ".join(str(values[a - 1]) for a in limit.axes), total)))
-    return out
-
-
-def check_speed(robot, start, target, duration):
-    """Violations of the per-axis speed limits for a move taking `duration` s."""
-    out = []
-    for axis_id, limit in sorted(robot.speed_limits.items()):
-        delta = abs(target[axis_id - 1] - start[axis_id - 1])
-        if delta == 0:
-            continue
-        speed = float("inf") if duration <= 0 else delta / duration
-        if speed > limit:
-            out.append(Violation("speed", (axis_id,),
-                                 "x%d: moving %d units in %.2f s is %.0f/s, above its limit %.0f/s"
-                                 % (axis_id, delta, duration, speed, limit)))
     return out
 
 

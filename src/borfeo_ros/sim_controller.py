@@ -44,8 +44,12 @@ class SimulatedController:
     """Receives rc/command strings; decides what reaches the actuators.
 
     Faults (for tests): drop a fraction of commands, add latency, freeze
-    (stop answering and moving), ask to exit after N commands.
+    (stop answering and moving), ask to exit after N commands, and send
+    malformed feedback (`feedback_fault`: "garbage" (not JSON) or "short"
+    (too few values)) while still moving.
     """
+
+    FEEDBACK_FAULTS = ("", "garbage", "short")
 
     def __init__(self, n_axes, start, tau=0.08, noise=0.0, seed=0,
                  drop_fraction=0.0, latency=0.0, freeze_after=-1, exit_after=-1):
@@ -56,6 +60,8 @@ class SimulatedController:
         self.freeze_after = int(freeze_after)
         self.exit_after = int(exit_after)
         self.frozen = False
+        self.feedback_fault = ""
+        self._garbage_count = 0
         self.received = 0        # valid commands accepted
         self.refused = 0         # malformed commands
         self.dropped = 0
@@ -98,4 +104,11 @@ class SimulatedController:
 
     def feedback(self):
         """The rc/return payload to publish, or None when frozen."""
-        return None if self.frozen else proto.encode_potentio_vals(self.actuators.measured())
+        if self.frozen:
+            return None
+        if self.feedback_fault == "garbage":
+            self._garbage_count += 1
+            return '{"Message": "PotentioVals", "Vals": ' + "\x00" * (self._garbage_count % 7)
+        if self.feedback_fault == "short":
+            return proto.encode_potentio_vals(self.actuators.measured()[:-1])
+        return proto.encode_potentio_vals(self.actuators.measured())

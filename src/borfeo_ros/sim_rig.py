@@ -5,7 +5,7 @@ ROS clients (borfeo_wiring.clients), so OptimizationRun cannot tell.
 
 import time
 
-from .run_loop import Score
+from .run_loop import Arrival, Score
 from .safety import require_safe
 from .scoring import average_results
 
@@ -33,13 +33,17 @@ class InProcessRig:
         self.moves += 1
         if self.move_time:
             time.sleep(self.move_time)
-        return time.monotonic()
+        return Arrival(time.monotonic(), list(self.pose))
 
     def start_move(self, values):
         self.pose = require_safe(self.robot, values)
 
     def wait_idle(self):
-        return time.monotonic()
+        return Arrival(time.monotonic(), list(self.pose))
+
+    def verify(self, arrival):
+        """The face is exactly where it was told: the pose is the measurement."""
+        return list(self.pose)
 
     def score(self, not_before=None):
         results, frame = [], None

@@ -1,7 +1,8 @@
 """The optimizer's view of the robot and the scorer, over ROS.
 
 They implement the interfaces that borfeo_ros.run_loop expects, turning
-timeouts and refusals into RobotUnavailable / ScorerUnavailable.
+timeouts, refusals and anything the run did not do itself into
+RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable.
 """
 
 import collections
@@ -11,22 +12,29 @@ import numpy as np
 import rospy
 from sensor_msgs.msg import Image
 
-from borfeo.msg import ActuatorCommand, ActuatorState
-from borfeo.srv import ScoreImage, ScoreImageRequest
-from borfeo_ros.run_loop import RobotUnavailable, Score, ScorerUnavailable
+from borfeo.msg import ActuatorState
+from borfeo.srv import FaceLease, ScoreImage, ScoreImageRequest, SetExpression
+from borfeo_ros.bridge_core import EMERGENCY, describe_off
+from borfeo_ros.run_loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
+                                 TrialInvalid)
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 
 
 class BridgeClient:
-    """Commands poses through robot_bridge and waits until the face is there."""
+    """Moves the face through robot_bridge, holding it for one run (the lease),
+    and trusts a pose only as far as the bridge measured it."""
 
-    def __init__(self, move_timeout=10.0, require_feedback=True):
+    def __init__(self, move_timeout=10.0, lease_ttl=5.0):
         self.move_timeout = float(move_timeout)
-        self.require_feedback = require_feedback
+        self.lease_ttl = float(lease_ttl)
         self.cond = threading.Condition()
         self.state = None
-        self.pub = rospy.Publisher("borfeo/command", ActuatorCommand, queue_size=5)
+        self.lease, self.holder, self.lost = "", "", ""
+        self._renewal = None
+        self._pending = None           # (move_id, values, time sent)
         rospy.Subscriber("borfeo/actuator_state", ActuatorState, self._on_state, queue_size=20)
+        self.set_pose = rospy.ServiceProxy("borfeo/set_expression", SetExpression)
+        self.lease_service = rospy.ServiceProxy("borfeo/lease", FaceLease)
 
     def _on_state(self, msg):
         with self.cond:
@@ -34,45 +42,151 @@ class BridgeClient:
             self.cond.notify_all()
 
     def wait_connected(self, timeout=30.0):
+        """robot_bridge is up and, if the robot has feedback, the controller answers."""
         deadline = rospy.get_time() + timeout
+        try:
+            rospy.wait_for_service(self.set_pose.resolved_name, timeout)
+        except rospy.ROSException:
+            raise RobotUnavailable("robot_bridge is not running (no %s)" % self.set_pose.resolved_name)
         with self.cond:
-            while self.state is None or self.pub.get_num_connections() == 0:
+            while self.state is None or self.state.arrival == "no_feedback":
                 if rospy.is_shutdown() or rospy.get_time() > deadline:
-                    raise RobotUnavailable("robot_bridge is not running (no borfeo/actuator_state)")
+                    if self.state is None:
+                        raise RobotUnavailable("robot_bridge is not running (no borfeo/actuator_state)")
+                    raise RobotUnavailable(self.state.feedback_problem or "no feedback from the controller")
                 self.cond.wait(0.1)
 
-    def start_move(self, values, duration=0.0):
-        self._sent = (list(values), rospy.Time.now())
-        with self.cond:
-            self._previous_error = self.state.last_error if self.state else ""
-        self.pub.publish(ActuatorCommand(values=bytes(values), duration=duration, source="optimizer"))
+    # ---- the lease --------------------------------------------------------
+    def take_face(self, holder):
+        """Take the lease; a busy face is waited for one lease time (a run that
+        crashed holds it until its lease expires), then refused."""
+        deadline = rospy.get_time() + self.lease_ttl + 1.0
+        while True:
+            try:
+                resp = self.lease_service(holder=holder, ttl=self.lease_ttl)
+            except (rospy.ROSException, rospy.ServiceException) as e:
+                raise RobotUnavailable("cannot take the face: %s" % e)
+            if resp.success:
+                break
+            if rospy.get_time() > deadline or rospy.is_shutdown():
+                raise FaceTaken(resp.message)
+            rospy.logwarn_throttle(5.0, "waiting for the face: %s" % resp.message)
+            rospy.sleep(0.5)
+        self.lease, self.holder, self.lost = resp.lease, holder, ""
+        self._renewal = rospy.Timer(rospy.Duration(self.lease_ttl / 3.0), self._renew)
 
-    def _wait(self, values, since):
+    def _renew(self, _event):
+        try:
+            resp = self.lease_service(lease=self.lease, ttl=self.lease_ttl)
+            ok, message = resp.success, resp.message
+        except (rospy.ROSException, rospy.ServiceException) as e:
+            ok, message = False, "robot_bridge did not answer the renewal: %s" % e
+        if not ok and self.lease:
+            with self.cond:
+                self.lost = message
+                self.cond.notify_all()
+
+    def release_face(self):
+        if self._renewal is not None:
+            self._renewal.shutdown()
+            self._renewal = None
+        if self.lease and not self.lost:
+            try:
+                self.lease_service(lease=self.lease, release=True)
+            except (rospy.ROSException, rospy.ServiceException):
+                pass                   # the lease expires by itself
+        self.lease = ""
+
+    # ---- moves --------------------------------------------------------------
+    def _refusal(self, resp):
+        if resp.refused == "fault":
+            return RobotFault(resp.message)
+        if resp.refused == "lease":
+            return FaceTaken(resp.message)
+        return RobotUnavailable(resp.message)
+
+    def start_move(self, values, duration=0.0):
+        if self.lost:
+            raise FaceTaken("the run lost the face: %s" % self.lost)
+        sent = rospy.get_time()
+        try:
+            resp = self.set_pose(values=bytes(values), duration=duration, lease=self.lease)
+        except (rospy.ROSException, rospy.ServiceException) as e:
+            raise RobotUnavailable("robot_bridge did not answer: %s" % e)
+        if not resp.success:
+            raise self._refusal(resp)
+        self._pending = (resp.move_id, list(values), sent)
+
+    def _interference(self, s, move_id):
+        """The error for a state that shows something this run did not do, or None."""
+        if self.lost:
+            return FaceTaken("the run lost the face: %s" % self.lost)
+        if s.fault:
+            return RobotFault(s.fault)
+        if s.move_id != move_id:
+            if s.move_source == EMERGENCY:
+                return FaceTaken("the operator took the face back (emergency neutral)")
+            return TrialInvalid("the face was moved by %s, not by this run" % (s.move_source or "someone else"))
+        return None
+
+    def _wait_arrival(self):
+        move_id, values, sent = self._pending
         deadline = rospy.get_time() + self.move_timeout
         with self.cond:
             while True:
                 s = self.state
-                if s is not None and s.header.stamp >= since:
-                    if s.last_error != self._previous_error and "refused" in s.last_error:
-                        raise RobotUnavailable(s.last_error)
-                    if not s.moving and list(bytearray(s.target)) == list(values):
-                        if self.require_feedback and not s.measured:
-                            raise RobotUnavailable("the controller is not answering: %s"
-                                                   % (s.last_error or "no potentiometer feedback"))
-                        return s.header.stamp.to_sec()
+                if s is not None and s.move_id >= move_id:
+                    problem = self._interference(s, move_id)
+                    if problem is not None:
+                        raise problem
+                    if s.arrival in ("arrived", "open_loop"):
+                        measured = list(bytearray(s.measured)) if s.arrival == "arrived" else None
+                        return Arrival(s.header.stamp.to_sec(), measured, rospy.get_time() - sent, s.max_error,
+                                       snapshot=(move_id, s.feedback_gaps, s.excursions, s.faults))
+                    if s.arrival == "not_reached":
+                        raise TrialInvalid("the face did not reach the pose: %s" % describe_off(
+                            bytearray(s.off_axes), bytearray(s.target), bytearray(s.measured)))
+                    if s.arrival == "no_feedback":
+                        raise RobotUnavailable("the controller is not answering: %s" % s.feedback_problem)
                 if rospy.is_shutdown():
                     raise RobotUnavailable("shutting down")
                 if rospy.get_time() > deadline:
-                    raise RobotUnavailable("the face did not reach the pose within %.1f s" % self.move_timeout)
+                    raise TrialInvalid("the face did not reach the pose within %.1f s (bridge: %s)"
+                                       % (self.move_timeout, s.arrival if s is not None else "silent"))
                 self.cond.wait(0.02)
 
     def move(self, values):
         self.start_move(values)
-        return self._wait(values, self._sent[1])
+        return self._wait_arrival()
 
     def wait_idle(self):
-        values, since = self._sent
-        return self._wait(values, since)
+        return self._wait_arrival()
+
+    def verify(self, arrival):
+        """The measured pose now, if nothing happened to the face since it arrived."""
+        move_id, gaps, excursions, faults = arrival.snapshot
+        with self.cond:
+            s = self.state
+        problem = self._interference(s, move_id)
+        if problem is not None:
+            raise problem
+        if rospy.Time.now() - s.header.stamp > rospy.Duration(2.0):
+            raise RobotUnavailable("robot_bridge stopped reporting the actuator state")
+        if s.faults != faults:
+            raise RobotFault(s.last_error or "a fault came and went during the trial")
+        if s.feedback_gaps != gaps:
+            raise TrialInvalid("the controller's feedback lapsed during the trial")
+        if s.excursions != excursions or s.arrival not in ("arrived", "open_loop"):
+            raise TrialInvalid("the face left the pose during the trial (%s: %s)" % (s.arrival, describe_off(
+                bytearray(s.off_axes), bytearray(s.target), bytearray(s.measured))))
+        return list(bytearray(s.measured)) if s.arrival == "arrived" else None
+
+    def wait_fault_cleared(self, should_stop):
+        with self.cond:
+            while not should_stop() and not rospy.is_shutdown():
+                if self.state is not None and not self.state.fault:
+                    return
+                self.cond.wait(0.2)
 
 
 class ScorerClient:

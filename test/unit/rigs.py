@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run_loop import RobotUnavailable, Score, ScorerUnavailable
+from borfeo_ros.run_loop import Arrival, RobotUnavailable, Score, ScorerUnavailable
 
 
 class InstantRobot:
@@ -20,13 +20,16 @@ class InstantRobot:
             raise RobotUnavailable("controller stopped answering")
         self.pose = list(values)
         self.moves.append(list(values))
-        return time.monotonic()
+        return Arrival(time.monotonic(), list(values))
 
     def start_move(self, values):
         self.pose = list(values)
 
     def wait_idle(self):
-        return time.monotonic()
+        return Arrival(time.monotonic(), list(self.pose))
+
+    def verify(self, arrival):
+        return list(self.pose)
 
 
 class AnalyticFace:

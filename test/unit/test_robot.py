@@ -27,6 +27,14 @@ def test_nikola_file_describes_the_published_robot():
 def test_second_robot_file_loads():
     r = load_robot(TINY)
     assert r.n_axes == 7 and r.name == "tiny_face"
+    assert r.controller.feedback is False and r.speed_limits[6] == 600 and r.speed_limits[1] == 1000
+
+
+def test_nikola_moves_are_limited_and_measured():
+    r = load_robot(NIKOLA)
+    assert set(r.speed_limits.values()) == {510.0}          # a full swing in 0.5 s at the fastest
+    assert r.controller.feedback and r.controller.return_topic == "rc/return"
+    assert r.arrival_tolerance[10] == 10 and len(r.arrival_tolerance) == 35
 
 
 def _broken(d, mutate):
@@ -46,6 +54,14 @@ def _broken(d, mutate):
     (lambda d: [d["axes"][i].update(neutral=250) for i in (5, 6)], "axes[*].neutral", "x1 + x6 <= 300"),
     (lambda d: d["axes"][0].update(side="X"), "axes[0].side", "expected one of"),
     (lambda d: d["linear_limits"].append({"axes": [1]}), "linear_limits[2]", "expected {axes"),
+    (lambda d: d.pop("speed_limits"), "speed_limits", "missing"),
+    (lambda d: d.update(speed_limits={32: 100}), "speed_limits", "needs a default"),
+    (lambda d: d["speed_limits"].update({32: 0}), "speed_limits.32", "positive number"),
+    (lambda d: d.update(arrival_tolerance={"default": -1}), "arrival_tolerance.default", ">= 0"),
+    (lambda d: d["controller"].update(move_steps=20), "controller.move_steps", "unknown key"),
+    (lambda d: d["controller"].update(return_topic=""), "controller.return_topic", "feedback: true needs"),
+    (lambda d: d["controller"].update(protocol="can_bus"), "controller.protocol", "expected one of"),
+    (lambda d: d["controller"].update(output_rate=float("inf")), "controller.output_rate", "positive number"),
 ])
 def test_bad_robot_file_names_key_and_problem(nikola_dict, mutate, key, problem):
     with pytest.raises(RobotFileError) as e:

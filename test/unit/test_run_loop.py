@@ -79,7 +79,11 @@ def test_robot_that_stops_answering_ends_the_run_cleanly(tmp_path):
     with pytest.raises(RobotUnavailable):
         run.run()
     trials = read_trials(log.run_dir)[0]
-    assert len(trials) == 4 and all(t["status"] == "ok" for t in trials)
+    # The trial in flight is on disk as a robot failure, never as a good-looking trial.
+    assert len(trials) == 5 and all(t["status"] == "ok" for t in trials[:4])
+    last = trials[4]
+    assert last["status"] == "failed" and last["failure_cause"] == "robot"
+    assert "stopped answering" in last["failure"] and last["objective"] is None and last["measured"] is None
 
 
 def test_resume_after_a_torn_line_loses_and_repeats_nothing(tmp_path):

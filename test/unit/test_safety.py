@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from borfeo_ros.robot import load_robot
-from borfeo_ros.safety import UnsafeCommand, check_speed, require_safe, validate
+from borfeo_ros.safety import UnsafeCommand, require_safe, validate
 from helpers import NIKOLA
 
 
@@ -59,13 +59,3 @@ def test_require_safe_raises_with_all_violations(robot):
     with pytest.raises(UnsafeCommand) as e:
         require_safe(robot, v)
     assert len(e.value.violations) == 2 and "x1" in str(e.value) and "x2" in str(e.value)
-
-
-def test_speed_limits(robot):
-    robot = load_robot(NIKOLA)
-    robot.speed_limits = {32: 100.0}
-    start, target = robot.neutral, robot.neutral
-    target = list(target)
-    target[31] = 110
-    assert kinds(check_speed(robot, start, target, 0.5)) == [("speed", (32,))]
-    assert check_speed(robot, start, target, 2.0) == []

@@ -174,6 +174,7 @@ TINY = {
         {"id": 7, "name": "neck", "au": None, "side": "C", "neutral": 128, "min": 0, "max": 255},
     ],
     "mirrors": [[1, 2]],
+    "speed_limits": {"default": 500},
 }
 
 

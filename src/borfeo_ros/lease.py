@@ -1,0 +1,53 @@
+"""One owner of the face at a time: a lease with a time to live.
+
+A run takes the face, renews the lease while it lives, and releases it when
+it ends; a run that dies simply stops renewing and the lease expires. While
+the lease is held, moves from anyone else are refused. The operator's
+emergency neutral revokes it whatever happens.
+"""
+
+import uuid
+
+
+class FaceLease:
+    def __init__(self, default_ttl=5.0):
+        self.default_ttl = float(default_ttl)
+        self.token = None
+        self.holder = ""
+        self.expires = 0.0
+
+    def held(self, now):
+        if self.token is not None and now >= self.expires:
+            self.token, self.holder = None, ""
+        return self.token is not None
+
+    def take(self, holder, ttl, now):
+        """(ok, message, token): a fresh lease, or who has the face."""
+        if self.held(now):
+            return False, self.busy_message(now), ""
+        self.token, self.holder = uuid.uuid4().hex, str(holder) or "?"
+        self.expires = now + (float(ttl) if ttl and ttl > 0 else self.default_ttl)
+        return True, "the face is yours (%s)" % self.holder, self.token
+
+    def renew(self, token, ttl, now):
+        if not self.held(now) or token != self.token:
+            return False, "the lease is gone (expired or taken back by the operator)"
+        self.expires = now + (float(ttl) if ttl and ttl > 0 else self.default_ttl)
+        return True, "renewed"
+
+    def release(self, token, now):
+        if self.held(now) and token == self.token:
+            self.token, self.holder = None, ""
+            return True, "released"
+        return False, "not the holder of the face"
+
+    def revoke(self):
+        holder, self.token, self.holder = self.holder, None, ""
+        return holder
+
+    def allows(self, token, now):
+        return not self.held(now) or token == self.token
+
+    def busy_message(self, now):
+        return "the face is in use by %s (lease for %.1f s more, renewed while it runs); " \
+               "rosservice call /borfeo/emergency_neutral takes it back" % (self.holder, self.expires - now)
