@@ -224,6 +224,8 @@ def main(argv=None):
     n = len(store.orders)
     print("rating study of %s: %d participants, %d faces each; answers in %s"
           % (store.export_dir, n, max(len(v) for v in store.orders.values()), store.dir))
+    print("analyse with: analyze_ratings %s -m %s -o <folder> [--on-incomplete drop]"
+          % (store.ratings_path, os.path.join(store.export_dir, "manifest.csv")))
     print("open %s" % server.url, flush=True)
     try:
         while server.running:
