@@ -73,7 +73,10 @@ def test_model_refuses_another_scorer_and_bad_files(tmp_path):
     export, _, _ = panel_study(tmp_path, n_stimuli=21, n_participants=3)
     out = str(tmp_path / "m.json")
     F.run(export, out)
-    H.load_human_model(out, backend="minixception", version="1.0")
+    m = H.load_human_model(out, backend="minixception", version="1.0")
+    rec = H.run_record(m)
+    assert rec["file"] == out and len(rec["sha256"]) == 64 and rec["scorer"] == SCORER
+    assert rec["study"]["n_stimuli"] == 21 and set(rec["helps"]) == set(EMOTIONS)
     with pytest.raises(H.HumanModelError, match="fitted for the scorer minixception 1.0, this run uses pyfeat"):
         H.load_human_model(out, backend="pyfeat", version="2.1.5")
     with pytest.raises(H.HumanModelError, match="this run uses minixception 2.0"):

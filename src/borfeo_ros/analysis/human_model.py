@@ -19,6 +19,7 @@ version), the features and per emotion the coefficients, the penalty and the
 cross-validated R².  No ROS here.
 """
 
+import hashlib
 import json
 import math
 from dataclasses import dataclass
@@ -168,3 +169,13 @@ def model_to_dict(model: HumanModel) -> dict:
 def predicted_ratings(model: HumanModel, scores, emotions: Optional[List[str]] = None):
     """{emotion: predicted rating} for one face (all the model's emotions by default)."""
     return {e: model.predict(scores, e) for e in (emotions or list(model.emotions))}
+
+
+def run_record(model: HumanModel) -> dict:
+    """What a run writes about its model into run.yaml: file and sha256, scorer, study, when it was fitted."""
+    with open(model.path, "rb") as f:
+        digest = hashlib.sha256(f.read()).hexdigest()
+    study = {k: model.study[k] for k in ("export_dir", "ratings", "ratings_sha256", "n_stimuli", "n_participants")
+             if k in model.study}
+    return dict(file=str(model.path), sha256=digest, scorer=dict(model.scorer), study=study, created=model.created,
+                helps={e: m.helps for e, m in model.emotions.items()})
