@@ -11,7 +11,15 @@
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="resume" default="none" doc="a run directory to continue; none: a new run"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
-  <arg name="objective" default="target" doc="target | normalized | margin"/>
+  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight)"/>
+  <arg name="human_objective" default="target" doc="objective human/blend: target | normalized | margin of the rated emotions (normalized and margin need rate_all_emotions)"/>
+  <arg name="human_weight" default="0.5" doc="objective blend: weight of the mean rating, mapped (r - 1) / 6, against the machine score"/>
+  <arg name="min_raters" default="1" doc="objective human/blend: raters per trial before the face moves on"/>
+  <arg name="rating_timeout" default="0" doc="objective human/blend: s to wait for min_raters (0: wait); a timeout is a failed trial, not told to the model"/>
+  <arg name="rate_all_emotions" default="false" doc="objective human/blend: raters rate all seven emotions, not only the target"/>
+  <arg name="web" default="false" doc="true: start the live web console (web.launch) beside the run"/>
+  <arg name="web_host" default="127.0.0.1" doc="web:=true: address to bind (0.0.0.0: the LAN, behind a printed access token)"/>
+  <arg name="web_port" default="8080" doc="web:=true: the console's TCP port"/>
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
@@ -68,5 +76,15 @@
     <param name="kappa" value="$(arg kappa)"/>
     <param name="gp_restarts" value="$(arg gp_restarts)"/>
     <param name="robot_file" value="$(arg robot_file)"/>
+    <param name="human_objective" value="$(arg human_objective)"/>
+    <param name="human_weight" value="$(arg human_weight)"/>
+    <param name="min_raters" value="$(arg min_raters)"/>
+    <param name="rating_timeout" value="$(arg rating_timeout)"/>
+    <param name="rate_all_emotions" value="$(arg rate_all_emotions)"/>
   </node>
+
+  <include if="$(arg web)" file="$(find borfeo)/launch/web.launch">
+    <arg name="host" value="$(arg web_host)"/>
+    <arg name="port" value="$(arg web_port)"/>
+  </include>
 </launch>

@@ -289,6 +289,8 @@ class OptimizationRun:
         }
         if seed_label:
             record["seed"] = seed_label
+        # Ratings and the machine/human parts, when people score (ratings_collector.RatedScore).
+        record.update(getattr(score, "record", None) or {})
         t0 = time.monotonic()
         if self.settings.save_images and score is not None and score.image is not None:
             record["image"] = self.log.save_image(index, score.image)
