@@ -8,7 +8,7 @@ actionlib client of borfeo/optimize, /borfeo/set_expression and
 
 Parameters: ~host (127.0.0.1), ~port (8080), ~token (a LAN bind gets one
 generated), ~camera_rate (frames per second sent to browsers, 5),
-~jpeg_quality (80).
+~jpeg_quality (80), ~max_width (480: wider frames are scaled down).
 """
 
 import threading
@@ -40,7 +40,8 @@ STATUS = {GoalStatus.SUCCEEDED: "succeeded", GoalStatus.PREEMPTED: "cancelled", 
 
 
 def trial_from_msg(msg):
-    return {"index": int(msg.index), "emotion": msg.emotion, "phase": msg.phase,
+    return {"index": int(msg.index), "emotion": msg.emotion, "phase": msg.phase, "status": msg.status or "ok",
+            "failure": msg.failure or None, "failure_cause": msg.failure_cause or None,
             "objective": float(msg.objective), "best_objective": float(msg.best_objective),
             "best_index": int(msg.best_index), "values": list(bytearray(msg.values)),
             "scores": dict(zip(msg.scores.labels, (float(s) for s in msg.scores.scores))),
@@ -112,6 +113,7 @@ class WebNode:
         self.access = resolve_access(str(p("~host", "127.0.0.1")), int(p("~port", 8080)), str(p("~token", "")))
         self.camera_period = 1.0 / max(0.1, float(p("~camera_rate", 5.0)))
         self.jpeg_quality = int(p("~jpeg_quality", 80))
+        self.max_width = int(p("~max_width", 480))
         self.optimizer_ns = p("~optimizer", "/optimizer_node")
         self.runs_root = runs_root()
         self.state = ConsoleState()
@@ -120,7 +122,6 @@ class WebNode:
         self.server = WebServer(make_console_app(self.state, self.controls, self.hub), self.access)
         connect(self.state, self.server, self.hub)
         self._last_frame = 0.0
-        self._goal_n_trials = {}
 
     def start(self):
         self.server.start()
@@ -157,7 +158,9 @@ class WebNode:
     def _on_trial(self, msg):
         trial = trial_from_msg(msg)
         self.state.add_trial(trial)
-        run = self._observed_n_trials()
+        run = self.state.live()["run"]
+        if run["n_trials"] is None:  # a run this node did not see start (the optimizer's ~emotion)
+            self.state.set_n_trials(int(msg.n_trials) or None)
         run_dir = run["run_dir"]
         if run_dir is None and run["started"] is not None:
             run_dir = find_run_dir(self.runs_root, trial["emotion"], run["started"])
@@ -166,14 +169,6 @@ class WebNode:
         record = trial_record(run_dir, trial["index"]) if run_dir else None
         if record:
             self.state.annotate_trial(trial["index"], **record)
-
-    def _observed_n_trials(self):
-        """A run this node did not see start (the optimizer's ~emotion) has the node's n_trials."""
-        run = self.state.live()["run"]
-        if run["status"] == "running" and run["n_trials"] is None:
-            self.state.set_n_trials(int(rospy.get_param(self.optimizer_ns + "/n_trials", 0)) or None)
-            run = self.state.live()["run"]
-        return run
 
     def _on_actuator(self, msg):
         error = msg.last_error
@@ -186,7 +181,9 @@ class WebNode:
 
     def _on_rating_request(self, msg):
         self.state.set_ratings(snapshot_from_msg(msg))
-        self._observed_n_trials()
+        run = self.state.live()["run"]
+        if run["status"] == "running" and run["n_trials"] is None:
+            self.state.set_n_trials(int(rospy.get_param(self.optimizer_ns + "/n_trials", 0)) or None)
 
     def _on_image(self, msg):
         now = time.monotonic()
@@ -198,6 +195,9 @@ class WebNode:
         except ImageDecodeError as e:
             self.state.set_error("camera: %s" % e, "camera")
             return
+        if bgr.shape[1] > self.max_width:  # the page shows it small: fewer pixels to send and decode
+            height = int(round(bgr.shape[0] * self.max_width / float(bgr.shape[1])))
+            bgr = cv2.resize(bgr, (self.max_width, height), interpolation=cv2.INTER_AREA)
         ok, jpeg = cv2.imencode(".jpg", np.ascontiguousarray(bgr), [cv2.IMWRITE_JPEG_QUALITY, self.jpeg_quality])
         if ok:
             self.state.set_camera(jpeg.tobytes(), msg.header.stamp.to_sec())

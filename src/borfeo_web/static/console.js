@@ -3,6 +3,14 @@
 (function () {
   const B = window.borfeo, $ = B.$;
   let trials = [], live = null, chart = null, cameraSeq = -1, cameraLoading = false, emotionsFilled = false;
+  let trialsChanged = true, scoresKey = null;
+
+  // Write only what changed: every DOM write costs the browser a layout and a paint.
+  function put(id, value, cls) {
+    const el = $(id);
+    if (el.textContent !== value) el.textContent = value;
+    if (cls !== undefined && el.className !== cls) el.className = cls;
+  }
 
   function chartData() {
     const xs = [], ys = [], best = [];
@@ -36,6 +44,9 @@
 
   function drawScores(t) {
     const box = $("scores");
+    const key = t ? t.index + ":" + live.generation : "none";
+    if (key === scoresKey) return;  // redraw only for a new trial
+    scoresKey = key;
     if (!t) { box.innerHTML = '<span class="msg">no trial yet</span>'; return; }
     $("scores-title").textContent = "Scores of trial " + t.index + (t.phase ? " (" + t.phase + ")" : "");
     box.innerHTML = "";
@@ -79,26 +90,24 @@
     const seq = live.camera.seq, img = $("camera");
     img.onload = img.onerror = function () { cameraLoading = false; cameraSeq = seq; };
     img.src = "/api/camera.jpg?seq=" + seq;
-    $("camera-info").textContent = live.camera.rate_hz ? "camera " + live.camera.rate_hz.toFixed(1) + " Hz (shown at most 5 Hz)" : "";
+    put("camera-info", live.camera.rate_hz ? "camera frames to this page: " + live.camera.rate_hz.toFixed(1) + " per second" : "");
   }
 
   function drawRun() {
     const run = live.run, cur = live.current_trial;
-    const st = $("run-status");
-    st.textContent = run.status + (run.message ? ": " + run.message : "");
-    st.className = "status-" + run.status;
-    $("run-emotion").textContent = run.emotion || "–";
+    put("run-status", run.status + (run.message ? ": " + run.message : ""), "status-" + run.status);
+    put("run-emotion", run.emotion || "–");
     const n = run.n_trials ? " of " + run.n_trials : "";
-    $("run-trial").textContent = cur ? (cur.index + 1) + n + " (" + run.trials_done + " done)" : run.trials_done + n + " done";
-    $("run-phase").textContent = cur ? cur.phase + (live.last_trial ? "; last trial: " + live.last_trial.phase : "") : "–";
-    $("run-elapsed").textContent = B.fmtTime(run.elapsed_s);
-    $("run-eta").textContent = run.eta_s === null ? "–" : B.fmtTime(run.eta_s) + (run.seconds_per_trial ? " (" + run.seconds_per_trial + " s per trial)" : "");
-    $("run-best").textContent = live.best.length ? B.fmt(live.best[0].objective) + " (trial " + live.best[0].index + ")" : "–";
+    put("run-trial", cur ? (cur.index + 1) + n + " (" + run.trials_done + " done)" : run.trials_done + n + " done");
+    put("run-phase", cur ? cur.phase + (live.last_trial ? "; last trial: " + live.last_trial.phase : "") : "–");
+    put("run-elapsed", B.fmtTime(run.elapsed_s));
+    put("run-eta", run.eta_s === null || run.eta_s === undefined ? "–" : B.fmtTime(run.eta_s) + (run.seconds_per_trial ? " (" + run.seconds_per_trial + " s per trial)" : ""));
+    put("run-best", live.best.length ? B.fmt(live.best[0].objective) + " (trial " + live.best[0].index + ")" : "–");
     const r = live.ratings;
-    $("run-ratings").textContent = r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters + " raters" : "not awaiting";
-    $("run-dir").textContent = run.run_dir || "–";
-    $("last-error").textContent = live.last_error ? live.last_error.source + ": " + live.last_error.message : "none";
-    $("headline").textContent = run.status === "idle" ? "no run" : (run.emotion || "?") + ", " + run.status;
+    put("run-ratings", r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters + " raters" : "not awaiting");
+    put("run-dir", run.run_dir || "–");
+    put("last-error", live.last_error ? live.last_error.source + ": " + live.last_error.message : "none");
+    put("headline", run.status === "idle" ? "no run" : (run.emotion || "?") + ", " + run.status);
     if (!emotionsFilled) {
       const sel = $("start-emotion");
       live.emotions.forEach(function (e) { const o = document.createElement("option"); o.value = o.textContent = e; sel.appendChild(o); });
@@ -111,18 +120,19 @@
     if (!live) return;
     drawRun();
     drawScores(live.last_trial);
-    drawChart();
+    if (trialsChanged) { drawChart(); trialsChanged = false; }
     drawBest();
     drawCamera();
   }
 
   B.stream({
-    snapshot: function (s) { trials = s.trials; live = s; render(); },
+    snapshot: function (s) { trials = s.trials; live = s; trialsChanged = true; render(); },
     trials: function (list) {
       list.forEach(function (t) {
         const i = trials.findIndex(function (x) { return x.index === t.index; });
         if (i >= 0) trials[i] = t; else trials.push(t);
       });
+      trialsChanged = true;
     },
     live: function (l) { live = l; render(); },
   });
