@@ -68,6 +68,17 @@ def test_render_prototypes_names_and_computed_scores(tmp_path):
     assert set("score_" + e for e in EMOTIONS) <= set(on_disk.columns)
 
 
+def test_prototypes_of_emotions_without_runs_are_left_out(tmp_path):
+    runs = [make_run(tmp_path / "runs", "fear")]
+    frames = render_prototypes_folder(tmp_path, ["fear", "sadness", "anger"])   # as render_prototypes: all
+    res = X.export_stimuli(runs, str(tmp_path / "out"), prototypes=frames, k=1)
+    assert set(res.manifest["target"]) == {"fear"} and (res.manifest["condition"] == "prototype").sum() == 2
+    assert any("prototypes of anger, sadness left out" in n for n in res.notes)
+    runs.append(make_run(tmp_path / "runs", "happiness"))
+    with pytest.raises(X.StimulusExportError, match="runs only: happiness"):
+        X.export_stimuli(runs, str(tmp_path / "out2"), prototypes=frames)
+
+
 def test_prototype_without_face_has_no_score(tmp_path):
     runs = [make_run(tmp_path / "runs", "fear")]
     frames = render_prototypes_folder(tmp_path, ["fear"])

@@ -406,7 +406,8 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     ``runs``: run folders or folders of runs (several runs of one emotion are
     pooled).  ``prototypes``: {emotion: {variant: image_path or {"image":
     path, "machine_score": x}}} or a folder (see :func:`find_prototypes`);
-    when given, runs and prototypes must cover the same emotions.
+    when given, every emotion of the runs needs prototypes (prototypes of
+    emotions without runs are left out, noted).
     ``phases``: trial phases eligible as BORFEO stimuli (default initial and
     model; "seed" trials are warm-start points, not optimizer output).
     ``emotions``: restrict to these.  ``out_dir`` must be empty or new
@@ -464,6 +465,11 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
     protos = _normalize_prototypes(prototypes)
     if emotions is not None:
         protos = {e: v for e, v in protos.items() if e in emotions}
+    extra = [e for e in EMOTIONS if e in protos and e not in by_emotion]
+    if protos and extra and set(by_emotion) <= set(protos):
+        # e.g. render_prototypes renders all six: the runs say which emotions the study has
+        notes.append("prototypes of %s left out: no runs of those emotions" % ", ".join(extra))
+        protos = {e: v for e, v in protos.items() if e in by_emotion}
     if protos and set(protos) != set(by_emotion):
         raise StimulusExportError(
             "runs and prototypes must cover the same emotions; runs only: %s; prototypes only: %s%s"
@@ -502,7 +508,9 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
         chosen = select_dissimilar(candidates, k, min_distance)
         if len(chosen) < k:
             notes.append("%s: only %d of %d stimuli at min_distance %g (%d eligible trials)"
-                         % (emo, len(chosen), k, min_distance, len(candidates)))
+                         % (emo, len(chosen), k, min_distance,
+                            sum(1 for t in candidates if t.get("status", "ok") == "ok"
+                                and t.get("face_found", True) is not False and finite_number(t.get("objective")))))
         for rank, t in enumerate(chosen, 1):
             r = t["_run"]
             scores = t.get("scores") or {}
