@@ -57,12 +57,17 @@ def open_and_start(driver, url, code=""):
 
 
 class Rater:
-    """Clicks seeded random ratings and remembers them; answers attention checks (right or wrong)."""
+    """Clicks seeded random ratings and remembers them; answers attention checks (right or wrong).
 
-    def __init__(self, seed):
+    ``plans``: the store's plans (participant -> pages), to check that each page shown is the
+    participant's next one."""
+
+    def __init__(self, seed, plans):
         self.rng = np.random.default_rng(seed)
+        self.plans = plans
         self.clicked = []       # (participant, stimulus, emotion, value) of the faces
         self.checks = []        # (participant, check stimulus, rated, expected, value)
+        self.shown = {}         # participant -> [(stimulus, kind), ...] in the order shown
 
     def page(self, driver, participant, wrong_check=False):
         img = by_id(driver, "face-img")
@@ -70,7 +75,7 @@ class Rater:
         values = {e: int(self.rng.integers(1, 8)) for e in EMOTIONS}
         if kind == "attention":
             note = by_id(driver, "attention-note").text
-            item = [it for it in PLANS[participant] if it.kind == "attention" and it.stimulus == stim][0]
+            item = [it for it in self.plans[participant] if it.kind == "attention" and it.stimulus == stim][0]
             assert "choose %d" % item.expected in note
             values[item.rated] = item.expected if not wrong_check else item.expected % 7 + 1
             self.checks.append((participant, stim, item.rated, item.expected, values[item.rated]))
@@ -80,49 +85,32 @@ class Rater:
             assert not by_id(driver, "next").is_enabled()      # all seven scales first
             by_id(driver, "r-%s-%d" % (e, values[e])).click()
         by_id(driver, "next").click()
-        return stim, kind
+        self.shown.setdefault(participant, []).append((stim, kind))
 
-
-PLANS = {}
-
-
-def answer(driver, rater, participant, n_pages, wrong_check=False):
-    """Answer ``n_pages`` pages, checking each shows the participant's next page of their plan."""
-    shown = []
-    for _ in range(n_pages):
-        expected = PLANS[participant][len(shown_all(participant))]
-        wait_for(driver, lambda d: visible(d, "face-page") and
-                 by_id(d, "face-img").get_attribute("data-stimulus") == expected.stimulus and
-                 by_id(d, "face-img").get_attribute("data-kind") == expected.kind and
-                 not by_id(d, "next").is_enabled(),
-                 message="page %s %s" % (expected.kind, expected.stimulus))
-        shown.append(rater.page(driver, participant, wrong_check))
-        SHOWN.setdefault(participant, []).append(shown[-1])
-    return shown
-
-
-SHOWN = {}
-
-
-def shown_all(participant):
-    return SHOWN.get(participant, [])
+    def answer(self, driver, participant, n_pages, wrong_check=False):
+        """Answer ``n_pages`` pages, each checked to be the participant's next page of their plan."""
+        for _ in range(n_pages):
+            expected = self.plans[participant][len(self.shown.get(participant, []))]
+            wait_for(driver, lambda d: visible(d, "face-page") and
+                     by_id(d, "face-img").get_attribute("data-stimulus") == expected.stimulus and
+                     by_id(d, "face-img").get_attribute("data-kind") == expected.kind and
+                     not by_id(d, "next").is_enabled(),
+                     message="page %s %s" % (expected.kind, expected.stimulus))
+            self.page(driver, participant, wrong_check)
 
 
 def test_two_participants_one_stops_and_resumes(study, tmp_path):
     store = study["store"]
-    PLANS.clear()
-    SHOWN.clear()
-    PLANS.update(store.plans)
-    n_pages = len(PLANS["P01"])
+    n_pages = len(store.plans["P01"])
     assert n_pages == 6 + 3                                     # 6 faces, a check after every 2nd
-    rater = Rater(seed=7)
+    rater = Rater(seed=7, plans=store.plans)
 
     a = new_browser()
     try:
         open_and_start(a, study["url"])
         assert by_id(a, "my-code").text == "P01"                 # the first unused code
         by_id(a, "begin").click()
-        answer(a, rater, "P01", 4, wrong_check=True)             # 3 faces and the first check (answered wrong)
+        rater.answer(a, "P01", 4, wrong_check=True)             # 3 faces and the first check (answered wrong)
         wait_for(a, lambda d: visible(d, "face-page"))
         by_id(a, "stop").click()
         wait_for(a, lambda d: visible(d, "stopped-page"))
@@ -139,7 +127,7 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
         open_and_start(b, study["url"])
         assert by_id(b, "my-code").text == "P02"
         by_id(b, "begin").click()
-        answer(b, rater, "P02", n_pages)
+        rater.answer(b, "P02", n_pages)
         wait_for(b, lambda d: visible(d, "done-page"), message="P02 done")
     finally:
         b.quit()
@@ -149,7 +137,7 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
         open_and_start(c, study["url"], code="p01")              # codes are not case-sensitive
         assert visible(c, "resume-note")
         by_id(c, "begin").click()
-        answer(c, rater, "P01", n_pages - 4)
+        rater.answer(c, "P01", n_pages - 4)
         wait_for(c, lambda d: visible(d, "done-page"), message="P01 done")
         # A finished participant cannot start again (nor overwrite their answers).
         open_and_start(c, study["url"], code="P01")
@@ -167,7 +155,7 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
                for r in rows)
     # each participant saw their own order
     for p in ("P01", "P02"):
-        faces = [s for s, kind in SHOWN[p] if kind == "stimulus"]
+        faces = [s for s, kind in rater.shown[p] if kind == "stimulus"]
         assert faces == store.orders[p]
     with open(store.attention_path, newline="") as f:
         checks = [(r["participant"], r["stimulus"], r["rated"], int(r["expected"]), int(r["rating"]))
