@@ -1,6 +1,7 @@
 #!/usr/bin/env python3
 """robot_bridge -> sim_nikola -> rc/return -> actuator_state, for real."""
 
+import io
 import json
 import os
 import signal
@@ -12,8 +13,10 @@ import rospy
 import rostest
 from std_msgs.msg import String, UInt8MultiArray, UInt32
 
+from std_srvs.srv import Trigger
+
 from borfeo.msg import ActuatorCommand, ActuatorState
-from borfeo.srv import SetExpression
+from borfeo.srv import FaceLease, SetExpression
 from borfeo_ros.expressions import ExpressionLibrary
 from borfeo_ros.robot import load_robot
 from rostest_utils import Latest, wait_for_subscribers
@@ -25,6 +28,11 @@ LIBRARY = ExpressionLibrary(ROBOT, os.path.join(PKG, "config", "expressions.yaml
 
 def values_of(msg):
     return list(bytearray(msg.data if hasattr(msg, "data") else msg.values))
+
+
+def vals(msg):
+    """The values of an rc/command message (Nikola's JSON)."""
+    return [int(v) for v in json.loads(msg.data)["Vals"].split(",")]
 
 
 class BridgeWiring(unittest.TestCase):
@@ -45,26 +53,27 @@ class BridgeWiring(unittest.TestCase):
         self.cmd.publish(ActuatorCommand(values=bytes(values), duration=duration, source="test"))
 
     def arrive(self, values, timeout=10.0):
-        return self.state.wait_for(lambda m: not m.moving and list(bytearray(m.target)) == list(values), timeout)
+        return self.state.wait_for(lambda m: m.arrival == "arrived" and list(bytearray(m.target)) == list(values),
+                                   timeout)
 
-    def test_1_command_moves_in_steps_and_feedback_arrives(self):
+    def test_1_command_moves_in_steps_and_arrival_is_measured(self):
         target = list(ROBOT.neutral)
         target[9] = target[13] = 200        # inner brows up
         self.rc.clear()
         self.send(target, duration=1.0)
         state = self.arrive(target)
         self.assertIsNotNone(state, "actuator_state never reported the pose as reached")
-        steps = [(t, json.loads(m.data)) for t, m in self.rc.history]
-        self.assertEqual(len(steps), 20)
-        self.assertTrue(all(s["Command"] == "MoveAllAxes" for _, s in steps))
-        span = steps[-1][0] - steps[0][0]
-        self.assertAlmostEqual(span, 1.0 * 19 / 20, delta=0.25)
-        firsts = [int(s["Vals"].split(",")[9]) for _, s in steps]
+        steps = [json.loads(m.data) for _, m in self.rc.history]
+        rate = ROBOT.controller.output_rate
+        self.assertEqual(len(steps), int(round(1.0 * rate)))     # one step per controller tick
+        self.assertTrue(all(s["Command"] == "MoveAllAxes" for s in steps))
+        firsts = [int(s["Vals"].split(",")[9]) for s in steps]
         self.assertEqual(firsts, sorted(firsts))           # monotone ramp
         self.assertEqual(firsts[-1], 200)
-        # Potentiometer feedback from the stub reaches actuator_state.
-        fed = self.state.wait_for(lambda m: len(m.measured) == 35 and abs(bytearray(m.measured)[9] - 200) <= 3, 5)
-        self.assertIsNotNone(fed, "measured values never followed the target")
+        # Arrived means measured: the stub's potentiometers within tolerance of the target.
+        self.assertEqual(state.arrival, "arrived")
+        tolerance = ROBOT.arrival_tolerance[10]
+        self.assertTrue(all(abs(m - t) <= tolerance for m, t in zip(bytearray(state.measured), target)))
         self.assertEqual(values_of(self.received.msg), target)
 
     def refused(self, values):
@@ -91,7 +100,8 @@ class BridgeWiring(unittest.TestCase):
         over = list(ROBOT.neutral)
         over[3] = 300
         with self.assertRaises(Exception):
-            self.cmd.publish(ActuatorCommand(values=over, source="test"))
+            # What publish would do first (a failed publish leaves rospy's topic buffer broken).
+            ActuatorCommand(values=over, source="test").serialize(io.BytesIO())
 
     def test_3_set_expression_by_name_reaches_the_stub(self):
         resp = self.set_expression(name="happiness")
@@ -124,7 +134,8 @@ class BridgeWiring(unittest.TestCase):
         pub.publish(ActuatorCommand(values=bytes(target), source="test"))
         self.assertIsNotNone(out.wait_for(lambda m: list(bytearray(m.data)) == target, 5))
         steps = [list(bytearray(m.data)) for _, m in out.history]
-        self.assertEqual(len(steps), 6)                 # tiny_face.yaml: move_steps 6
+        tiny = load_robot(os.path.join(PKG, "test", "fixtures", "robots", "tiny_face.yaml")).controller
+        self.assertEqual(len(steps), int(round(tiny.move_duration * tiny.output_rate)))
         both = [10, 10, 100, 0, 100, 0, 128]            # antagonists 3 and 5 both active
         state = Latest("/tiny/borfeo/actuator_state", ActuatorState)
         pub.publish(ActuatorCommand(values=bytes(both), source="test"))
@@ -132,23 +143,103 @@ class BridgeWiring(unittest.TestCase):
 
     def test_6_shutdown_returns_to_neutral(self):
         # A second bridge, stopped the way roslaunch stops nodes (SIGINT).
-        proc = subprocess.Popen(["rosrun", "borfeo", "robot_bridge", "__name:=bridge_to_stop",
-                                 "/borfeo/set_expression:=/second/set_expression",
-                                 "/borfeo/command:=/second/command",
-                                 "/borfeo/actuator_state:=/second/actuator_state"])
+        # Its own controller topic: two gates on one controller would be a fault.
+        second = Latest("/second/rc/command", String)
+        proc = subprocess.Popen(["rosrun", "borfeo", "robot_bridge", "__name:=bridge_to_stop", "__ns:=/second",
+                                 "rc/return:=/rc/return"])
         try:
-            rospy.wait_for_service("/second/set_expression", 30)
+            rospy.wait_for_service("/second/borfeo/set_expression", 30)
+            heard = Latest("/second/borfeo/actuator_state", ActuatorState)
+            self.assertIsNotNone(heard.wait_for(lambda m: m.feedback_age >= 0, 10), "no feedback reached it")
             surprise = LIBRARY.get("prototype_surprise")
-            resp = rospy.ServiceProxy("/second/set_expression", SetExpression)(name="prototype_surprise")
+            resp = rospy.ServiceProxy("/second/borfeo/set_expression", SetExpression)(name="prototype_surprise")
             self.assertTrue(resp.success, resp.message)
-            self.assertIsNotNone(self.received.wait_for(lambda m: values_of(m) == surprise, 10))
+            self.assertIsNotNone(second.wait_for(lambda m: vals(m) == surprise, 10))
             proc.send_signal(signal.SIGINT)
             proc.wait(20)
         finally:
             if proc.poll() is None:
                 proc.kill()
-        self.assertIsNotNone(self.received.wait_for(lambda m: values_of(m) == ROBOT.neutral, 5),
+        self.assertIsNotNone(second.wait_for(lambda m: vals(m) == ROBOT.neutral, 5),
                              "the face did not return to neutral on shutdown")
+
+    # ---- one owner of the face, faults, and the controller's rate --------------
+    def test_8_the_lease_holder_alone_moves_the_face_and_the_operator_takes_it_back(self):
+        lease = rospy.ServiceProxy("/borfeo/lease", FaceLease)
+        taken = lease(holder="test run", ttl=10.0)
+        self.assertTrue(taken.success, taken.message)
+        try:
+            self.assertFalse(lease(holder="second run", ttl=10.0).success)
+            busy = self.set_expression(name="happiness")
+            self.assertFalse(busy.success)
+            self.assertEqual(busy.refused, "lease")
+            self.assertIn("in use by test run", busy.message)
+            self.assertIsNotNone(self.state.wait_for(lambda m: m.owner == "test run", 5))
+            mine = self.set_expression(name="prototype_sadness", lease=taken.lease)
+            self.assertTrue(mine.success, mine.message)
+            self.assertIsNotNone(self.state.wait_for(lambda m: m.move_id == mine.move_id and m.arrival == "arrived",
+                                                     10))
+            rospy.ServiceProxy("/borfeo/emergency_neutral", Trigger)()
+            back = self.state.wait_for(lambda m: m.move_source == "emergency_neutral" and m.arrival == "arrived", 10)
+            self.assertIsNotNone(back, "the emergency neutral did not bring the face back")
+            self.assertEqual(back.owner, "")
+            self.assertEqual(list(bytearray(back.target)), ROBOT.neutral)
+            self.assertFalse(lease(lease=taken.lease, ttl=10.0).success)      # the run cannot renew
+        finally:
+            lease(lease=taken.lease, release=True)
+
+    def clear_fault(self):
+        return rospy.ServiceProxy("/borfeo/clear_fault", Trigger)()
+
+    def test_9_a_controller_error_is_a_fault_until_cleared(self):
+        rospy.set_param("/sim_nikola/error", "axis 32 overcurrent")
+        try:
+            state = self.state.wait_for(lambda m: "overcurrent" in m.fault, 5)
+            self.assertIsNotNone(state, "the controller's Error never became a fault")
+            refused = self.set_expression(name="surprise")
+            self.assertFalse(refused.success)
+            self.assertEqual(refused.refused, "fault")
+        finally:
+            rospy.set_param("/sim_nikola/error", "")
+        self.assertTrue(self.clear_fault().success)
+        self.assertTrue(self.set_expression(name="neutral").success)
+
+    def test_a_another_publisher_on_the_controller_topic_is_a_fault(self):
+        intruder = subprocess.Popen(["rostopic", "pub", "/rc/command", "std_msgs/String", "data: '{}'",
+                                     "__name:=intruder"])
+        try:
+            state = self.state.wait_for(lambda m: "bypassing the safety gate" in m.fault, 15)
+            self.assertIsNotNone(state, "a second publisher on rc/command went unnoticed")
+            self.assertIn("/intruder", state.fault)
+            self.assertFalse(self.clear_fault().success)       # still there
+        finally:
+            intruder.send_signal(signal.SIGINT)
+            intruder.wait(20)
+        deadline = time.monotonic() + 10
+        while not self.clear_fault().success and time.monotonic() < deadline:
+            time.sleep(0.2)
+        self.assertIsNotNone(self.state.wait_for(lambda m: m.fault == "", 5))
+
+    def test_b_output_keeps_flowing_under_a_fast_command_stream(self):
+        rate = ROBOT.controller.output_rate
+        for hz in (50, 200):
+            self.rc.clear()
+            start = time.monotonic()
+            k = 0
+            while time.monotonic() - start < 2.0:
+                target = list(ROBOT.neutral)
+                target[31] = 40 + (k * 13) % 150
+                self.send(target, duration=0.8)
+                k += 1
+                time.sleep(1.0 / hz)
+            sent = len(self.rc.history)
+            # Most of the controller's ticks carried a step (the stream never starves it).
+            self.assertGreater(sent, 0.6 * 2.0 * rate, "%d steps at %d Hz of commands (%s)"
+                               % (sent, hz, self.state.msg.last_error))
+            jaw = [vals(m)[31] for _, m in self.rc.history]
+            self.assertLessEqual(max(abs(a - b) for a, b in zip(jaw, jaw[1:])),
+                                 ROBOT.speed_limits[32] / rate)
+        self.set_expression(name="neutral")
 
 
 if __name__ == "__main__":

@@ -97,8 +97,7 @@ class OptimizeRuns(unittest.TestCase):
         self.assertIsNotNone(self.robot.wait_for(lambda m: list(bytearray(m.data)) == NEUTRAL, 5))
 
     def test_3_resume_after_a_crash_loses_and_repeats_nothing(self):
-        victim = subprocess.Popen(["rosrun", "borfeo", "optimizer_node", "__name:=victim",
-                                   "/borfeo/optimize:=/victim/optimize", "_emotion:=happiness",
+        victim = subprocess.Popen(["rosrun", "borfeo", "optimizer_node", "__name:=victim", "_emotion:=happiness",
                                    "_n_trials:=40", "_n_initial:=5", "_settle:=0.1", "_n_frames:=2",
                                    "_runs_root:=" + self.root])
         try:

@@ -1,21 +1,48 @@
 #!/usr/bin/env python3
-"""A run whose camera is covered, one whose scorer dies, then one whose
-controller freezes: each ends cleanly, with every trial it paid for on disk."""
+"""Faults during a run, as a lab would hit them: a covered camera, a scorer
+that dies, a controller that freezes, sends garbage, reports an error or
+restarts, outside commands during a trial, a second optimizer, a node that
+publishes on the controller's topic directly.
+
+Each ends as a clear state with every trial it paid for on disk, and no
+fault ever passes as a good trial: every trial logged ok was measured at
+its pose, and its saved image is the commanded face (the simulated face is
+rendered again from the commanded values and compared).
+"""
 
 import json
 import os
 import shutil
 import signal
 import subprocess
+import threading
+import time
 import unittest
 
 import actionlib
+import cv2
+import numpy as np
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
+from std_msgs.msg import String
+from std_srvs.srv import Trigger
 
-from borfeo.msg import OptimizeAction, OptimizeGoal, Trial
+from borfeo.msg import ActuatorCommand, OptimizeAction, OptimizeGoal, Trial
+from borfeo.srv import SetExpression
+from borfeo_ros.motion import max_steps_per_tick
+from borfeo_ros.robot import load_robot
+from borfeo_ros.simface import FaceRenderer
 from rostest_utils import Latest
+
+PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
+MAX_STEP = max(max_steps_per_tick(ROBOT, ROBOT.controller.output_rate))
+TOLERANCE = max(ROBOT.arrival_tolerance.values())
+# Mean absolute pixel difference between a camera frame and a noise-free
+# render of the same pose: ~1.6 (sensor noise and lighting jitter); a
+# prototype against neutral: 4-8.
+SAME_FACE = 2.6
 
 
 def trials_of(run_dir):
@@ -36,6 +63,18 @@ def stop(proc, sig=signal.SIGINT):
             proc.kill()
 
 
+def pose_of(msg):
+    return [int(v) for v in json.loads(msg.data)["Vals"].split(",")]
+
+
+def clear_fault(timeout=15.0):
+    """Clear the bridge's fault once its cause is gone (another publisher takes a poll to vanish)."""
+    clear = rospy.ServiceProxy("/borfeo/clear_fault", Trigger)
+    deadline = time.monotonic() + timeout
+    while not clear().success and time.monotonic() < deadline:
+        time.sleep(0.3)
+
+
 class OptimizeFaults(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
@@ -44,37 +83,84 @@ class OptimizeFaults(unittest.TestCase):
         cls.client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
         assert cls.client.wait_for_server(rospy.Duration(60))
         cls.trials = Latest("/borfeo/trials", Trial)
+        cls.rc = Latest("/rc/command", String)
+        cls.renderer = FaceRenderer(ROBOT, noise=0.0, lighting_jitter=0.0)
+        cls.faults_tried = []
 
-    def start_run(self, seed, trials_before_fault):
+    @classmethod
+    def tearDownClass(cls):
+        # The figures of docs/reliability.md.
+        for name, n, ok in cls.faults_tried:
+            print("fault: %-32s trials %2d, ok %2d: each measured at its pose, its image the commanded face"
+                  % (name, n, ok))
+
+    def tearDown(self):
+        for p in ("lens_cap", "freeze"):
+            rospy.set_param("/sim_nikola/" + p, False)
+        rospy.set_param("/sim_nikola/feedback_fault", "")
+        rospy.set_param("/sim_nikola/error", "")
+
+    # ---- what every run must satisfy -----------------------------------------
+    def assert_trusted(self, run_dir, trials):
+        """Every ok trial was measured at its pose and its image shows that pose."""
+        for t in trials:
+            if t["status"] != "ok":
+                self.assertIsNone(t["objective"])
+                continue
+            self.assertEqual(len(t["measured"]), 35, "trial %d has no measured pose" % t["index"])
+            off = [i + 1 for i, (m, v) in enumerate(zip(t["measured"], t["values"])) if abs(m - v) > TOLERANCE]
+            self.assertEqual(off, [], "trial %d was scored away from its pose on %s" % (t["index"], off))
+            image = cv2.imread(os.path.join(run_dir, t["image"]))
+            diff = float(np.mean(np.abs(image.astype(float) - self.renderer.render(t["values"]).astype(float))))
+            self.assertLess(diff, SAME_FACE, "trial %d's image is not the commanded face (%.2f)" % (t["index"], diff))
+
+    def assert_no_jumps(self, since, restarts=()):
+        """No step on rc/command beyond the speed limit (plus the arrival
+        tolerance, as a move starts from the measured pose); after a controller
+        restart, the first step starts near the pose it restarted at."""
+        with self.rc.lock:   # the bridge's steps only, not another publisher's
+            sent = [(t, pose_of(m)) for t, m in self.rc.history
+                    if t >= since and m._connection_header["callerid"] == "/robot_bridge"]
+        for (t0, a), (t1, b) in zip(sent, sent[1:]):
+            restarted = [r for r, pose in restarts if t0 < r <= t1]
+            start = restarts[[r for r, _ in restarts].index(restarted[-1])][1] if restarted else a
+            step = max(abs(x - y) for x, y in zip(start, b))
+            self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
+
+    # ---- running into a fault --------------------------------------------------
+    def start_run(self, seed, trials_before_fault, n_trials=40):
         """A scorer of our own (so it can be killed) and a run that got going."""
         scorer = start_scorer()
         rospy.wait_for_service("/borfeo/score", 60)
         self.trials.clear()
-        self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=40, n_initial=5, seed=seed))
-        self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= trials_before_fault - 1, 90))
+        self.client.send_goal(OptimizeGoal(emotion="sadness", n_trials=n_trials, n_initial=5, seed=seed))
+        self.assertIsNotNone(self.trials.wait_for(lambda m: m.index >= trials_before_fault - 1, 120))
         return scorer
 
-    def run_into_fault(self, seed, trials_before_fault, inject, undo=lambda: None):
-        """A run that got going, then `inject(scorer)`: it must abort, every trial it
-        reported on disk. Returns (result, trials)."""
-        scorer = self.start_run(seed, trials_before_fault)
+    def run_with(self, name, seed, trials_before_fault, inject, undo=lambda: None, n_trials=40, expect=None):
+        """A run that got going, then `inject(scorer)`; returns (result, trials) once it ended
+        as `expect`, with every trial it reported on disk and every ok trial trusted."""
+        since = time.monotonic()
+        scorer = self.start_run(seed, trials_before_fault, n_trials)
         try:
             inject(scorer)
-            self.assertTrue(self.client.wait_for_result(rospy.Duration(120)))
+            self.assertTrue(self.client.wait_for_result(rospy.Duration(180)))
         finally:
             undo()
             stop(scorer)
-        self.assertEqual(self.client.get_state(), GoalStatus.ABORTED)
+        expect = (GoalStatus.ABORTED,) if expect is None else expect
         result = self.client.get_result()
+        self.assertIn(self.client.get_state(), expect, result.message if result else "no result")
         trials = trials_of(result.run_dir)
         self.assertEqual(len(trials), result.trials_done)
+        self.assert_trusted(result.run_dir, trials)
+        self.assert_no_jumps(since, getattr(self, "restarts", ()))
+        self.faults_tried.append((name, len(trials), sum(t["status"] == "ok" for t in trials)))
         return result, trials
 
     def test_0_covered_camera(self):
         """No face at the pose nor at neutral: the setup is at fault, nothing is told."""
-        result, trials = self.run_into_fault(
-            1, 2, lambda scorer: rospy.set_param("/sim_nikola/lens_cap", True),
-            undo=lambda: rospy.set_param("/sim_nikola/lens_cap", False))
+        result, trials = self.run_with("covered camera", 1, 2, lambda s: rospy.set_param("/sim_nikola/lens_cap", True))
         self.assertIn("3 trials in a row failed", result.message)
         last = trials[-3:]
         self.assertTrue(all(t["status"] == "failed" and t["failure_cause"] == "setup" for t in last))
@@ -82,18 +168,109 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(all(t["status"] == "ok" for t in trials[:2]))
 
     def test_1_scorer_killed_mid_run(self):
-        result, trials = self.run_into_fault(2, 3, lambda scorer: stop(scorer, signal.SIGKILL))
+        result, trials = self.run_with("scorer killed", 2, 3, lambda scorer: stop(scorer, signal.SIGKILL))
         self.assertIn("in a row failed", result.message)
         failed = [t for t in trials if t["status"] == "failed"]
         self.assertEqual(len(failed), 3)
         self.assertTrue(all("scorer unavailable" in t["failure"] for t in failed))
-        self.assertTrue(all(t["objective"] is None for t in failed))
         self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
 
+    def assert_robot_failure_ends_the_run(self, result, trials, words):
+        """The trials in flight are robot failures (never told), everything before them ok."""
+        self.assertIn(words, result.message)
+        ok = [t["status"] == "ok" for t in trials]
+        tail = trials[len(ok) - ok[::-1].index(True):] if any(ok) else trials
+        self.assertTrue(tail, "the fault ended no trial")
+        for t in tail:
+            self.assertEqual((t["status"], t["failure_cause"]), ("failed", "robot"), t["failure"])
+            self.assertIsNone(t["objective"])
+        self.assertTrue(all(ok[:len(trials) - len(tail)]))
+
     def test_2_frozen_controller(self):
-        result, trials = self.run_into_fault(3, 2, lambda scorer: rospy.set_param("/sim_nikola/freeze", True))
-        self.assertIn("not answering", result.message)
-        self.assertTrue(all(t["status"] == "ok" for t in trials))
+        result, trials = self.run_with("controller frozen", 3, 2, lambda s: rospy.set_param("/sim_nikola/freeze", True))
+        self.assert_robot_failure_ends_the_run(result, trials, "stopped answering")
+
+    def test_3_garbage_feedback(self):
+        for i, fault in enumerate(("garbage", "short")):
+            result, trials = self.run_with(
+                "feedback: " + fault, 4 + i, 2, lambda s: rospy.set_param("/sim_nikola/feedback_fault", fault),
+                undo=lambda: rospy.set_param("/sim_nikola/feedback_fault", ""))
+            self.assert_robot_failure_ends_the_run(result, trials, "malformed")
+
+    def test_4_controller_error(self):
+        result, trials = self.run_with(
+            "controller Error message", 6, 2, lambda s: rospy.set_param("/sim_nikola/error", "valve 7: low pressure"))
+        self.assert_robot_failure_ends_the_run(result, trials, "valve 7: low pressure")
+        clear_fault()
+
+    def test_5_outside_commands_during_a_run_are_refused(self):
+        """set_expression and valid /borfeo/command from other nodes while a run holds the face."""
+        answers, stop_flag = [], threading.Event()
+        pub = rospy.Publisher("/borfeo/command", ActuatorCommand, queue_size=5)
+        happiness = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)
+
+        def meddle():
+            while not stop_flag.is_set():
+                answers.append(happiness(name="happiness"))
+                pub.publish(ActuatorCommand(values=bytes(ROBOT.neutral), source="meddler"))
+                time.sleep(0.15)
+
+        thread = threading.Thread(target=meddle)
+        result, trials = self.run_with("outside commands during settle", 7, 1, lambda s: thread.start(),
+                                       undo=lambda: (stop_flag.set(), thread.join()), n_trials=8,
+                                       expect=(GoalStatus.SUCCEEDED,))
+        self.assertGreater(len(answers), 10)
+        self.assertTrue(all(not a.success and a.refused == "lease" and "in use by" in a.message for a in answers))
+        self.assertEqual([t["status"] for t in trials], ["ok"] * 8)
+
+    def test_6_a_second_optimizer_is_refused(self):
+        second = {}
+
+        def start_second(scorer):
+            second["proc"] = subprocess.Popen(
+                ["rosrun", "borfeo", "optimizer_node", "__name:=second_optimizer", "_emotion:=fear", "_n_trials:=5",
+                 "_runs_root:=" + rospy.get_param("~runs_root")],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+            second["out"] = second["proc"].communicate(timeout=90)[0].decode()
+
+        # Long enough that the first run still holds the face when the second gives up waiting.
+        result, trials = self.run_with("second optimizer", 8, 1, start_second, n_trials=20,
+                                       expect=(GoalStatus.SUCCEEDED,))
+        self.assertNotEqual(second["proc"].returncode, 0, second["out"])
+        self.assertIn("in use by /optimizer_node", second["out"])
+        self.assertFalse([d for d in os.listdir(rospy.get_param("~runs_root")) if d.startswith("fear_")])
+        self.assertEqual([t["status"] for t in trials], ["ok"] * 20)
+
+    def test_7_a_direct_publisher_on_the_controller_topic(self):
+        hijacker = {}
+
+        def hijack(scorer):
+            happy = ",".join(str(v) for v in ROBOT.neutral[:31] + [200] + ROBOT.neutral[32:])
+            hijacker["proc"] = subprocess.Popen(
+                ["rostopic", "pub", "-r", "5", "/rc/command", "std_msgs/String",
+                 "data: '{\"Command\": \"MoveAllAxes\", \"Vals\": \"%s\"}'" % happy, "__name:=hijacker"])
+
+        result, trials = self.run_with("direct publisher on rc/command", 9, 2, hijack,
+                                       undo=lambda: stop(hijacker["proc"]))
+        self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate")
+        self.assertIn("/hijacker", result.message)
+        clear_fault()
+
+    def test_8_controller_restart_mid_run(self):
+        """Kill and respawn the controller: the face restarts at neutral; no trial is scored there."""
+        self.restarts = []
+
+        def restart(scorer):
+            subprocess.check_call(["rosnode", "kill", "/sim_nikola"])
+            self.restarts.append((time.monotonic(), list(ROBOT.neutral)))
+
+        # Going on after the restart or ending for it are both clear states; a trial scored
+        # at the restarted face is not (assert_trusted, assert_no_jumps in run_with).
+        result, trials = self.run_with("controller restart", 10, 3, restart, n_trials=10,
+                                       expect=(GoalStatus.SUCCEEDED, GoalStatus.ABORTED))
+        self.restarts = []
+        self.assertTrue(any(t["status"] == "failed" for t in trials) or result.trials_done == 10)
+
 
 if __name__ == "__main__":
     rostest.rosrun("borfeo", "optimize_faults", OptimizeFaults)
