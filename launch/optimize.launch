@@ -11,7 +11,8 @@
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="resume" default="none" doc="a run directory to continue; none: a new run"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
-  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight)"/>
+  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model)"/>
+  <arg name="human_model" default="none" doc="objective human_model: the model file of rosrun borfeo fit_human_model (made for this scorer); none: no model"/>
   <arg name="human_objective" default="target" doc="objective human/blend: target | normalized | margin of the rated emotions (normalized and margin need rate_all_emotions)"/>
   <arg name="human_weight" default="0.5" doc="objective blend: weight of the mean rating, mapped (r - 1) / 6, against the machine score"/>
   <arg name="min_raters" default="1" doc="objective human/blend: raters per trial before the face moves on"/>
@@ -78,6 +79,7 @@
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="human_objective" value="$(arg human_objective)"/>
     <param name="human_weight" value="$(arg human_weight)"/>
+    <param name="human_model" value="$(eval '' if arg('human_model') in ('none', '') else arg('human_model'))"/>
     <param name="min_raters" value="$(arg min_raters)"/>
     <param name="rating_timeout" value="$(arg rating_timeout)"/>
     <param name="rate_all_emotions" value="$(arg rate_all_emotions)"/>

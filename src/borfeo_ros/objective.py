@@ -14,7 +14,13 @@ from .emotions import EMOTIONS, emotion_index
 OBJECTIVES = ("target", "normalized", "margin")
 
 
-def objective_value(scores, emotion, kind="target"):
+def objective_value(scores, emotion, kind="target", model=None):
+    """The number the optimizer maximizes, from the seven scores; `human_model`
+    needs the loaded `model`."""
+    if kind in MODEL_OBJECTIVES:
+        if model is None:
+            raise ValueError("objective %s needs a model of people's ratings (~human_model:=FILE)" % kind)
+        return model_objective_value(scores, emotion, model)
     scores = np.asarray(scores, dtype=float)
     if scores.shape != (len(EMOTIONS),):
         raise ValueError("expected %d scores, got shape %s" % (len(EMOTIONS), scores.shape))

@@ -108,6 +108,8 @@ class RunSettings:
     # A robot fault (controller error, bypass of the gate): "abort" the run, or
     # "pause" until it is cleared (/borfeo/clear_fault) and go on.
     on_robot_fault: str = "abort"
+    # objective "human_model": the loaded model of people's ratings (analysis.human_model).
+    objective_model: Any = None
 
     def __post_init__(self):
         if self.on_robot_fault not in ("abort", "pause"):
@@ -272,7 +274,8 @@ class OptimizationRun:
         ok = score is not None and score.face_found
         face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
-        objective = objective_value(scores, self.settings.emotion, self.settings.objective) if ok else None
+        objective = objective_value(scores, self.settings.emotion, self.settings.objective,
+                                    self.settings.objective_model) if ok else None
         record = {
             "index": index, "phase": phase, "emotion": self.settings.emotion,
             "params": [int(p) for p in params], "values": [int(v) for v in values],

@@ -97,3 +97,36 @@ def test_model_refuses_another_scorer_and_bad_files(tmp_path):
     with open(os.path.join(export, "export.yaml"), "w") as f:
         yaml.safe_dump(dict(runs=[dict(scorer=SCORER), dict(scorer={"backend": "pyfeat", "version": "2"})]), f)
     assert F.main([export, "-o", out]) == 2
+
+
+def test_a_run_optimizes_what_the_model_predicts(tmp_path):
+    """objective human_model in the real loop: each trial's objective is the model's
+    prediction from that trial's scores; the scores themselves stay in the record."""
+    from borfeo_ros.optimizer import ExpressionOptimizer
+    from borfeo_ros.robot import load_robot
+    from borfeo_ros.run_loop import OptimizationRun, RunSettings
+    from borfeo_ros.space import ParameterSpace
+    from borfeo_ros.trial_log import RunLog, read_trials
+    from helpers import NIKOLA
+    from rigs import AnalyticFace, InstantRobot
+
+    export, _, _ = panel_study(tmp_path, n_stimuli=21, n_participants=3)
+    out = str(tmp_path / "m.json")
+    F.run(export, out)
+    model = H.load_human_model(out, backend="minixception", version="1.0")
+    robot = load_robot(NIKOLA)
+    space = ParameterSpace(robot, "symmetric")
+    rig = InstantRobot(robot.neutral)
+    log = RunLog.open_new(str(tmp_path), "fear", {"emotion": "fear"})
+    settings = RunSettings(emotion="fear", n_trials=4, settle=0.0, objective="human_model", objective_model=model)
+    face = AnalyticFace(robot, space, [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20])
+    OptimizationRun(settings, space, ExpressionOptimizer(space, n_initial=2, seed=0), rig, face(rig), log,
+                    robot.neutral).run()
+    trials = read_trials(log.run_dir)[0]
+    assert len(trials) == 4
+    for t in trials:
+        scores = [t["scores"][e] for e in EMOTIONS]
+        assert t["objective"] == pytest.approx(model_objective_value(scores, "fear", model))
+    with pytest.raises(ValueError, match="needs a model"):
+        OptimizationRun(RunSettings(emotion="fear", n_trials=1, settle=0.0, objective="human_model"), space,
+                        ExpressionOptimizer(space, n_initial=1, seed=0), rig, face(rig), log, robot.neutral).run()
