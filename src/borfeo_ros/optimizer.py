@@ -12,23 +12,41 @@ import numpy as np
 from skopt import Optimizer
 from skopt.space import Integer
 
+from .gp_prior import make_map_gp
+
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
+GP_PRIORS = ("none", "dim_scaled")
+ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's)
 
 
 class ExpressionOptimizer:
     def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
-                 seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0):
+                 seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
+                 gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
+        gp_prior = "none" if gp_prior in (None, "") else str(gp_prior)
+        if gp_prior not in GP_PRIORS:
+            raise ValueError("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), gp_prior))
+        self.gp_prior = gp_prior
+        if acq_func not in ACQ_FUNCS:
+            raise ValueError("acq_func must be one of %s, got %r" % (", ".join(ACQ_FUNCS), acq_func))
+        acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
         self.space = space
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
                            in zip(space.dimensions, space.bounds)]
         # Seeds are told first and count against skopt's initial points, so
         # add them to keep n_initial space-filling points after the seeds.
+        if gp_prior == "dim_scaled":
+            # MAP fit with length-scale and noise priors (gp_prior.py), one start,
+            # warm-started from the previous fit's hyperparameters (see tell).
+            estimator = make_map_gp(len(self.dimensions), kernel=gp_kernel, seed=seed)
+        else:
+            estimator = "GP"
         self._opt = Optimizer(
-            self.dimensions, base_estimator="GP", acq_func="LCB",
-            acq_func_kwargs={"kappa": float(kappa)}, acq_optimizer=acq_optimizer,
+            self.dimensions, base_estimator=estimator, acq_func=acq_func,
+            acq_func_kwargs=acq_kwargs, acq_optimizer=acq_optimizer,
             acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": 2000},
             n_initial_points=max(1, int(n_initial) + int(n_seeds)),
             initial_point_generator=initial_point_generator, random_state=seed)
@@ -36,7 +54,8 @@ class ExpressionOptimizer:
         # observations tell() drops from ~0.5 s to ~0.15 s, with no measurable
         # loss on the sample-efficiency benchmark (docs/benchmarks.md). skopt
         # clones this estimator at every fit, so the setting holds throughout.
-        self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
+        if gp_prior == "none":
+            self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
@@ -104,10 +123,40 @@ class ExpressionOptimizer:
             self._hidden_pending = []
         self._tell_skopt(pts, ys)
 
+    def warm_start(self, xs, objectives, hidden=()):
+        """Tell trials of earlier runs (prior_runs.load_prior_trials) before the
+        first new one, in one fit. They count against the initial points, so
+        with n_initial of them or more the model guides from the first trial;
+        their face-hiding poses are told as the worst value, as in a run."""
+        if len(xs) != len(objectives):
+            raise ValueError("%d points but %d objectives" % (len(xs), len(objectives)))
+        self.tell_many(list(xs), list(objectives))
+        for p in hidden:
+            self.mark_face_hidden(p)
+
     def _tell_skopt(self, pts, ys):
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._opt.tell(pts, [-y for y in ys])
+        model = self.model
+        if model is not None and getattr(model, "theta_map_", None) is not None:
+            # skopt clones the base estimator for every fit: start the next
+            # fit from this one's hyperparameters.
+            self._opt.base_estimator_.set_params(theta0=model.theta_map_)
+
+    @property
+    def model(self):
+        """The GP fitted at the last tell (None in the initial phase)."""
+        return self._opt.models[-1] if self._opt.models else None
+
+    def posterior_mean(self, points):
+        """The model's mean objective at each point (integers, already repaired);
+        None before the model exists."""
+        model = self.model
+        if model is None:
+            return None
+        X = self._opt.space.transform([[int(v) for v in p] for p in points])
+        return [-float(m) for m in model.predict(X)]
 
     def mark_failed(self, x):
         """A point whose evaluation failed for a reason outside the face (scorer

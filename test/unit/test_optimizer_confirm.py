@@ -1,0 +1,79 @@
+"""Confirmation at the end of a run (confirm.py): which candidates are
+re-filmed, which one is kept, and what is recorded about the choice."""
+import numpy as np
+import pytest
+
+from borfeo_ros.confirm import (RULE_CONFIRMED, RULE_OBSERVED, best_rule_record, choose_confirmed,
+                                confirm_candidates)
+from borfeo_ros.optimizer import ExpressionOptimizer
+from borfeo_ros.robot import load_robot
+from borfeo_ros.space import ParameterSpace
+from helpers import NIKOLA
+
+
+def trial(params, objective, status="ok", phase="model"):
+    return {"params": list(params), "objective": objective, "status": status, "phase": phase}
+
+
+def test_candidates_follow_the_posterior_mean_not_the_luckiest_frame():
+    trials = [trial([0], 0.9), trial([1], 0.5), trial([2], 0.46), trial([3], 0.1),
+              trial([4], None, status="failed")]
+    means = {0: 0.2, 1: 0.6, 2: 0.55, 3: 0.3}      # [0] got a lucky frame
+    got = confirm_candidates(trials, 2, lambda pts: [means[p[0]] for p in pts])
+    assert got == [[1], [2]]
+    # without a model: by observed value, a pose filmed twice by its mean
+    trials.append(trial([0], 0.0))
+    assert confirm_candidates(trials, 2, lambda pts: None) == [[1], [2]]
+    assert confirm_candidates(trials, 3) == [[1], [2], [0]]   # [0]: (0.9 + 0.0) / 2
+    assert confirm_candidates(trials, 0) == []
+    assert confirm_candidates([], 3) == []
+    assert len(confirm_candidates(trials, 10)) == 4          # distinct poses only, failed ones left out
+    with pytest.raises(ValueError):
+        confirm_candidates(trials, -1)
+    with pytest.raises(ValueError):
+        confirm_candidates(trials, 2, lambda pts: [0.0])
+
+
+def test_the_best_refilmed_mean_is_kept_and_failed_refilms_do_not_count():
+    refilms = [trial([1], 0.30, phase="confirm"), trial([2], 0.50, phase="confirm"),
+               trial([2], 0.10, phase="confirm"), trial([3], 0.35, phase="confirm"),
+               trial([4], None, status="failed", phase="confirm")]
+    params, mean, n = choose_confirmed(refilms)
+    assert params == [3] and mean == pytest.approx(0.35) and n == 1
+    assert choose_confirmed([trial([4], None, status="failed")]) is None
+    assert choose_confirmed([]) is None
+
+
+def test_rule_record():
+    rec = best_rule_record(RULE_CONFIRMED, k=3, refilmed_mean=0.4, n_frames=1)
+    assert rec == {"rule": "confirmed", "confirm_top": 3, "refilmed_mean": 0.4, "refilmed_trials": 1}
+    assert best_rule_record(RULE_OBSERVED) == {"rule": "observed"}
+    with pytest.raises(ValueError):
+        best_rule_record(RULE_CONFIRMED, k=3)
+    with pytest.raises(ValueError):
+        best_rule_record("luck")
+
+
+@pytest.mark.parametrize("gp_prior", ["none", "dim_scaled"])
+def test_candidates_from_a_real_model_prefer_the_region_the_data_support(gp_prior):
+    # A smooth bump in dimension 0 with one outlier frame far from it: the
+    # model's mean ranks the bump's poses above the outlier.
+    space = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
+    opt = ExpressionOptimizer(space, n_initial=12, seed=2, gp_prior=gp_prior)
+    lo, hi = space.bounds[0]
+    rng = np.random.default_rng(1)
+    trials = []
+    for i in range(24):
+        x, _ = opt.ask()
+        u = (x[0] - lo) / float(hi - lo)
+        y = float(np.exp(-8 * (u - 0.8) ** 2) * 0.5 + rng.normal(0, 0.02))
+        trials.append(trial(x, y))
+        opt.tell(x, y)
+    far = min(trials, key=lambda t: t["params"][0])
+    far["objective"] = 0.95                       # one lucky frame, told as such
+    opt.tell(far["params"], 0.95)                  # (a second observation of it)
+    trials.append(trial(far["params"], 0.95))
+    got = confirm_candidates(trials, 3, opt.posterior_mean)
+    assert len(got) == 3
+    assert far["params"] not in got
+    assert all((g[0] - lo) / float(hi - lo) > 0.4 for g in got)
