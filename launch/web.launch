@@ -5,7 +5,7 @@
   <arg name="host" default="127.0.0.1" doc="address to bind: 127.0.0.1 = this machine only; 0.0.0.0 = the LAN, behind an access token"/>
   <arg name="port" default="8080" doc="TCP port of the console"/>
   <arg name="token" default="none" doc="access token (8 characters or more) for a LAN bind; none: one is generated and printed at start"/>
-  <arg name="camera_rate" default="5.0" doc="camera frames per second sent to the browsers"/>
+  <arg name="camera_rate" default="4.0" doc="camera frames per second sent to the browsers (the pages update at most 4 times a second)"/>
 
   <node pkg="borfeo" type="web_node" name="web_node" output="screen">
     <param name="host" value="$(arg host)"/>

@@ -7,6 +7,7 @@ so a lab's other tools can drive a run the same way:
     GET  /api/state              the whole picture (run, current trial, trials, best, ...)
     GET  /api/events             server-sent events: `snapshot` first, then `trials` and `live`
     GET  /api/camera.jpg         the newest camera frame
+    GET  /api/camera.mjpg        the camera as an MJPEG stream (what the console page shows)
     GET  /api/trials/{i}/image   the frame trial i was scored on
     POST /api/runs               {"emotion": "sadness", "n_trials": 30, "seed": 1}: an actionlib goal
     POST /api/runs/cancel        cancel the run (actionlib cancel)
@@ -76,7 +77,7 @@ class _Client:
 class EventHub:
     """Wakes every open event stream when the state changes, at most every `interval` s."""
 
-    def __init__(self, interval: float = 0.2):
+    def __init__(self, interval: float = 0.25):
         self.interval = float(interval)
         self.clients = set()
         self.closing = False
@@ -190,6 +191,37 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
         return web.Response(body=jpeg, content_type="image/jpeg",
                             headers={"Cache-Control": "no-store", "X-Frame-Seq": str(seq)})
 
+    async def camera_stream(request):
+        """The camera as MJPEG (multipart/x-mixed-replace): one request for all frames, which an
+        <img> shows as they come; a new frame at most once per hub wake-up."""
+        boundary = "borfeoframe"
+        response = web.StreamResponse(headers={
+            "Content-Type": "multipart/x-mixed-replace; boundary=" + boundary, "Cache-Control": "no-store"})
+        await response.prepare(request)
+        # Each part ends with the start of the next. Chromium shows a part once the next one
+        # is complete, so with frames coming at camera_rate the page is one frame behind.
+        next_part = ("\r\n--%s\r\nContent-Type: image/jpeg\r\n" % boundary).encode("ascii")
+        await response.write(next_part[2:])
+        client = _Client()
+        hub.clients.add(client)
+        sent = None
+        try:
+            while not hub.closing:
+                seq, jpeg = state.camera()
+                if jpeg is not None and seq != sent:
+                    sent = seq
+                    await response.write(("Content-Length: %d\r\n\r\n" % len(jpeg)).encode("ascii") + jpeg + next_part)
+                try:
+                    await asyncio.wait_for(client.wake.wait(), KEEPALIVE_S)
+                except asyncio.TimeoutError:
+                    pass
+                client.wake.clear()
+        except (ConnectionResetError, ConnectionError):
+            pass
+        finally:
+            hub.clients.discard(client)
+        return response
+
     async def trial_image(request):
         try:
             index = int(request.match_info["index"])
@@ -266,6 +298,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
     app.router.add_get("/api/state", get_state)
     app.router.add_get("/api/events", events)
     app.router.add_get("/api/camera.jpg", camera)
+    app.router.add_get("/api/camera.mjpg", camera_stream)
     app.router.add_get("/api/trials/{index}/image", trial_image)
     app.router.add_post("/api/runs", start_run)
     app.router.add_post("/api/runs/cancel", cancel_run)

@@ -7,7 +7,7 @@ actionlib client of borfeo/optimize, /borfeo/set_expression and
 /borfeo/submit_rating. The pages and the API are borfeo_web's (no rospy).
 
 Parameters: ~host (127.0.0.1), ~port (8080), ~token (a LAN bind gets one
-generated), ~camera_rate (frames per second sent to browsers, 5),
+generated), ~camera_rate (frames per second sent to browsers, 4),
 ~jpeg_quality (80), ~max_width (480: wider frames are scaled down).
 """
 
@@ -111,7 +111,7 @@ class WebNode:
     def __init__(self):
         p = rospy.get_param
         self.access = resolve_access(str(p("~host", "127.0.0.1")), int(p("~port", 8080)), str(p("~token", "")))
-        self.camera_period = 1.0 / max(0.1, float(p("~camera_rate", 5.0)))
+        self.camera_period = 1.0 / max(0.1, float(p("~camera_rate", 4.0)))
         self.jpeg_quality = int(p("~jpeg_quality", 80))
         self.max_width = int(p("~max_width", 480))
         self.optimizer_ns = p("~optimizer", "/optimizer_node")

@@ -6,6 +6,8 @@ RatedScorer (the loop's scorer for objective human) returns what was rated.
 
 import threading
 
+import cv2
+import numpy as np
 import pytest
 
 from borfeo_ros.ratings_collector import RatedScorer, RatingCollector
@@ -72,6 +74,14 @@ def test_two_browsers_follow_the_run_as_trials_arrive(site):
         assert points
     first.refresh()  # a reload loses nothing
     wait_for(first, lambda d: text(d, "run-best") == "0.900 (trial 3)")
+    # The camera frame shows (an MJPEG stream), and newer ones replace it: frames come
+    # continuously, as from a camera (Chromium shows each once the next has arrived).
+    for width in (160, 200):
+        jpeg = cv2.imencode(".jpg", np.zeros((120, width, 3), np.uint8))[1].tobytes()
+        for b in (first, second):
+            wait_for(b, lambda d: state.set_camera(jpeg, 1.0) or d.execute_script(
+                "return document.getElementById('camera').naturalWidth") == width,
+                message="camera frame %d px" % width)
 
 
 def test_a_rater_rates_through_the_form_and_the_scorer_gets_exactly_that(site):

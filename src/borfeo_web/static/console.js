@@ -2,7 +2,7 @@
 "use strict";
 (function () {
   const B = window.borfeo, $ = B.$;
-  let trials = [], live = null, chart = null, cameraSeq = -1, cameraLoading = false, emotionsFilled = false;
+  let trials = [], live = null, chart = null, emotionsFilled = false;
   let trialsChanged = true, scoresKey = null;
 
   // Write only what changed: every DOM write costs the browser a layout and a paint.
@@ -85,11 +85,13 @@
   }
 
   function drawCamera() {
-    if (!live || !live.camera.seq || live.camera.seq === cameraSeq || cameraLoading) return;
-    cameraLoading = true;
-    const seq = live.camera.seq, img = $("camera");
-    img.onload = img.onerror = function () { cameraLoading = false; cameraSeq = seq; };
-    img.src = "/api/camera.jpg?seq=" + seq;
+    // One MJPEG stream for all frames (a request per frame costs the browser far more).
+    const img = $("camera");
+    if (live && live.camera.seq && !img.dataset.streaming) {
+      img.dataset.streaming = "1";
+      img.onerror = function () { delete img.dataset.streaming; };  // reopened on the next event
+      img.src = "/api/camera.mjpg?t=" + Date.now();
+    }
     put("camera-info", live.camera.rate_hz ? "camera frames to this page: " + live.camera.rate_hz.toFixed(1) + " per second" : "");
   }
 
