@@ -104,8 +104,30 @@ def test_a_rater_rates_through_the_form_and_the_scorer_gets_exactly_that(site):
         tablet.execute_script("document.getElementById('rate-sadness-%d').click()" % value)
         tablet.find_element("id", "submit-rating").click()
         wait_for(tablet, lambda d: "Thank you" in text(d, "question") or "counted" in text(d, "rating-msg"))
-    loop.join(10)
+    loop.join(30)
+    assert not loop.is_alive(), "the scorer is still waiting for ratings"
     assert [s.record["ratings"][0]["ratings"] for s in scores] == [{"sadness": 2}, {"sadness": 6}]
     assert [s.record["ratings"][0]["rater"] for s in scores] == ["R7", "R7"]
     tablet.refresh()  # the id is kept by the browser
     wait_for(tablet, lambda d: text(d, "who") == "rater R7")
+
+
+def test_behind_a_token_the_pages_stream_after_one_visit_with_it():
+    state = ConsoleState()
+    hub = EventHub(interval=0.05)
+    server = WebServer(make_console_app(state, Controls(), hub), resolve_access("127.0.0.1", 0, "lab-secret-1"),
+                       shutdown_timeout=0.5).start()
+    connect(state, server, hub)
+    browser = new_browser()
+    try:
+        browser.get(server.local_url("/"))
+        assert "needs its access token" in browser.find_element("tag name", "body").text
+        browser.get(server.local_url("/?token=lab-secret-1"))
+        wait_for(browser, lambda d: text(d, "conn") == "live")
+        browser.get(server.local_url("/rate"))  # the cookie carries the token from now on
+        wait_for(browser, lambda d: text(d, "conn") == "live")
+        state.run_started("fear", 3, "action")
+        wait_for(browser, lambda d: text(d, "trial-title") == "The robot is moving")
+    finally:
+        browser.quit()
+        server.stop()

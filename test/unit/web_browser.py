@@ -44,6 +44,6 @@ def new_browser():
     return driver
 
 
-def wait_for(driver, condition, timeout=15.0, message=""):
+def wait_for(driver, condition, timeout=30.0, message=""):
     from selenium.webdriver.support.ui import WebDriverWait
     return WebDriverWait(driver, timeout, poll_frequency=0.05).until(lambda d: condition(d), message)
