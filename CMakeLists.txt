@@ -42,6 +42,7 @@ catkin_install_python(PROGRAMS
   nodes/web_node
   scripts/analyze_ratings
   scripts/calibrate_face
+  scripts/expressions
   scripts/export_stimuli
   scripts/fit_human_model
   scripts/machine_rating

@@ -9,7 +9,9 @@
   <arg name="backend" default="minixception" doc="emotion scorer: minixception (offline, default) | pyfeat (the paper's ResMaskNet, in the py-feat venv)"/>
   <arg name="python" default="auto" doc="interpreter of scorer_node; auto: the py-feat venv's for backend pyfeat (see scorer.launch)"/>
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
-  <arg name="resume" default="none" doc="a run directory to continue; none: a new run"/>
+  <arg name="resume" default="none" doc="a run directory under runs_root to continue with its own settings (a launch argument that disagrees is an error); none: a new run"/>
+  <arg name="extend_to" default="0" doc="with resume: lengthen the run to this many trials (0: as it was planned)"/>
+  <arg name="save" default="better" doc="the expression library: better (a finished run whose best beats the saved entry, same scorer and objective) | always | never"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
   <arg name="objective" default="target" doc="target | normalized | margin (machine scores); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model)"/>
   <arg name="human_model" default="none" doc="objective human_model: the model file of rosrun borfeo fit_human_model (made for this scorer); none: no model"/>
@@ -70,6 +72,8 @@
     <param name="n_initial" value="$(arg n_initial)"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="resume" value="$(eval '' if arg('resume') in ('none', '') else arg('resume'))"/>
+    <param name="extend_to" value="$(arg extend_to)"/>
+    <param name="save" value="$(arg save)"/>
     <param name="space" value="$(arg space)"/>
     <param name="objective" value="$(arg objective)"/>
     <param name="settle" value="$(arg settle)"/>

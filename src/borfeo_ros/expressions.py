@@ -10,11 +10,11 @@ Every pose is checked against the safety rules when it is loaded.
 
 import datetime
 import os
-import tempfile
 
 import yaml
 
 from .emotions import EMOTIONS
+from .files import write_shared_file
 from .safety import describe, validate
 
 
@@ -120,23 +120,64 @@ class ExpressionLibrary:
             raise KeyError("unknown expression %r; known: %s" % (name, ", ".join(self.names())))
         return list(values)
 
+    def entry(self, name):
+        """The saved entry of an optimized pose (values and what made it), or None."""
+        return (self._read().get("expressions") or {}).get(name)
+
+    def entries(self):
+        return dict(self._read().get("expressions") or {})
+
+    def history(self):
+        """Entries a later save replaced, oldest first."""
+        return list(self._read().get("replaced") or [])
+
+    def _read(self):
+        if not self.saved_file or not os.path.exists(self.saved_file):
+            return {"robot": self.robot.name, "expressions": {}}
+        with open(self.saved_file) as f:
+            return yaml.safe_load(f) or {"robot": self.robot.name, "expressions": {}}
+
     def save(self, name, values, **info):
-        """Add or replace an optimized pose; the file is replaced atomically."""
-        values = _checked(self.robot, values, "expression %s" % name)
-        data = {"robot": self.robot.name, "expressions": {}}
-        if os.path.exists(self.saved_file):
-            with open(self.saved_file) as f:
-                data = yaml.safe_load(f) or data
-        entry = {"values": values,
-                 "saved": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")}
-        entry.update(info)
-        data.setdefault("expressions", {})[name] = entry
-        directory = os.path.dirname(os.path.abspath(self.saved_file))
-        os.makedirs(directory, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(dir=directory, prefix=".expressions.", suffix=".yaml")
-        with os.fdopen(fd, "w") as f:
-            yaml.safe_dump(data, f, sort_keys=True, default_flow_style=None)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, self.saved_file)
-        self._saved[name] = values
+        """Add or replace one optimized pose."""
+        self.save_group({name: (values, info)})
+
+    def save_group(self, poses, remove=(), replaced_by=""):
+        """Add or replace several poses in one atomic write (a run's best and its
+        runners-up go in together), dropping the names in `remove`. Whatever is
+        replaced or dropped is kept in the file's `replaced` list."""
+        checked = {name: _checked(self.robot, values, "expression %s" % name) for name, (values, _) in poses.items()}
+        data = self._read()
+        expressions = data.setdefault("expressions", {})
+        now = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+        history = data.setdefault("replaced", [])
+        for name in list(poses) + [n for n in remove if n not in poses]:
+            if name in expressions:
+                history.append({"name": name, "entry": expressions.pop(name), "replaced": now,
+                                "by": replaced_by})
+        del history[:-HISTORY_KEPT]
+        for name, (_, info) in poses.items():
+            entry = {"values": checked[name], "saved": now}
+            entry.update(info)
+            expressions[name] = entry
+        write_shared_file(self.saved_file, lambda f: yaml.safe_dump(data, f, sort_keys=True, default_flow_style=None))
+        for name in remove:
+            self._saved.pop(name, None)
+        self._saved.update(checked)
+
+    def restore(self, name):
+        """Put back the most recent entry that replaced `name` was replaced by; returns it."""
+        data = self._read()
+        history = data.get("replaced") or []
+        for k in range(len(history) - 1, -1, -1):
+            if history[k]["name"] == name:
+                old = history[k]["entry"]
+                _checked(self.robot, old["values"], "expression %s" % name)
+                break
+        else:
+            raise KeyError("no replaced entry of %r to restore" % name)
+        self.save_group({name: (old["values"], {k: v for k, v in old.items() if k not in ("values", "saved")})},
+                        replaced_by="restore")
+        return old
+
+
+HISTORY_KEPT = 100   # replaced entries the file keeps

@@ -41,15 +41,54 @@ def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_D
     return record
 
 
-def save_to_library(library, record, run_dir, scorer):
-    """`borfeo_<emotion>` is the best; `borfeo_<emotion>_2..k` the rest of the top set."""
+def library_names(emotion, count, name=""):
+    """`borfeo_<emotion>` (or `name`) for the best, `_2.._k` for the rest of the top set."""
+    base = name or "borfeo_%s" % emotion
+    return [base if rank == 1 else "%s_%d" % (base, rank) for rank in range(1, count + 1)]
+
+
+def library_decision(library, record, outcome, rule="better", scorer="", objective="target", name=""):
+    """(save, why): whether this run's best may change the expression library.
+
+    Only a finished run whose best beats the saved entry's score, measured by
+    the same scorer and objective, replaces it; `always` saves any run's best,
+    `never` none. An entry made by another scorer or objective is not
+    comparable and is kept.
+    """
+    if rule == "never":
+        return False, "~save is never"
+    if record is None:
+        return False, "no trial succeeded"
+    if rule == "always":
+        return True, "~save is always"
+    if outcome != "done":
+        return False, "the run did not finish (%s): only a finished run changes the library" % outcome
+    base = library_names(record["emotion"], 1, name)[0]
+    saved = library.entry(base)
+    if saved is None:
+        return True, "no %s saved yet" % base
+    if saved.get("scorer") != scorer or saved.get("objective_kind", "target") != objective:
+        return False, ("the saved %s was scored by %s (objective %s), this run by %s (%s): not comparable; "
+                       "~save:=always replaces it" % (base, saved.get("scorer"), saved.get("objective_kind", "target"),
+                                                     scorer, objective))
+    if float(record["objective"]) <= float(saved.get("objective", float("-inf"))):
+        return False, "the saved %s (%.3f, %s) is at least as good as this run's best (%.3f)" % (
+            base, float(saved["objective"]), saved.get("run_dir", "?"), float(record["objective"]))
+    return True, "beats the saved %s (%.3f > %.3f)" % (base, float(record["objective"]), float(saved["objective"]))
+
+
+def save_to_library(library, record, run_dir, scorer, objective="target", name=""):
+    """The best and its dissimilar runners-up replace the previous group together
+    (the library never mixes two runs); returns the names."""
     emotion = record["emotion"]
-    names = []
-    for rank, t in enumerate(record["top_k"], 1):
-        name = "borfeo_%s" % emotion if rank == 1 else "borfeo_%s_%d" % (emotion, rank)
-        library.save(name, t["values"], objective=float(t["objective"]), run_dir=run_dir,
-                     trial=int(t["index"]), scorer=scorer)
-        names.append(name)
+    names = library_names(emotion, len(record["top_k"]), name)
+    base = names[0]
+    stale = [n for n in library.entries() if n == base or (n.startswith(base + "_") and n[len(base) + 1:].isdigit())]
+    poses = {}
+    for n, t in zip(names, record["top_k"]):
+        poses[n] = (t["values"], {"objective": float(t["objective"]), "objective_kind": objective,
+                                  "emotion": emotion, "run_dir": run_dir, "trial": int(t["index"]), "scorer": scorer})
+    library.save_group(poses, remove=[n for n in stale if n not in poses], replaced_by=run_dir)
     return names
 
 

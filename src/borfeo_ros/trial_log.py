@@ -12,9 +12,11 @@ A crash can leave a half-written last line: reading drops it and says so.
 import datetime
 import json
 import os
-import tempfile
 
 import yaml
+
+from .files import write_shared_file
+from .run_config import RunConfigError
 
 TRIALS = "trials.jsonl"
 RUN = "run.yaml"
@@ -27,13 +29,7 @@ def utc_now():
 
 
 def write_yaml_atomic(path, data):
-    directory = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(dir=directory, prefix="." + os.path.basename(path) + ".")
-    with os.fdopen(fd, "w") as f:
-        yaml.safe_dump(data, f, sort_keys=False, default_flow_style=None)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    write_shared_file(path, lambda f: yaml.safe_dump(data, f, sort_keys=False, default_flow_style=None))
 
 
 def read_trials(run_dir):
@@ -59,6 +55,24 @@ def read_trials(run_dir):
             raise ValueError("%s: line %d is corrupt: %s" % (path, n, e)) from None
         trials.append(record)
     return trials, problem
+
+
+def read_run_config(run_dir):
+    """A borfeo run's run.yaml as a mapping; RunConfigError saying what is wrong."""
+    path = os.path.join(run_dir, RUN)
+    if not os.path.isfile(path):
+        raise RunConfigError("%s is not a borfeo run (no %s)" % (run_dir, RUN))
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as e:
+        raise RunConfigError("%s: not readable YAML: %s" % (path, e)) from None
+    if not isinstance(data, dict):
+        raise RunConfigError("%s: expected a mapping of settings, got %s" % (path, type(data).__name__))
+    missing = [k for k in ("emotion", "robot") if not data.get(k)]
+    if missing:
+        raise RunConfigError("%s: not a borfeo run (no %s)" % (path, ", ".join(missing)))
+    return data
 
 
 class RunLog:
@@ -126,5 +140,4 @@ class RunLog:
         write_yaml_atomic(os.path.join(self.run_dir, BEST), data)
 
     def write_text(self, name, text):
-        with open(os.path.join(self.run_dir, name), "w") as f:
-            f.write(text)
+        write_shared_file(os.path.join(self.run_dir, name), lambda f: f.write(text))

@@ -210,6 +210,24 @@ class ScorerClient:
         except rospy.ROSException:
             raise ScorerUnavailable("the scorer service %s is not available" % self.proxy.resolved_name)
 
+    def wait_frames(self, n, timeout=5.0):
+        """Camera frames arrive, at least `n` within `timeout`; says what was seen."""
+        topic = rospy.resolve_name("camera/image_raw")
+        start = rospy.get_rostime()
+        deadline = rospy.get_time() + timeout
+        fresh = []
+        while rospy.get_time() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                fresh = [m for m in self.frames if m.header.stamp >= start]
+            if len(fresh) >= n:
+                return
+            rospy.sleep(0.05)
+        if not fresh:
+            raise ScorerUnavailable("pre-flight: no camera frames on %s within %.0f s: is the camera publishing?"
+                                    % (topic, timeout))
+        raise ScorerUnavailable("pre-flight: only %d frames on %s in %.0f s (%.1f per s); a score averages %d"
+                                % (len(fresh), topic, timeout, len(fresh) / timeout, n))
+
     def frame_at(self, stamp):
         """The scored frame (by stamp); the nearest one if this node missed it."""
         with self.lock:

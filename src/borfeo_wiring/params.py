@@ -35,10 +35,10 @@ def runs_root():
     return resolve(rospy.get_param("~runs_root", rospy.get_param("/borfeo/runs_root", "~/borfeo_runs")))
 
 
-def load_library(robot):
+def load_library(robot, root=None):
     """The robot's named poses (~expression_file, else the robot file's
-    `expressions`) plus the optimized bests saved under the runs root."""
+    `expressions`) plus the optimized bests saved under `root` (default: the runs root)."""
     param = rospy.get_param("~expression_file", "")
     expression_file = resolve(param) if param else robot.expression_file
-    saved = os.path.join(runs_root(), "expressions.yaml")
+    saved = os.path.join(root or runs_root(), "expressions.yaml")
     return ExpressionLibrary(robot, expression_file, saved)

@@ -7,6 +7,7 @@ import os
 import shutil
 import signal
 import subprocess
+import tempfile
 import time
 import unittest
 
@@ -43,7 +44,8 @@ class OptimizeRuns(unittest.TestCase):
 
     def run_goal(self, timeout=300, **goal):
         self.client.send_goal(OptimizeGoal(**goal))
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)), "the run did not end")
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)),
+                        "the goal %s did not end (state %d)" % (goal, self.client.get_state()))
         return self.client.get_state(), self.client.get_result()
 
     def test_1_a_short_run_leaves_a_complete_run_directory(self):
@@ -98,7 +100,7 @@ class OptimizeRuns(unittest.TestCase):
 
     def test_3_resume_after_a_crash_loses_and_repeats_nothing(self):
         victim = subprocess.Popen(["rosrun", "borfeo", "optimizer_node", "__name:=victim", "_emotion:=happiness",
-                                   "_n_trials:=40", "_n_initial:=5", "_settle:=0.1", "_n_frames:=2",
+                                   "_n_trials:=8", "_n_initial:=3", "_settle:=0.1", "_n_frames:=2", "_report:=false",
                                    "_runs_root:=" + self.root])
         try:
             self.trials.clear()
@@ -112,12 +114,112 @@ class OptimizeRuns(unittest.TestCase):
         run_dir = max(glob.glob(os.path.join(self.root, "happiness_*")), key=os.path.getmtime)
         before = trials_of(run_dir)
         self.assertGreaterEqual(len(before), 4)
-        state, result = self.run_goal(resume_dir=run_dir, n_trials=len(before) + 4)
+        # A resume that would change the run is refused before anything moves ...
+        state, result = self.run_goal(resume_dir=run_dir, emotion="sadness")
+        self.assertEqual(state, GoalStatus.REJECTED)
+        self.assertIn("emotion: the run has 'happiness', this launch asks 'sadness'", self.client.get_goal_status_text())
+        # ... one without a budget goes on to the run's own 8 trials (the node's default is 100).
+        state, result = self.run_goal(resume_dir=run_dir)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
         after = trials_of(run_dir)
-        self.assertEqual([t["index"] for t in after], list(range(len(before) + 4)))
+        self.assertEqual([t["index"] for t in after], list(range(8)))
         self.assertEqual(after[:len(before)], before)
         self.assertEqual(len({tuple(t["params"]) for t in after}), len(after))
+        # extend_to lengthens it, on purpose, and run.yaml says so.
+        state, result = self.run_goal(resume_dir=run_dir, extend_to=10)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
+        self.assertEqual(len(trials_of(run_dir)), 10)
+        with open(os.path.join(run_dir, "run.yaml")) as f:
+            self.assertEqual(yaml.safe_load(f)["n_trials"], 10)
+
+    def test_4_bad_goals_are_rejected_before_they_touch_anything(self):
+        bad_run = os.path.join(self.root, "not_a_run")
+        os.makedirs(bad_run, exist_ok=True)
+        with open(os.path.join(bad_run, "run.yaml"), "w") as f:
+            f.write("- a\n- list\n")
+        outside = tempfile.mkdtemp()
+        shutil.copy(os.path.join(bad_run, "run.yaml"), outside)
+        for goal, words in [(dict(emotion="sadness", n_trials=0), "n_trials >= 1"),
+                            (dict(emotion="", n_trials=5), "no emotion given"),
+                            (dict(emotion="joy", n_trials=5), "emotion 'joy' is not one of"),
+                            (dict(resume_dir=bad_run), "expected a mapping of settings, got list"),
+                            (dict(resume_dir=outside), "is not under the runs root")]:
+            state, _ = self.run_goal(timeout=10, **goal)
+            self.assertEqual(state, GoalStatus.REJECTED, goal)
+            self.assertIn(words, self.client.get_goal_status_text())
+        self.assertEqual(self.run_goal(emotion="Sadness", n_trials=2, n_initial=1)[0], GoalStatus.SUCCEEDED)
+
+    def test_5_a_goal_during_a_run_is_refused_unless_it_asks_to_preempt(self):
+        other = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
+        self.assertTrue(other.wait_for_server(rospy.Duration(10)))
+        self.trials.clear()
+        self.client.send_goal(OptimizeGoal(emotion="fear", n_trials=30, n_initial=3, seed=4))
+        self.assertIsNotNone(self.trials.wait_for(lambda m: m.emotion == "fear" and m.index >= 1, 60))
+        for goal in (OptimizeGoal(emotion="", n_trials=5), OptimizeGoal(emotion="surprise", n_trials=5)):
+            other.send_goal(goal)
+            self.assertTrue(other.wait_for_result(rospy.Duration(10)))
+            self.assertEqual(other.get_state(), GoalStatus.REJECTED)
+        self.assertEqual(self.client.get_state(), GoalStatus.ACTIVE, "a refused goal cancelled the run")
+        other.send_goal(OptimizeGoal(emotion="surprise", n_trials=2, n_initial=1, preempt=True))
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(60)))
+        self.assertEqual(self.client.get_state(), GoalStatus.PREEMPTED)
+        self.assertTrue(other.wait_for_result(rospy.Duration(120)))
+        self.assertEqual(other.get_state(), GoalStatus.SUCCEEDED)
+
+    def test_6_the_library_changes_only_when_a_run_earns_it(self):
+        path = os.path.join(self.root, "expressions.yaml")
+        with open(path) as f:
+            before = yaml.safe_load(f)["expressions"]
+        # test_2's cancelled run, test_4's and test_5's 2-trial runs: none beat test_1's sadness.
+        self.assertIn("borfeo_sadness", before)
+        self.assertIn("sadness_", before["borfeo_sadness"]["run_dir"])
+        for name, entry in before.items():
+            self.assertNotIn("fear_", entry["run_dir"], "a cancelled run changed the library")
+        # An earlier run that found an excellent face (its score raised by hand): a 2-trial run,
+        # which re-films it as a seed, must not replace it, whatever the camera's noise.
+        with open(path) as f:
+            data = yaml.safe_load(f)
+        data["expressions"]["borfeo_sadness"]["objective"] = 0.99
+        with open(path, "w") as f:
+            yaml.safe_dump(data, f)
+        before = data["expressions"]
+        state, result = self.run_goal(emotion="sadness", n_trials=2, n_initial=1, seed=9)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
+        with open(path) as f:
+            after = yaml.safe_load(f)
+        self.assertEqual(after["expressions"]["borfeo_sadness"], before["borfeo_sadness"])
+        with open(os.path.join(result.run_dir, "outcome.yaml")) as f:
+            outcome = yaml.safe_load(f)
+        self.assertEqual((outcome["outcome"], outcome["exit_status"]), ("done", 0))
+        self.assertEqual(outcome["library"]["saved"], [])
+        self.assertIn("at least as good", outcome["library"]["why"])
+
+    def test_7_preflight_finds_a_camera_without_a_face_in_seconds(self):
+        rospy.set_param("/sim_nikola/lens_cap", True)
+        try:
+            start = time.monotonic()
+            state, result = self.run_goal(timeout=60, emotion="anger", n_trials=5)
+        finally:
+            rospy.set_param("/sim_nikola/lens_cap", False)
+        self.assertEqual(state, GoalStatus.ABORTED)
+        self.assertIn("pre-flight: the scorer finds no face at neutral", result.message)
+        self.assertLess(time.monotonic() - start, 30)
+        self.assertFalse(glob.glob(os.path.join(self.root, "anger_*")), "a refused run left a folder")
+
+    def test_8_a_one_run_node_writes_its_report_and_exits_with_the_outcome(self):
+        proc = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=oneshot", "_emotion:=Surprise",
+                               "_n_trials:=3", "_n_initial:=1", "_settle:=0.1", "_n_frames:=2",
+                               "_runs_root:=" + self.root], timeout=300)
+        self.assertEqual(proc.returncode, 0)
+        run_dir = max(glob.glob(os.path.join(self.root, "surprise_*")), key=os.path.getmtime)
+        with open(os.path.join(run_dir, "outcome.yaml")) as f:
+            outcome = yaml.safe_load(f)
+        self.assertEqual(outcome["outcome"], "done")
+        self.assertTrue(os.path.isfile(os.path.join(run_dir, "report", "index.html")), outcome)
+        self.assertEqual(outcome["report"], os.path.join(run_dir, "report", "index.html"))
+        bad = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=oneshot", "_emotion:=joy",
+                              "_runs_root:=" + self.root], timeout=60)
+        self.assertEqual(bad.returncode, 2)
 
 
 if __name__ == "__main__":

@@ -1,0 +1,244 @@
+"""A run's settings: one definition, with types, defaults, a line of doc each,
+and validation. The optimizer node builds it from its ROS parameters, a goal
+overrides some fields, and a resumed run takes it back from run.yaml.
+
+A setting marked `kept` is part of what the run *is* (its emotion, space,
+objective, budget): a resume continues with the stored value, and a value
+given anew that disagrees is an error naming both (`extend_to` lengthens a
+run on purpose). The others say how the node behaves (timeouts, retries) and
+may change between sessions of one run.
+"""
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Optional
+
+from .emotions import EMOTIONS
+
+
+class RunConfigError(ValueError):
+    """A setting is invalid, or a resume disagrees with the stored run."""
+
+
+def _setting(default, doc, kept=False):
+    return field(default=default, metadata={"doc": doc, "kept": kept})
+
+
+OBJECTIVE_NAMES = ("target", "normalized", "margin", "human", "blend", "human_model")
+SAVE_RULES = ("better", "always", "never")
+
+
+@dataclass
+class RunConfig:
+    emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
+                                "neutral; any case)", kept=True)
+    n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
+    n_initial: int = _setting(10, "space-filling trials before the GP guides the search", kept=True)
+    seed: int = _setting(0, "the optimizer's random seed", kept=True)
+    space: str = _setting("symmetric", "parameter space of the robot file (symmetric: the paper's)", kept=True)
+    antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
+                                          "zeroed (dominant)", kept=True)
+    kappa: float = _setting(1.96, "GP-UCB exploration weight", kept=True)
+    gp_restarts: int = _setting(0, "extra starts of the GP kernel fit", kept=True)
+    initial_point_generator: str = _setting("lhs", "how the initial points are drawn (skopt's names)", kept=True)
+    objective: str = _setting("target", "target | normalized | margin | human | blend | human_model", kept=True)
+    human_objective: str = _setting("target", "objective human/blend: target | normalized | margin of the "
+                                              "ratings", kept=True)
+    human_weight: float = _setting(0.5, "objective blend: weight of the mean rating", kept=True)
+    min_raters: int = _setting(1, "objective human/blend: raters per trial", kept=True)
+    rating_timeout: float = _setting(0.0, "objective human/blend: s to wait for ratings (0: wait)")
+    rate_all_emotions: bool = _setting(False, "objective human/blend: rate all seven emotions", kept=True)
+    human_model: str = _setting("", "objective human_model: the model file of fit_human_model", kept=True)
+    settle: float = _setting(0.5, "s to wait after the face arrives, before scoring", kept=True)
+    n_frames: int = _setting(3, "camera frames averaged per score", kept=True)
+    return_to_neutral: bool = _setting(True, "back to neutral after every trial (the paper's)", kept=True)
+    seed_with_prototype: bool = _setting(True, "the first trial is the emotion's prototype", kept=True)
+    seed_with_best: bool = _setting(True, "the next is the saved best of earlier runs, if any", kept=True)
+    top_k: int = _setting(5, "dissimilar best expressions saved at the end")
+    min_distance: float = _setting(60.0, "actuator-space distance between two saved expressions")
+    save: str = _setting("better", "the expression library: better (only a finished run whose best beats "
+                                   "the saved one) | always | never")
+    save_as: str = _setting("", "save the best under this name instead of borfeo_<emotion>")
+    score_retries: int = _setting(2, "scoring attempts after the first when no face is found")
+    score_timeout: float = _setting(10.0, "s to wait for the scorer")
+    move_timeout: float = _setting(10.0, "s to wait for the face to arrive")
+    robot_retries: int = _setting(2, "retries when the robot does not answer")
+    robot_retry_wait: float = _setting(2.0, "s between those retries")
+    max_consecutive_failures: int = _setting(3, "failed trials in a row (camera, scorer, robot) that end "
+                                                "the run")
+    max_consecutive_hidden_faces: int = _setting(10, "poses in a row that hide the face and end the run")
+    on_robot_fault: str = _setting("abort", "a controller error or a bypass of the gate: abort | pause "
+                                            "(until /borfeo/clear_fault)")
+    lease_ttl: float = _setting(5.0, "s the run's hold on the face lives without renewal")
+    preflight_timeout: float = _setting(5.0, "s each check before the first trial may take")
+
+    # ---- checks -------------------------------------------------------------
+    def validate(self):
+        """Raise RunConfigError for a bad value; return warnings (strings)."""
+        problems, warnings = [], []
+        if self.emotion:
+            if self.emotion.lower() not in EMOTIONS:
+                problems.append("emotion %r is not one of %s" % (self.emotion, ", ".join(EMOTIONS)))
+            else:
+                self.emotion = self.emotion.lower()
+        for name in ("n_trials", "n_frames", "min_raters"):
+            if getattr(self, name) < 1:
+                problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
+        for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k"):
+            if getattr(self, name) < 0:
+                problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if isinstance(v, float) and not math.isfinite(v):
+                problems.append("%s must be a finite number, got %r" % (f.name, v))
+        for name in ("settle", "score_timeout", "move_timeout", "robot_retry_wait", "rating_timeout",
+                     "lease_ttl", "preflight_timeout", "min_distance"):
+            if getattr(self, name) < 0:
+                problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
+        if self.objective not in OBJECTIVE_NAMES:
+            problems.append("objective must be one of %s, got %r" % (", ".join(OBJECTIVE_NAMES), self.objective))
+        if self.save not in SAVE_RULES:
+            problems.append("save must be one of %s, got %r" % (", ".join(SAVE_RULES), self.save))
+        if self.on_robot_fault not in ("abort", "pause"):
+            problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
+        if not 0.0 <= self.human_weight <= 1.0:
+            problems.append("human_weight must be within 0..1, got %r" % (self.human_weight,))
+        if problems:
+            raise RunConfigError("; ".join(problems))
+        if self.n_initial >= self.n_trials:
+            warnings.append("n_initial %d >= n_trials %d: every trial is a space-filling one, the model is "
+                            "never used (a random search)" % (self.n_initial, self.n_trials))
+        return warnings
+
+    # ---- building -------------------------------------------------------------
+    @classmethod
+    def from_params(cls, get):
+        """From `get(name, default)` (the node's ~params); values are coerced to the field's type."""
+        values = {}
+        for f in dataclasses.fields(cls):
+            values[f.name] = _coerce(f, get(f.name, f.default))
+        return cls(**values)
+
+    @classmethod
+    def from_stored(cls, stored):
+        """From a run.yaml mapping: its settings, the defaults for keys it predates."""
+        if not isinstance(stored, dict):
+            raise RunConfigError("run.yaml: expected a mapping of settings, got %s" % type(stored).__name__)
+        known = {f.name: f for f in dataclasses.fields(cls)}
+        return cls(**{name: _coerce(f, stored[name]) for name, f in known.items() if name in stored})
+
+    def to_dict(self):
+        return dataclasses.asdict(self)
+
+    def with_changes(self, **changes):
+        """A copy with the given fields (None: not given) replaced and coerced."""
+        known = {f.name: f for f in dataclasses.fields(self)}
+        given = {k: _coerce(known[k], v) for k, v in changes.items() if v is not None}
+        return dataclasses.replace(self, **given)
+
+    def resumed(self, stored, asked, extend_to=0):
+        """The settings of a resumed run: `stored`'s kept settings, the node's
+        others; a kept setting `asked` anew (differing from the default) that
+        disagrees with the stored run is an error naming both."""
+        conflicts = []
+        defaults = RunConfig()
+        for f in dataclasses.fields(self):
+            if not f.metadata.get("kept"):
+                continue
+            mine, theirs = getattr(asked, f.name), getattr(stored, f.name)
+            if f.name == "emotion" and mine:
+                mine = mine.lower()
+            given = mine != getattr(defaults, f.name)
+            if given and mine != theirs and not (f.name == "n_trials" and extend_to):
+                conflicts.append("%s: the run has %r, this launch asks %r" % (f.name, theirs, mine))
+        if conflicts:
+            raise RunConfigError("resume would change the run: %s (resume keeps a run's settings; "
+                                 "extend_to:=N lengthens it)" % "; ".join(conflicts))
+        out = dataclasses.replace(self, **{f.name: getattr(stored, f.name) for f in dataclasses.fields(self)
+                                          if f.metadata.get("kept")})
+        if extend_to:
+            if extend_to < stored.n_trials:
+                raise RunConfigError("extend_to %d is shorter than the run's %d trials" % (extend_to, stored.n_trials))
+            out.n_trials = int(extend_to)
+        return out
+
+
+def _coerce(f, value):
+    kind = type(f.default)
+    if value is None:
+        return f.default
+    try:
+        if kind is bool:
+            if isinstance(value, str):
+                if value.lower() in ("true", "1", "yes"):
+                    return True
+                if value.lower() in ("false", "0", "no"):
+                    return False
+                raise ValueError(value)
+            return bool(value)
+        if kind is int:
+            if isinstance(value, float) and not value.is_integer():
+                raise ValueError(value)
+            return int(value)
+        if kind is float:
+            return float(value)
+        return str(value)
+    except (TypeError, ValueError):
+        raise RunConfigError("%s: expected %s, got %r" % (f.name, kind.__name__, value)) from None
+
+
+def nonempty(text: Optional[str]) -> str:
+    """'' for the launch files' 'none' placeholder (an empty arg default shows as required)."""
+    return "" if text in (None, "", "none") else str(text)
+
+
+# The optimizer node's parameters that are not a run's settings.
+NODE_PARAMS = (
+    ("resume", "", "a run directory under the runs root to continue with its own settings"),
+    ("extend_to", 0, "with resume: lengthen the run to this many trials"),
+    ("allow_resume_outside_runs_root", False, "let resume take a run directory elsewhere"),
+    ("report", True, "write the run's HTML report into its directory when it ends"),
+    ("robot_file", "config/nikola.yaml", "the robot description"),
+    ("runs_root", "~/borfeo_runs", "where runs and the expression library live (also /borfeo/runs_root)"),
+)
+
+
+def _cell(text):
+    return str(text).replace("|", "\\|")
+
+
+def parameter_table():
+    """The Markdown tables of every parameter (docs/parameters.md is generated from them)."""
+    rows = ["| parameter | default | kept on resume | what it is |", "|---|---|---|---|"]
+    for f in dataclasses.fields(RunConfig):
+        default = f.default if f.default != "" else '""'
+        rows.append("| `~%s` | `%s` | %s | %s |" % (f.name, default, "yes" if f.metadata["kept"] else "",
+                                                     _cell(f.metadata["doc"])))
+    rows += ["", "| node parameter | default | what it is |", "|---|---|---|"]
+    rows += ["| `~%s` | `%s` | %s |" % (name, default if default != "" else '""', _cell(doc))
+             for name, default, doc in NODE_PARAMS]
+    return "\n".join(rows) + "\n"
+
+
+PARAMETERS_DOC_HEADER = """# optimizer_node parameters
+
+Generated from `src/borfeo_ros/run_config.py` (`RunConfig`, the one definition of a run's
+settings); `test/unit/test_run_config.py` fails when this file and the code drift apart.
+Regenerate with `.venv/bin/python -m borfeo_ros.run_config > docs/parameters.md`.
+
+A setting *kept on resume* is part of what a run is: `resume:=DIR` continues with the value
+in the run's `run.yaml`, and a value given anew that differs from it (and from the default)
+is an error naming both; `extend_to:=N` lengthens a run. The others may change between
+sessions of one run. Every setting is also a field of a goal's run where the goal has it
+(`emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`).
+
+"""
+
+
+def parameters_doc():
+    return PARAMETERS_DOC_HEADER + parameter_table()
+
+
+if __name__ == "__main__":
+    print(parameters_doc(), end="")

@@ -1,0 +1,96 @@
+"""The expression library changes only when a run earns it, keeps what it
+replaced, and can be listed and restored."""
+import os
+import stat
+
+import pytest
+
+from borfeo_ros.expressions import ExpressionLibrary
+from borfeo_ros.library_cli import main as expressions_cli
+from borfeo_ros.robot import load_robot
+from borfeo_ros.run_results import library_decision, save_to_library
+from borfeo_ros.trial_log import RunLog
+from helpers import EXPRESSIONS, NIKOLA
+
+ROBOT = load_robot(NIKOLA)
+
+
+def pose(jaw):
+    p = list(ROBOT.neutral)
+    p[31] = jaw
+    return p
+
+
+def record(best, runners=(), emotion="sadness"):
+    top = [{"index": 7, "values": pose(100), "objective": best}]
+    top += [{"index": 10 + k, "values": pose(150 + 20 * k), "objective": v} for k, v in enumerate(runners)]
+    return {"emotion": emotion, "index": 7, "values": top[0]["values"], "objective": best, "top_k": top}
+
+
+@pytest.fixture
+def lib(tmp_path):
+    return ExpressionLibrary(ROBOT, EXPRESSIONS, str(tmp_path / "expressions.yaml"))
+
+
+def test_a_first_finished_run_saves_its_top_set(lib):
+    ok, why = library_decision(lib, record(0.65, [0.6, 0.5]), "done", scorer="minixception 1")
+    assert ok and "no borfeo_sadness saved yet" in why
+    names = save_to_library(lib, record(0.65, [0.6, 0.5]), "/runs/sadness_1", "minixception 1")
+    assert names == ["borfeo_sadness", "borfeo_sadness_2", "borfeo_sadness_3"]
+    entry = lib.entry("borfeo_sadness")
+    assert entry["run_dir"] == "/runs/sadness_1" and entry["trial"] == 7 and entry["scorer"] == "minixception 1"
+    assert entry["objective"] == 0.65 and entry["objective_kind"] == "target" and "saved" in entry
+
+
+@pytest.mark.parametrize("outcome, best, scorer, objective, rule, expect", [
+    ("done", 0.61, "minixception 1", "target", "better", "at least as good"),      # a smoke run does not replace
+    ("cancelled", 0.99, "minixception 1", "target", "better", "did not finish"),
+    ("failed", 0.99, "minixception 1", "target", "better", "did not finish"),
+    ("done", 0.99, "pyfeat 2.1", "target", "better", "not comparable"),
+    ("done", 0.99, "minixception 1", "margin", "better", "not comparable"),
+    ("done", 0.99, "minixception 1", "target", "never", "never"),
+])
+def test_the_library_keeps_its_entry_unless_a_run_earns_it(lib, outcome, best, scorer, objective, rule, expect):
+    save_to_library(lib, record(0.654, [0.6]), "/runs/long", "minixception 1")
+    ok, why = library_decision(lib, record(best), outcome, rule, scorer, objective)
+    assert not ok and expect in why
+
+
+def test_always_saves_and_a_better_run_replaces_the_whole_group(lib):
+    save_to_library(lib, record(0.654, [0.6, 0.5, 0.4, 0.3]), "/runs/long", "m 1")
+    ok, _ = library_decision(lib, record(0.7, [0.2]), "done", "better", "m 1")
+    assert ok
+    save_to_library(lib, record(0.7, [0.2]), "/runs/new", "m 1")
+    names = sorted(n for n in lib.entries() if n.startswith("borfeo_sadness"))
+    assert names == ["borfeo_sadness", "borfeo_sadness_2"]          # _3.._5 of the old run are gone too
+    assert {lib.entry(n)["run_dir"] for n in names} == {"/runs/new"}
+    replaced = lib.history()
+    assert {h["name"] for h in replaced} == {"borfeo_sadness", "borfeo_sadness_%d" % 2, "borfeo_sadness_3",
+                                             "borfeo_sadness_4", "borfeo_sadness_5"}
+    assert all(h["by"] == "/runs/new" for h in replaced)
+    assert library_decision(lib, record(0.1), "cancelled", "always", "m 1")[0]
+
+
+def test_a_replaced_entry_can_be_restored_from_the_command_line(lib, tmp_path, capsys):
+    save_to_library(lib, record(0.654), "/runs/long", "m 1")
+    save_to_library(lib, record(0.7), "/runs/new", "m 1")
+    root = str(tmp_path)
+    assert expressions_cli(["--runs-root", root, "--robot", NIKOLA, "list"]) == 0
+    listing = capsys.readouterr().out
+    assert "/runs/new" in listing and "replaced" in listing and "/runs/long" in listing
+    assert expressions_cli(["--runs-root", root, "--robot", NIKOLA, "restore", "borfeo_sadness"]) == 0
+    again = ExpressionLibrary(ROBOT, EXPRESSIONS, lib.saved_file)
+    assert again.entry("borfeo_sadness")["run_dir"] == "/runs/long" and again.get("sadness") == pose(100)
+    assert expressions_cli(["--runs-root", root, "--robot", NIKOLA, "restore", "borfeo_fear"]) == 2
+
+
+def test_shared_files_get_the_users_umask_not_0600(lib, tmp_path):
+    old = os.umask(0o002)
+    try:
+        save_to_library(lib, record(0.6), "/runs/x", "m 1")
+        log = RunLog.open_new(str(tmp_path), "fear", {"emotion": "fear"})
+        log.write_text("summary.md", "hi\n")
+    finally:
+        os.umask(old)
+    for path in (lib.saved_file, os.path.join(log.run_dir, "run.yaml"), os.path.join(log.run_dir, "summary.md")):
+        assert stat.S_IMODE(os.stat(path).st_mode) == 0o664, path

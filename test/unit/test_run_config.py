@@ -1,0 +1,115 @@
+"""A run's settings: one definition, validated; a resume keeps the run's word."""
+import os
+import re
+
+import pytest
+
+from borfeo_ros.run_config import RunConfig, RunConfigError, parameters_doc
+from borfeo_ros.trial_log import read_run_config
+
+DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "parameters.md")
+
+
+@pytest.mark.parametrize("changes, problem", [
+    (dict(n_trials=0), "n_trials must be at least 1"),
+    (dict(n_trials=-5), "n_trials must be at least 1"),
+    (dict(emotion="joy"), "emotion 'joy' is not one of"),
+    (dict(objective="happiest"), "objective must be one of"),
+    (dict(settle=float("nan")), "settle must be a finite number"),
+    (dict(save="sometimes"), "save must be one of"),
+    (dict(human_weight=2.0), "human_weight must be within 0..1"),
+    (dict(on_robot_fault="ignore"), "on_robot_fault must be abort or pause"),
+])
+def test_a_bad_setting_is_refused_with_its_name(changes, problem):
+    with pytest.raises(RunConfigError, match=problem):
+        RunConfig(emotion="sadness").with_changes(**changes).validate()
+
+
+def test_emotion_names_are_matched_in_any_case():
+    cfg = RunConfig(emotion="Sadness")
+    assert cfg.validate() == [] and cfg.emotion == "sadness"
+
+
+def test_more_initial_points_than_trials_is_a_warning_that_says_the_model_is_not_used():
+    warnings = RunConfig(emotion="fear", n_trials=8, n_initial=10).validate()
+    assert len(warnings) == 1 and "the model is never used" in warnings[0]
+
+
+def test_params_are_read_with_their_types_and_bad_ones_named():
+    params = {"n_trials": "30", "kappa": 2, "return_to_neutral": "false", "emotion": "fear"}
+    cfg = RunConfig.from_params(lambda name, default: params.get(name, default))
+    assert (cfg.n_trials, cfg.kappa, cfg.return_to_neutral, cfg.emotion) == (30, 2.0, False, "fear")
+    with pytest.raises(RunConfigError, match="n_trials: expected int, got 'many'"):
+        RunConfig.from_params(lambda name, default: "many" if name == "n_trials" else default)
+
+
+def test_a_resume_continues_the_run_as_it_was_planned():
+    stored = RunConfig(emotion="sadness", n_trials=30, n_initial=5, seed=3, objective="margin")
+    node = RunConfig(move_timeout=4.0)                  # the node's own, operational setting
+    cfg = node.resumed(stored, asked=RunConfig())       # nothing asked anew
+    assert (cfg.emotion, cfg.n_trials, cfg.n_initial, cfg.seed, cfg.objective) == ("sadness", 30, 5, 3, "margin")
+    assert cfg.move_timeout == 4.0
+
+
+def test_a_resume_that_would_change_the_run_is_an_error_naming_both_values():
+    stored = RunConfig(emotion="sadness", n_trials=30)
+    with pytest.raises(RunConfigError) as e:
+        RunConfig().resumed(stored, asked=RunConfig(emotion="happiness", n_trials=50))
+    assert "emotion: the run has 'sadness', this launch asks 'happiness'" in str(e.value)
+    assert "n_trials: the run has 30, this launch asks 50" in str(e.value) and "extend_to" in str(e.value)
+    cfg = RunConfig().resumed(stored, asked=RunConfig(emotion="Sadness"), extend_to=50)
+    assert cfg.n_trials == 50
+    with pytest.raises(RunConfigError, match="shorter than the run's 30"):
+        RunConfig().resumed(stored, asked=RunConfig(), extend_to=10)
+
+
+def test_a_run_yaml_from_before_a_setting_existed_takes_the_default():
+    cfg = RunConfig.from_stored({"emotion": "fear", "n_trials": 40, "robot": {"name": "nikola"}, "unknown": 1})
+    assert cfg.n_trials == 40 and cfg.save == "better"
+
+
+@pytest.mark.parametrize("content, problem", [
+    ("{{{ not yaml", "not readable YAML"),
+    ("", "expected a mapping"),
+    ("- a\n- list\n", "expected a mapping of settings, got list"),
+    ("n_trials: 30\nrobot: {name: nikola}\n", "not a borfeo run (no emotion)"),
+])
+def test_a_malformed_run_yaml_is_a_clear_error(tmp_path, content, problem):
+    (tmp_path / "run.yaml").write_text(content)
+    with pytest.raises(RunConfigError, match=re.escape(problem)):
+        read_run_config(str(tmp_path))
+
+
+def test_any_folder_is_not_a_run(tmp_path):
+    with pytest.raises(RunConfigError, match="is not a borfeo run"):
+        read_run_config(str(tmp_path))
+
+
+def test_the_parameter_doc_is_generated_from_the_code():
+    with open(DOCS) as f:
+        assert f.read() == parameters_doc(), "docs/parameters.md drifted: regenerate it (see its header)"
+
+
+def test_every_setting_is_documented_and_the_doc_table_parses():
+    doc = parameters_doc()
+    for name in RunConfig.__dataclass_fields__:
+        assert "| `~%s` |" % name in doc
+    rows = [line for line in doc.splitlines() if line.startswith("| `~")]
+    assert all(line.replace("\\|", "").count("|") in (4, 5) for line in rows)
+
+
+def test_optimize_launch_defaults_are_the_run_configs():
+    """A launch argument named after a setting passes it with the same default (one home for defaults)."""
+    import xml.etree.ElementTree as ET
+    launch = os.path.join(os.path.dirname(DOCS), os.pardir, "launch", "optimize.launch")
+    fields = RunConfig.__dataclass_fields__
+    checked = 0
+    for arg in ET.parse(launch).getroot().iter("arg"):
+        name, default = arg.get("name"), arg.get("default")
+        if name in fields and default is not None:
+            value = RunConfig.from_params(lambda n, d: default if n == name else d)
+            expected = fields[name].default
+            got = getattr(value, name)
+            assert got == expected or (default == "none" and expected == ""), (name, default, expected)
+            checked += 1
+    assert checked >= 10
