@@ -61,15 +61,39 @@ def expression_library(robot):
 class BlackBox:
     """values (35) -> simulated frame -> scorer -> scores; counts its evaluations."""
 
-    def __init__(self, camera=None, backend="minixception", space_name="symmetric"):
+    def __init__(self, camera=None, backend="minixception", space_name="symmetric", lock_face_box=False):
         from borfeo_ros.scoring import make_backend
         from borfeo_ros.simface import FaceRenderer
         self.camera = dict(DEFAULT_CAMERA, **(camera or {}))
         self.robot, self.space = robot_and_space(space_name)
         self.face = FaceRenderer(self.robot, **self.camera)
         self.backend = make_backend(backend, num_threads=1)
+        self.face_box = None
+        if lock_face_box:
+            # As a fixed-head robot's run can: the box the detector finds on the
+            # neutral face before the run, used for every frame after it.
+            r = self.backend.score(self.face.render(list(self.robot.neutral), seed=1))
+            if not r.face_found:
+                raise RuntimeError("no face found on the neutral frame: cannot lock the face box")
+            self.face_box = [int(v) for v in r.face_box]
+            self.backend = make_backend(backend, num_threads=1, face_box=self.face_box)
         self.backend_name = "%s %s" % (self.backend.name, getattr(self.backend, "version", ""))
         self.n_evaluations = 0
+        self.wear = None
+
+    def wear_out(self, amount, seed=0):
+        """A robot whose actuators wore: every actuator -> AU gain of the
+        simulated face times a factor drawn uniformly from [1 - amount, 1 + amount / 2]
+        (seeded; the same for every run). Returns the factors."""
+        if not 0.0 <= float(amount) < 1.0:
+            raise ValueError("wear amount must be in [0, 1), got %r" % (amount,))
+        import numpy as np
+        rng = np.random.default_rng(seed)
+        f = rng.uniform(1.0 - amount, 1.0 + amount / 2.0, size=len(self.face.actuation.terms))
+        for t, k in zip(self.face.actuation.terms, f):
+            t.gain *= float(k)
+        self.wear = {"amount": float(amount), "seed": int(seed), "factors": [round(float(k), 3) for k in f]}
+        return f
 
     def scores(self, values, seed):
         """(7 scores, face_found) for one frame of `values` rendered with `seed`."""

@@ -152,10 +152,24 @@ class TimedOptimizer:
         self.tell_s.append(0.0)
 
 
+def log_trial(log, index, params, values, s, frame):
+    """The loop's bookkeeping for one trial: its record, its PNG, the append.
+    Returns (record, seconds spent on the record and the PNG)."""
+    from borfeo_ros.trial_log import utc_now
+    t0 = time.perf_counter()
+    record = {"index": index, "phase": "model", "emotion": "sadness", "params": params,
+              "values": [int(v) for v in values], "scores": {e: float(v) for e, v in zip(EMOTIONS, s)},
+              "objective": float(s[EMOTIONS.index("sadness")]), "face_found": True, "status": "ok",
+              "stamp": utc_now()}
+    record["image"] = log.save_image(index, frame)
+    image = time.perf_counter() - t0
+    log.append(record)
+    return record, image
+
+
 def run_bayesopt(space, robot, n_trials, seed, frame, root, kwargs):
     from bayes_opt import BayesianOptimization
     from bayes_opt.acquisition import UpperConfidenceBound
-    from borfeo_ros.trial_log import utc_now
 
     bump = Bump(space, seed)
     names = ["p%02d" % i for i in range(space.n_dims)]
@@ -173,21 +187,68 @@ def run_bayesopt(space, robot, n_trials, seed, frame, root, kwargs):
         params = [int(min(max(round(x[n]), lo), hi)) for n, (lo, hi) in zip(names, space.bounds)]
         values = space.to_values(params)
         propose = time.perf_counter() - t0
-        s = bump.scores(values)
-        t0 = time.perf_counter()
-        record = {"index": index, "phase": "model", "emotion": "sadness", "params": params,
-                  "values": [int(v) for v in values], "scores": {e: float(v) for e, v in zip(EMOTIONS, s)},
-                  "objective": float(s[EMOTIONS.index("sadness")]), "face_found": True, "status": "ok",
-                  "stamp": utc_now()}
-        record["image"] = log.save_image(index, frame)
-        image = time.perf_counter() - t0
-        log.append(record)
+        record, image = log_trial(log, index, params, values, bump.scores(values), frame)
         t0 = time.perf_counter()
         opt.register(params=x, target=record["objective"])
         update = time.perf_counter() - t0
         rows.append({"n_obs": index, "propose": propose, "update": update, "image": image,
                      "append": TimedLog.append_s[-1]})
     return rows
+
+
+def run_optuna_gp(space, robot, n_trials, seed, frame, root, kwargs):
+    """Optuna's GPSampler (10 startup trials) in an ask/tell loop with the same
+    record, image and RunLog as the others."""
+    import optuna
+    from optuna.distributions import IntDistribution
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    bump = Bump(space, seed)
+    names = ["p%02d" % i for i in range(space.n_dims)]
+    dist = {n: IntDistribution(int(lo), int(hi)) for n, (lo, hi) in zip(names, space.bounds)}
+    study = optuna.create_study(direction="maximize", sampler=optuna.samplers.GPSampler(
+        seed=seed, n_startup_trials=int(kwargs.get("n_startup_trials", 10))))
+    TimedLog = timed_log_class()
+    TimedLog.append_s = []
+    log = TimedLog.open_new(root, "sadness", {"bench": "optimizer_overhead", "seed": seed})
+    rows = []
+    for index in range(n_trials):
+        t0 = time.perf_counter()
+        trial = study.ask(dist)          # the sampler's model work happens here
+        params = space.repaired([trial.params[n] for n in names])
+        values = space.to_values(params)
+        propose = time.perf_counter() - t0
+        record, image = log_trial(log, index, params, values, bump.scores(values), frame)
+        t0 = time.perf_counter()
+        study.tell(trial, record["objective"])
+        update = time.perf_counter() - t0
+        rows.append({"n_obs": index, "propose": propose, "update": update, "image": image,
+                     "append": TimedLog.append_s[-1]})
+    return rows
+
+
+RUNNERS = {"borfeo": None, "bayesopt": run_bayesopt, "optuna_gp": run_optuna_gp}
+
+
+def plot_growth(table, path):
+    """Total seconds per trial (p50) against observations, one line per method."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for m, rows in table.items():
+        ns = sorted(rows)
+        ax.plot(ns, [rows[n]["total"][0] for n in ns], marker="o", label=m)
+    ax.axhline(0.3, color="k", ls=":", lw=1, label="0.3 s")
+    ax.axhline(0.5, color="k", ls="--", lw=1, label="0.5 s")
+    ax.set_xlabel("observations")
+    ax.set_ylabel("model + bookkeeping, s per trial (p50)")
+    ax.set_yscale("log")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    ax.set_title("optimizer overhead per trial")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
 
 
 def gp_fit_share(space, n_obs, seed, kwargs):
@@ -245,6 +306,10 @@ def main(argv=None):
                    "e.g. 'borfeo:acq_optimizer=sampling;borfeo:n_restarts_optimizer=5'")
     p.add_argument("--at", default="10,50,100", help="observation counts to report")
     p.add_argument("--no-bayesopt", action="store_true")
+    p.add_argument("--optuna-gp", action="store_true", help="also Optuna's GPSampler (slow: ~1-2 s per trial)")
+    p.add_argument("--repeats-others", type=int, default=None,
+                   help="repeats for bayesopt / optuna_gp (default --repeats)")
+    p.add_argument("--plot", default=None, help="write the growth plot (PNG) here")
     p.add_argument("--breakdown", action="store_true", help="also time borfeo's GP fit alone")
     p.add_argument("--log-root", default=None, help="where the RunLogs go (default a temp dir, removed)")
     p.add_argument("--out", default=None, help="write the table as JSON here")
@@ -259,14 +324,19 @@ def main(argv=None):
     methods = [("borfeo", run_borfeo, {})]
     if not args.no_bayesopt:
         methods.append(("bayesopt", run_bayesopt, {}))
+    if args.optuna_gp:
+        methods.append(("optuna_gp", run_optuna_gp, {}))
     for v in filter(None, (s.strip() for s in args.variants.split(";"))):
         name, kw = common.parse_variant(v)
-        methods.append((v, run_borfeo if name == "borfeo" else run_bayesopt, kw))
+        methods.append((v, RUNNERS.get(name) or run_borfeo, kw))
+    others = args.repeats if args.repeats_others is None else args.repeats_others
     rows = {m: [] for m, _, _ in methods}
     wall = {m: 0.0 for m, _, _ in methods}
     try:
         for rep in range(args.repeats):
             for m, fn, kw in methods:
+                if fn is not run_borfeo and rep >= others:
+                    continue
                 t0 = time.perf_counter()
                 rows[m] += fn(space, robot, n_trials, rep, frame, root, kw)
                 wall[m] += time.perf_counter() - t0
@@ -291,6 +361,11 @@ def main(argv=None):
     if "borfeo" in table and top in table["borfeo"]:
         b = table["borfeo"][top]["total"][0]
         verdict.append(("borfeo p50 at %d observations <= 0.3 s" % top, b <= 0.3, "%.3f s" % b))
+    for m in table:
+        for n, limit in ((100, 0.3), (200, 0.5)):
+            if m.startswith("borfeo") and n in table[m] and (m != "borfeo" or n != top):
+                b = table[m][n]["total"][0]
+                verdict.append(("%s p50 at %d observations <= %.1f s" % (m, n, limit), b <= limit, "%.3f s" % b))
         if "bayesopt" in table and top in table["bayesopt"]:
             o = table["bayesopt"][top]["total"][0]
             verdict.append(("borfeo p50 at %d observations < bayes_opt's" % top, b < o, "%.3f vs %.3f s" % (b, o)))
@@ -304,6 +379,9 @@ def main(argv=None):
             fit[n] = {"gp_fit": f, "tell": t}
             print("  n=%3d  GP fit %.3f s, whole tell %.3f s -> acquisition optimization ~%.3f s"
                   % (n, f, t, max(0.0, t - f)))
+    if args.plot:
+        plot_growth(table, args.plot)
+        print("wrote %s" % args.plot)
     if args.out:
         with open(args.out, "w") as f:
             json.dump({"machine": mach, "table": {m: {str(n): c for n, c in t.items()} for m, t in table.items()},

@@ -22,8 +22,13 @@ Methods (--methods, comma separated):
   optuna_gp     Optuna's GPSampler (10 startup trials), integer distributions.
   borfeo:k=v,.. ExpressionOptimizer with other arguments, e.g. borfeo:kappa=1.0
                 or borfeo:n_initial=20,initial_point_generator=sobol; also
-                gp_restarts=N (restarts of skopt's GP hyperparameter fit,
-                default 2; set on the skopt optimizer, see common.make_borfeo).
+                gp_restarts=N (restarts of skopt's GP hyperparameter fit),
+                gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI,
+                and two that are not optimizer arguments: confirm_top=K (a run
+                with budget c spends its last K trials re-filming the K best
+                candidates by posterior mean; re-scored @c is the one kept) and
+                prior_trials=N (warm start from an earlier run of N trials on
+                the face before --worn-face wore it).
 
 Reported: best-so-far of the observed objective (median and quartiles over
 seeds), and, because one noisy frame flatters whatever got lucky, the best
@@ -59,18 +64,52 @@ COLORS = {"borfeo": "tab:blue", "borfeo_proto": "tab:cyan", "random": "tab:gray"
 # ---- the black box, one per worker process ------------------------------------
 _BB = None
 _LIB = None
+_PRISTINE = None   # with --worn-face: the face before it wore (where prior runs were filmed)
 
 
-def _init_worker(camera):
-    global _BB, _LIB
+def _init_worker(camera, lock_face_box=False, wear=0.0):
+    global _BB, _LIB, _PRISTINE
     common.single_thread()
-    _BB = common.BlackBox(camera)
+    _BB = common.BlackBox(camera, lock_face_box=lock_face_box)
     _LIB = common.expression_library(_BB.robot)
+    _PRISTINE = _BB
+    if wear:
+        _BB = common.BlackBox(camera, lock_face_box=lock_face_box)
+        _BB.wear_out(wear, seed=16)
 
 
 def frame_seed(emotion, rep, trial):
     """The camera-noise seed of one evaluation: differs per trial, emotion and seed."""
     return 10_000_000 + EMOTIONS.index(emotion) * 100_000 + rep * 1000 + trial
+
+
+def prior_seed(emotion, rep, trial):
+    """Frame seeds of the earlier run a warm start reads (borfeo:prior_trials=N)."""
+    return 30_000_000 + EMOTIONS.index(emotion) * 100_000 + rep * 1000 + trial
+
+
+def prior_run(emotion, rep, n):
+    """An earlier day's run: default borfeo, n trials on the face before it wore
+    (its own optimizer seed and frames). Returns (xs, ys, hidden)."""
+    space = _PRISTINE.space
+    opt = common.make_borfeo(space, seed=5000 + rep)
+    xs, ys, hidden = [], [], []
+    for t in range(n):
+        params, _ = opt.ask()
+        y, _ = _PRISTINE.objective(space.to_values(params), emotion, prior_seed(emotion, rep, t))
+        if y is None:
+            opt.mark_face_hidden(params)
+            hidden.append(params)
+        else:
+            opt.tell(params, y)
+            xs.append(params)
+            ys.append(y)
+    return xs, ys, hidden
+
+
+def confirm_seed(emotion, rep, checkpoint, j):
+    """The frame seed of the j-th confirmation trial of a run with budget `checkpoint`."""
+    return 20_000_000 + EMOTIONS.index(emotion) * 100_000 + rep * 1000 + checkpoint * 5 + j
 
 
 def heldout_seeds(emotion, k):
@@ -91,6 +130,8 @@ class Trace:
         self.emotion, self.rep = emotion, rep
         self.params, self.objectives, self.phases = [], [], []
         self.model_s, self.eval_s = [], []
+        self.chosen = {}      # checkpoint -> params chosen by confirmation (borfeo:confirm_top=k)
+        self.confirm = {}     # checkpoint -> what the confirmation filmed
         self._t_model = time.perf_counter()
 
     def evaluate(self, params, phase):
@@ -115,8 +156,22 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
         seeds = [space.from_values(_LIB.get("prototype_" + trace.emotion))]   # as run_loop does
     kw = dict(kwargs)
     kw.setdefault("seed", trace.rep)
+    confirm_top = int(kw.pop("confirm_top", 0))
+    n_prior = int(kw.pop("prior_trials", 0))
     opt = common.make_borfeo(space, n_seeds=len(seeds), **kw)
-    for t in range(n_trials):
+    if n_prior:
+        # What ~prior_runs does: an earlier run's trials told first (not counted here).
+        opt.warm_start(*prior_run(trace.emotion, trace.rep, n_prior))
+    # A run with budget c and confirm_top k spends its last k trials re-filming
+    # the k best candidates by posterior mean: here, after c - k trials of the
+    # long run, those k are filmed on frames of their own (the long run goes on
+    # untouched) and the one with the best re-filmed value is that budget's choice.
+    confirm_at = {c - confirm_top: c for c in CHECKPOINTS if confirm_top and c <= n_trials}
+    for t in range(n_trials + 1):
+        if t in confirm_at:
+            _confirm(trace, opt, confirm_at[t], confirm_top)
+        if t == n_trials:
+            break
         if seeds:
             params, phase = seeds.pop(0), "seed"
         else:
@@ -128,6 +183,22 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
             opt.mark_face_hidden(params)
         else:
             opt.tell(params, y)
+
+
+def _confirm(trace, opt, checkpoint, k):
+    from borfeo_ros.confirm import choose_confirmed, confirm_candidates
+    records = [{"params": p, "objective": y, "status": "ok" if y is not None else "failed"}
+               for p, y in zip(trace.params, trace.objectives)]
+    cands = confirm_candidates(records, k, opt.posterior_mean)
+    filmed = []
+    for j, p in enumerate(cands):
+        values = _BB.space.to_values(p)
+        y, _ = _BB.objective(values, trace.emotion, confirm_seed(trace.emotion, trace.rep, checkpoint, j))
+        filmed.append({"params": p, "objective": y, "status": "ok" if y is not None else "failed"})
+    best = choose_confirmed(filmed)
+    if best is not None:
+        trace.chosen[checkpoint] = best[0]
+    trace.confirm[str(checkpoint)] = {"candidates": cands, "values": [f["objective"] for f in filmed]}
 
 
 def run_random(trace, n_trials, kwargs):
@@ -192,13 +263,21 @@ def rescore(trace, k, cache):
             continue
         ys = [(y if y is not None else -1.0) for y in trace.objectives[:c]]
         i = int(np.argmax(ys))
-        key = tuple(trace.params[i])
-        if key not in cache:
-            values = _BB.space.to_values(list(key))
-            vals = [_BB.objective(values, trace.emotion, s)[0] for s in heldout_seeds(trace.emotion, k)]
-            cache[key] = [0.0 if v is None else float(v) for v in vals]
-        out[str(c)] = {"trial": i, "observed": trace.objectives[i], "mean": float(np.mean(cache[key])),
-                       "frames": cache[key]}
+        argmax_key = tuple(trace.params[i])
+        key = argmax_key
+        if c in trace.chosen:          # confirmation chose this budget's best
+            key = tuple(trace.chosen[c])
+            i = next((n for n, p in enumerate(trace.params) if tuple(p) == key), -1)
+        for kk in {key, argmax_key}:
+            if kk not in cache:
+                values = _BB.space.to_values(list(kk))
+                vals = [_BB.objective(values, trace.emotion, s)[0] for s in heldout_seeds(trace.emotion, k)]
+                cache[kk] = [0.0 if v is None else float(v) for v in vals]
+        out[str(c)] = {"trial": i, "observed": trace.objectives[i] if i >= 0 else None,
+                       "mean": float(np.mean(cache[key])), "frames": cache[key],
+                       "confirmed": c in trace.chosen,
+                       # the best observed trial's re-scored mean (the rule without confirmation)
+                       "argmax_mean": float(np.mean(cache[argmax_key]))}
     return out
 
 
@@ -222,6 +301,7 @@ def run_job(job):
     return {"emotion": emotion, "method": spec, "seed": rep, "n_trials": n_trials,
             "objectives": trace.objectives, "params": trace.params, "phases": trace.phases,
             "model_s": trace.model_s, "eval_s": trace.eval_s, "wall_s": wall, "rescored": res,
+            "confirm": trace.confirm, "face_lock": _BB.face_box is not None, "wear": _BB.wear,
             "no_face": sum(y is None for y in trace.objectives)}
 
 
@@ -462,6 +542,11 @@ def main(argv=None):
     p.add_argument("--noise", type=float, default=common.DEFAULT_CAMERA["noise"])
     p.add_argument("--lighting-jitter", type=float, default=common.DEFAULT_CAMERA["lighting_jitter"])
     p.add_argument("--head-motion", type=float, default=common.DEFAULT_CAMERA["head_motion"])
+    p.add_argument("--face-lock", action="store_true", help="lock the face box found on the neutral "
+                   "frame for every evaluation (a fixed-head robot's run; no frame loses its face)")
+    p.add_argument("--worn-face", type=float, default=0.0, metavar="AMOUNT",
+                   help="film on a face whose actuator gains wore (each x U[1-AMOUNT, 1+AMOUNT/2], "
+                   "seeded); borfeo:prior_trials=N warm-starts from N trials on the unworn face")
     p.add_argument("--quick", action="store_true", help="smoke run: 1 emotion, 2 seeds, 30 trials")
     p.add_argument("--fresh", action="store_true", help="ignore runs already in <out>.jsonl")
     p.add_argument("--report-only", metavar="JSONL", help="only re-make tables and plots from a .jsonl")
@@ -504,14 +589,14 @@ def main(argv=None):
                          np.nanmax(b), r["rescored"].get(str(r["n_trials"]), {}).get("mean", float("nan")),
                          r["wall_s"]), flush=True)
             if args.workers <= 1:
-                _init_worker(camera)
+                _init_worker(camera, args.face_lock, args.worn_face)
                 for k, j in enumerate(jobs, 1):
                     keep(run_job(j), k)
             else:
                 import multiprocessing as mp
                 from concurrent.futures import ProcessPoolExecutor, as_completed
                 with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn"),
-                                         initializer=_init_worker, initargs=(camera,)) as ex:
+                                         initializer=_init_worker, initargs=(camera, args.face_lock, args.worn_face)) as ex:
                     futs = [ex.submit(run_job, j) for j in jobs]
                     for k, fu in enumerate(as_completed(futs), 1):
                         keep(fu.result(), k)

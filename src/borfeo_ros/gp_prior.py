@@ -112,23 +112,27 @@ class MapGaussianProcess(GaussianProcessRegressor):
         return self
 
 
-def make_map_gp(n_dims, kernel="matern52", seed=None):
+def make_map_gp(n_dims, kernel="matern52", seed=None, noise_loc=NOISE_LOC, noise_scale=NOISE_SCALE):
     """The dimension-scaled MAP GP for a d-dimensional space (skopt normalizes
     it to [0, 1]^d). Hyperparameters: d length scales and the noise level, in
-    that order; their initial values are the priors' modes."""
+    that order; their initial values are the priors' modes. ``noise_loc``:
+    BoTorch's -4 suits near noise-free benchmarks; a camera frame's score is
+    noisy (docs/benchmarks.md), see the measured choice in optimizer.py."""
+    if not float(noise_scale) > 0:
+        raise ValueError("noise_scale must be > 0, got %r" % (noise_scale,))
     if kernel not in KERNELS:
         raise ValueError("gp kernel must be one of %s, got %r" % (", ".join(KERNELS), kernel))
     d = int(n_dims)
     loc, scale = length_scale_prior(d)
     ls0 = float(np.clip(math.exp(loc - scale ** 2), *LENGTH_SCALE_BOUNDS))
-    noise0 = float(np.clip(math.exp(NOISE_LOC - NOISE_SCALE ** 2), *NOISE_BOUNDS))
+    noise0 = float(np.clip(math.exp(noise_loc - noise_scale ** 2), *NOISE_BOUNDS))
     if kernel == "rbf":
         k = RBF(length_scale=np.full(d, ls0), length_scale_bounds=[LENGTH_SCALE_BOUNDS] * d)
     else:
         k = Matern(length_scale=np.full(d, ls0), length_scale_bounds=[LENGTH_SCALE_BOUNDS] * d, nu=2.5)
     full = ConstantKernel(1.0, constant_value_bounds="fixed") * k + \
         WhiteKernel(noise_level=noise0, noise_level_bounds=NOISE_BOUNDS)
-    locs = np.array([loc] * d + [NOISE_LOC])
-    scales = np.array([scale] * d + [NOISE_SCALE])
+    locs = np.array([loc] * d + [float(noise_loc)])
+    scales = np.array([scale] * d + [float(noise_scale)])
     return MapGaussianProcess(kernel=full, normalize_y=True, noise="gaussian", n_restarts_optimizer=0,
                               optimizer=MapFit(locs, scales), random_state=seed)

@@ -22,7 +22,8 @@ ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's
 class ExpressionOptimizer:
     def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
                  seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
-                 gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01):
+                 gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
+                 gp_noise_loc=-4.0, local_starts=0):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -41,7 +42,8 @@ class ExpressionOptimizer:
         if gp_prior == "dim_scaled":
             # MAP fit with length-scale and noise priors (gp_prior.py), one start,
             # warm-started from the previous fit's hyperparameters (see tell).
-            estimator = make_map_gp(len(self.dimensions), kernel=gp_kernel, seed=seed)
+            estimator = make_map_gp(len(self.dimensions), kernel=gp_kernel, seed=seed,
+                                    noise_loc=float(gp_noise_loc))
         else:
             estimator = "GP"
         self._opt = Optimizer(
@@ -56,6 +58,9 @@ class ExpressionOptimizer:
         # clones this estimator at every fit, so the setting holds throughout.
         if gp_prior == "none":
             self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
+        self.local_starts = int(local_starts)
+        if self.local_starts < 0:
+            raise ValueError("local_starts must be >= 0, got %r" % (local_starts,))
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
@@ -84,6 +89,8 @@ class ExpressionOptimizer:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # skopt warns on repeated points
             x = [int(v) for v in self._opt.ask()]
+            if self.local_starts and self.model is not None:
+                x = self._refine(x)
         point = tuple(self.space.repaired(x))
         if self._unseen(point):
             return list(point), phase
@@ -100,6 +107,26 @@ class ExpressionOptimizer:
             if self._unseen(point):
                 return list(point), "initial"
         raise RuntimeError("the space has no unseen points left")
+
+    def _refine(self, x):
+        """Local refinement: the acquisition also searched by L-BFGS from the
+        best points seen (skopt starts only from its random candidates); the
+        better of skopt's proposal and theirs is kept."""
+        from scipy.optimize import fmin_l_bfgs_b
+        from skopt.acquisition import gaussian_acquisition_1D
+        sk, model = self._opt, self.model
+        y_opt = float(np.min(sk.yi))
+        args = (model, y_opt, sk.acq_func, sk.acq_func_kwargs)
+        best = sk.space.transform([x])[0]
+        best_acq = float(np.ravel(gaussian_acquisition_1D(best, *args)[0])[0])
+        bounds = np.array(sk.space.transformed_bounds, dtype=float)
+        for i in np.argsort(sk.yi)[:self.local_starts]:
+            x0 = sk.space.transform([sk.Xi[i]])[0]
+            xr, acq, _ = fmin_l_bfgs_b(gaussian_acquisition_1D, x0, args=args, bounds=bounds,
+                                       approx_grad=False, maxiter=20)
+            if float(np.ravel(acq)[0]) < best_acq:
+                best, best_acq = np.clip(xr, bounds[:, 0], bounds[:, 1]), float(np.ravel(acq)[0])
+        return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
 
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
