@@ -31,6 +31,7 @@ import numpy as np
 from .emotions import EMOTIONS
 from .objective import objective_value
 from .trial_log import utc_now
+from .trial_record import new_trial
 
 
 class RobotUnavailable(RuntimeError):
@@ -276,22 +277,11 @@ class OptimizationRun:
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
         objective = objective_value(scores, self.settings.emotion, self.settings.objective,
                                     self.settings.objective_model) if ok else None
-        record = {
-            "index": index, "phase": phase, "emotion": self.settings.emotion,
-            "params": [int(p) for p in params], "values": [int(v) for v in values],
-            "measured": measured,
-            "arrival": None if arrival is None else {
-                "feedback": arrival.measured is not None, "seconds": round(arrival.seconds, 3),
-                "max_error": arrival.max_error},
-            "scores": {e: float(s) for e, s in zip(EMOTIONS, scores)},
-            "objective": objective, "face_found": ok,
-            "status": "ok" if ok else "failed", "failure": None if ok else error,
-            "failure_cause": None if ok else ("robot" if robot_error is not None else "setup"),
-            "image": None, "backend": score.backend if score is not None else "",
-            "stamp": utc_now(), "timings": timings,
-        }
-        if seed_label:
-            record["seed"] = seed_label
+        record = new_trial(
+            index, phase, self.settings.emotion, params, values, scores, objective, measured=measured,
+            arrival=arrival, failure=error, failure_cause="robot" if robot_error is not None else "setup",
+            backend=score.backend if score is not None else "", stamp=utc_now(), timings=timings,
+            seed=seed_label)
         # Ratings and the machine/human parts, when people score (ratings_collector.RatedScore).
         record.update(getattr(score, "record", None) or {})
         t0 = time.monotonic()

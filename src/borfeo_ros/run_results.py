@@ -8,18 +8,8 @@ objective, keeping a trial only if its 35 actuator values are at least
 
 import collections
 
-from .analysis.stimuli import select_dissimilar
 from .emotions import EMOTIONS
-
-DEFAULT_TOP_K = 5
-DEFAULT_MIN_DISTANCE = 60.0
-
-
-def prototype_trial(trials):
-    for t in trials:
-        if t.get("phase") == "seed" and t.get("seed") == "prototype" and t.get("status") == "ok":
-            return t
-    return None
+from .trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial, select_dissimilar
 
 
 def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DISTANCE):
@@ -36,7 +26,7 @@ def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_D
         "min_distance": float(min_distance),
     }
     proto = prototype_trial(trials)
-    if proto is not None:
+    if proto is not None and is_ok(proto):
         record["prototype"] = {"index": proto["index"], "objective": proto["objective"]}
     return record
 
@@ -93,7 +83,7 @@ def save_to_library(library, record, run_dir, scorer, objective="target", name="
 
 
 def summary_text(trials, record, emotion, elapsed, scorer, feedback=True):
-    ok = [t for t in trials if t.get("status") == "ok"]
+    ok = [t for t in trials if is_ok(t)]
     causes = collections.Counter(t.get("failure_cause") or "?" for t in trials if t.get("status") != "ok")
     lines = ["# Run summary: %s" % emotion, "",
              "- trials: %d (%d failed%s)" % (len(trials), len(trials) - len(ok), "".join(

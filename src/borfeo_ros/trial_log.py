@@ -10,13 +10,13 @@ A crash can leave a half-written last line: reading drops it and says so.
 """
 
 import datetime
-import json
 import os
 
 import yaml
 
 from .files import write_shared_file
 from .run_config import RunConfigError
+from .trial_record import append_trial, read_trials_file, write_trials
 
 TRIALS = "trials.jsonl"
 RUN = "run.yaml"
@@ -33,28 +33,14 @@ def write_yaml_atomic(path, data):
 
 
 def read_trials(run_dir):
-    """(trials, problem): every complete line; problem describes a dropped tail."""
+    """(trials, problem) of a run directory: every complete line; problem describes a dropped tail.
+
+    A run without trials.jsonl yet has no trials; see trial_record.read_trials_file.
+    """
     path = os.path.join(run_dir, TRIALS)
     if not os.path.exists(path):
         return [], None
-    with open(path, "rb") as f:
-        raw = f.read()
-    trials, problem = [], None
-    lines = raw.split(b"\n")
-    for n, line in enumerate(lines, 1):
-        if not line.strip():
-            continue
-        try:
-            record = json.loads(line.decode("utf-8"))
-            if not isinstance(record, dict) or "index" not in record:
-                raise ValueError("not a trial record")
-        except (ValueError, UnicodeDecodeError) as e:
-            if n == len(lines) or (n == len(lines) - 1 and not lines[-1].strip()):
-                problem = "line %d of %s is half-written (%s); dropped" % (n, path, e)
-                break
-            raise ValueError("%s: line %d is corrupt: %s" % (path, n, e)) from None
-        trials.append(record)
-    return trials, problem
+    return read_trials_file(path)
 
 
 def read_run_config(run_dir):
@@ -107,13 +93,7 @@ class RunLog:
         log = cls(run_dir)
         if problem:
             # Rewrite the file without the torn line so appends stay line-aligned.
-            tmp = log.path + ".repair"
-            with open(tmp, "w") as f:
-                for t in trials:
-                    f.write(json.dumps(t, sort_keys=True) + "\n")
-                f.flush()
-                os.fsync(f.fileno())
-            os.replace(tmp, log.path)
+            write_trials(log.path, trials)
         return log, config, trials, problem
 
     def image_path(self, index, suffix=""):
@@ -130,11 +110,7 @@ class RunLog:
 
     def append(self, record):
         """Write one trial line and make it durable before returning."""
-        line = json.dumps(record, sort_keys=True, allow_nan=False) + "\n"
-        with open(self.path, "a") as f:
-            f.write(line)
-            f.flush()
-            os.fsync(f.fileno())
+        append_trial(self.path, record)
 
     def write_best(self, data):
         write_yaml_atomic(os.path.join(self.run_dir, BEST), data)

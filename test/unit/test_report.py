@@ -12,7 +12,7 @@ import pytest
 import yaml
 
 from borfeo_ros.analysis import report as R
-from borfeo_ros.analysis.synthetic_runs import write_synthetic_run
+from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.robot import load_robot
 from borfeo_ros.space import ParameterSpace

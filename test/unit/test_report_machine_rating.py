@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from borfeo_ros.analysis import machine_rating as M
-from borfeo_ros.analysis.synthetic_runs import write_synthetic_run
+from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.expressions import ExpressionLibrary
 from borfeo_ros.robot import load_robot

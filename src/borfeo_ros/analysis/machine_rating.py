@@ -35,7 +35,8 @@ from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
-from borfeo_ros.analysis.report import ReportError, best_trial, prototype_trial, read_run, resolve_robot_file
+from borfeo_ros.analysis.report import ReportError, best_trial, read_run, resolve_robot_file
+from borfeo_ros.trial_record import prototype_trial
 from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs
 
 CONDITIONS = ("prototype", "borfeo")

@@ -40,11 +40,10 @@ from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
-from borfeo_ros.analysis.stimuli import (StimulusExportError, discover_runs, finite_number, load_run,
-                                         select_dissimilar)
+from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs, load_run
+from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, finite_number, is_ok, prototype_trial,
+                                     select_dissimilar)
 
-DEFAULT_TOP_K = 5
-DEFAULT_MIN_DISTANCE = 60.0
 # Partial dependence: a 12-dimension space has 66 pair panels of
 # n_points^2 grid points, each averaging the GP over n_samples points.
 DEFAULT_PD_POINTS = 12
@@ -77,12 +76,6 @@ class RunData:
     notes: List[str] = field(default_factory=list)
 
 
-def trial_ok(t):
-    """A trial whose objective counts: status ok, a face, a finite objective."""
-    return (t.get("status", "ok") == "ok" and t.get("face_found", True) is not False
-            and finite_number(t.get("objective")))
-
-
 def read_run(run_dir):
     """A run folder as :class:`RunData` (a half-written last trial line is dropped and noted)."""
     try:
@@ -106,19 +99,10 @@ def read_run(run_dir):
                    best=best, notes=notes)
 
 
-def prototype_trial(trials):
-    """The seed trial labelled prototype (``seed: prototype`` or ``prototype_<emotion>``), else None."""
-    for t in trials:
-        label = str(t.get("seed") or "")
-        if t.get("phase") == "seed" and (label == "prototype" or label.startswith("prototype_")):
-            return t
-    return None
-
-
 def best_so_far(trials):
     """(indices, objective or nan, best so far or nan), in index order."""
     idx = np.array([int(t["index"]) for t in trials], dtype=int)
-    obj = np.array([float(t["objective"]) if trial_ok(t) else np.nan for t in trials], dtype=float)
+    obj = np.array([float(t["objective"]) if is_ok(t) else np.nan for t in trials], dtype=float)
     best = np.full(len(obj), np.nan)
     cur = -np.inf
     for i, y in enumerate(obj):
@@ -155,7 +139,7 @@ def best_trial(run):
             t = None
         if t is not None:
             return t
-    ok = [t for t in run.trials if trial_ok(t)]
+    ok = [t for t in run.trials if is_ok(t)]
     return max(ok, key=lambda t: float(t["objective"])) if ok else None
 
 
@@ -191,7 +175,7 @@ def run_times(trials):
 
 def summary(run):
     """The summary table's fields of one run."""
-    ok = [t for t in run.trials if trial_ok(t)]
+    ok = [t for t in run.trials if is_ok(t)]
     best = best_trial(run)
     proto = prototype_trial(run.trials)
     if proto is None and run.best and isinstance(run.best.get("prototype"), dict):
@@ -271,7 +255,7 @@ def plot_convergence(run, ax=None):
     if np.isfinite(best).any():
         ax.step(idx, best, where="post", color="black", lw=1.4, label="best so far", zorder=2)
     proto = prototype_trial(trials)
-    if proto is not None and trial_ok(proto):
+    if proto is not None and is_ok(proto):
         ax.axhline(float(proto["objective"]), color=PHASE_STYLE["seed"][0], lw=0.9, ls="--",
                    label="prototype (trial %d)" % int(proto["index"]))
     ax.set_ylim(lo - 2 * pad, hi + pad)
@@ -425,7 +409,7 @@ def rebuild_optimizer(run, robot_file=None):
         raise ReportError("parameter space: %s" % e) from None
     xs, ys = [], []
     for t in run.trials:
-        if not trial_ok(t):
+        if not is_ok(t):
             continue
         p = t.get("params")
         if p is None and t.get("values") is not None:
@@ -606,7 +590,7 @@ def _gallery(run, entries):
         if img and png is None:
             run.notes.append("trial %s: image %s missing or unreadable" % (t["index"], img))
         pic = _img_tag(png, label, cls="thumb") if png else "<div class=\"missing\">no image</div>"
-        cap = "%s<br>objective %s%s" % (_e(label), _fmt(float(t["objective"])) if trial_ok(t) else "\u2013",
+        cap = "%s<br>objective %s%s" % (_e(label), _fmt(float(t["objective"])) if is_ok(t) else "\u2013",
                                         " (seed %s)" % _e(t.get("seed")) if t.get("phase") == "seed" else "")
         items.append("<figure class=\"%s\">%s<figcaption>%s</figcaption></figure>" % (cls, pic, cap))
     return "<div class=\"gallery\">%s</div>" % "\n".join(items)

@@ -42,15 +42,13 @@ import pandas as pd
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
+                                     read_trials_file, select_dissimilar)
 from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
-from borfeo_ros.analysis.ratings import RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN
 from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
 
 DEFAULT_K = 3
-# Euclidean distance between two 35-value actuator vectors (0..255 each).
-# 60 is e.g. one actuator 60 units apart, or all 35 about 10 apart; two
-# uniformly random vectors are ~600 apart.
-DEFAULT_MIN_DISTANCE = 60.0
 DEFAULT_PHASES = ("initial", "model")
 DEFAULT_PARTICIPANTS = 40
 IMAGE_EXTS = (".png", ".jpg", ".jpeg")
@@ -79,82 +77,16 @@ class Run:
 # Selection
 # --------------------------------------------------------------------------
 
-def finite_number(v):
-    """True for a real, finite number (not None, not a bool, not NaN)."""
-    try:
-        return v is not None and not isinstance(v, bool) and math.isfinite(float(v))
-    except (TypeError, ValueError):
-        return False
-
-
-def select_dissimilar(trials: Sequence[Mapping], k: int, min_distance: float = DEFAULT_MIN_DISTANCE):
-    """The best ``k`` trials whose actuator vectors are pairwise >= ``min_distance`` apart.
-
-    Greedy: the usable trials (status "ok" or absent, face_found not False,
-    finite objective, values present) are sorted by objective descending
-    (ties keep their input order); a trial is accepted when its ``values``
-    vector is at least ``min_distance`` (Euclidean, actuator units) from
-    every trial accepted so far.  Stops at ``k``.  Returns the accepted
-    trials (the given objects), best first; fewer than ``k`` if not enough
-    trials are far enough apart.
-    """
-    if k < 0:
-        raise ValueError("k must be >= 0, got %r" % (k,))
-    if not min_distance >= 0:
-        raise ValueError("min_distance must be >= 0, got %r" % (min_distance,))
-    usable = [t for t in trials
-              if t.get("status", "ok") == "ok" and t.get("face_found", True) is not False
-              and finite_number(t.get("objective")) and t.get("values") is not None]
-    usable.sort(key=lambda t: -float(t["objective"]))
-    accepted, vectors = [], []
-    for t in usable:
-        if len(accepted) >= k:
-            break
-        v = np.asarray(t["values"], dtype=float).ravel()
-        if vectors and v.shape != vectors[0].shape:
-            raise ValueError("trial %r has %d values, earlier ones %d" % (t.get("index"), v.size, vectors[0].size))
-        if all(np.linalg.norm(v - w) >= min_distance for w in vectors):
-            accepted.append(t)
-            vectors.append(v)
-    return accepted
+# select_dissimilar and finite_number live with the trial record (trial_record).
 
 
 # --------------------------------------------------------------------------
 # Reading runs
 # --------------------------------------------------------------------------
 
-def read_trials(path):
-    """Trials of a trials.jsonl and notes; a half-written last line is skipped (and noted)."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            text = f.read()
-    except FileNotFoundError:
-        raise StimulusExportError("%s: no such file" % path) from None
-    lines = text.split("\n")
-    last = max((i for i, l in enumerate(lines) if l.strip()), default=-1)
-    trials, notes = [], []
-    for i, line in enumerate(lines):
-        if not line.strip():
-            continue
-        try:
-            obj = json.loads(line)
-        except json.JSONDecodeError as e:
-            if i == last:
-                notes.append("%s: line %d: skipped a half-written last line (%s)" % (path, i + 1, e.msg))
-                continue
-            raise StimulusExportError("%s: line %d: invalid JSON (%s)" % (path, i + 1, e.msg)) from None
-        if not isinstance(obj, dict):
-            raise StimulusExportError("%s: line %d: expected a JSON object, got %s" % (path, i + 1, type(obj).__name__))
-        obj["_line"] = i + 1
-        trials.append(obj)
-    return trials, notes
-
-
 def _check_trial(t, path, emotion):
     where = "%s: line %d" % (path, t["_line"])
-    if "index" not in t:
-        raise StimulusExportError("%s: key 'index' missing" % where)
-    if t.get("status", "ok") != "ok" or t.get("face_found", True) is False or not finite_number(t.get("objective")):
+    if not is_ok(t):
         return
     vals = t.get("values")
     if not isinstance(vals, list) or not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
@@ -190,7 +122,11 @@ def load_run(run_dir):
         raise StimulusExportError("%s: key 'emotion': unknown emotion %r; expected one of %s"
                                   % (meta_path, emotion, ", ".join(EMOTIONS)))
     tpath = os.path.join(run_dir, "trials.jsonl")
-    trials, notes = read_trials(tpath)
+    try:
+        trials, problem = read_trials_file(tpath, line_numbers=True)
+    except TrialFileError as e:
+        raise StimulusExportError(str(e)) from None
+    notes = [problem] if problem else []
     for t in trials:
         _check_trial(t, tpath, emotion)
     return Run(path=run_dir, name=name, meta=meta, emotion=emotion, trials=trials, notes=notes)
@@ -509,8 +445,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
         if len(chosen) < k:
             notes.append("%s: only %d of %d stimuli at min_distance %g (%d eligible trials)"
                          % (emo, len(chosen), k, min_distance,
-                            sum(1 for t in candidates if t.get("status", "ok") == "ok"
-                                and t.get("face_found", True) is not False and finite_number(t.get("objective")))))
+                            sum(1 for t in candidates if is_ok(t))))
         for rank, t in enumerate(chosen, 1):
             r = t["_run"]
             scores = t.get("scores") or {}

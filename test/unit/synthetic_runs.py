@@ -66,7 +66,7 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
     """
     import cv2
 
-    from borfeo_ros.analysis.stimuli import select_dissimilar
+    from borfeo_ros.trial_record import select_dissimilar
 
     robot_file = robot_file or default_robot_file()
     robot = load_robot(robot_file)
