@@ -11,8 +11,9 @@ from typing import Dict, List, Optional, Tuple
 
 import yaml
 
-ACTUATOR_MIN = 0
-ACTUATOR_MAX = 255
+from .actuator_range import ACTUATOR_MAX, ACTUATOR_MIN
+from .safety import validate
+
 SIDES = ("L", "R", "C")
 
 
@@ -302,7 +303,6 @@ def robot_from_dict(data, source=None, sha256=None):
         description=str(data.get("description", "")), source=source, sha256=sha256)
 
     # The neutral pose is where the face rests and returns to: it must be safe.
-    from .safety import validate
     problems = validate(robot, robot.neutral)
     if problems:
         _fail("axes[*].neutral", "the neutral pose breaks the safety rules: "

@@ -9,7 +9,7 @@ import numbers
 from dataclasses import dataclass
 from typing import Tuple
 
-from .robot import ACTUATOR_MAX, ACTUATOR_MIN
+from .actuator_range import ACTUATOR_MAX, ACTUATOR_MIN
 
 
 @dataclass(frozen=True)
