@@ -12,7 +12,7 @@ in proportion. So every vector of the box maps to a command that passes
 
 import math
 from dataclasses import dataclass
-from typing import List, Tuple
+from typing import Tuple
 
 from .safety import validate
 

@@ -44,8 +44,8 @@ def vermin_paths():
 
 
 def vermin(paths):
-    cmd = [sys.executable, "-c", "import sys, vermin; sys.exit(vermin.main())", "-t=3.8-", "--no-tips", "--violations", "--eval-annotations",
-           "--no-parse-comments"] + paths
+    cmd = [sys.executable, "-c", "import sys, vermin; sys.exit(vermin.main())", "-t=3.8-", "--no-tips", "--violations",
+           "--eval-annotations", "--no-parse-comments"] + paths
     return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, universal_newlines=True)
 
 

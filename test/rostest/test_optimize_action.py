@@ -117,7 +117,8 @@ class OptimizeRuns(unittest.TestCase):
         # A resume that would change the run is refused before anything moves ...
         state, result = self.run_goal(resume_dir=run_dir, emotion="sadness")
         self.assertEqual(state, GoalStatus.REJECTED)
-        self.assertIn("emotion: the run has 'happiness', this launch asks 'sadness'", self.client.get_goal_status_text())
+        self.assertIn("emotion: the run has 'happiness', this launch asks 'sadness'",
+                      self.client.get_goal_status_text())
         # ... one without a budget goes on to the run's own 8 trials (the node's default is 100).
         state, result = self.run_goal(resume_dir=run_dir)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)

@@ -49,7 +49,8 @@ def test_mirrors_hold_in_symmetric_space(robot_name, data):
 
 def test_nikola_symmetric_space_is_the_papers():
     space = ParameterSpace(ROBOTS["nikola"], "symmetric", "dominant")
-    assert [d.name for d in space.dimensions] == ["x%d" % a for a in (1, 6, 8, 9, 10, 11, 16, 18, 19, 20, 28, 29, 30, 32)]
+    assert [d.name for d in space.dimensions] == [
+        "x%d" % a for a in (1, 6, 8, 9, 10, 11, 16, 18, 19, 20, 28, 29, 30, 32)]
     signed = ParameterSpace(ROBOTS["nikola"], "symmetric", "signed")
     assert signed.n_dims == 12
     pair = [d for d in signed.dimensions if d.name == "x8|x9"][0]

@@ -418,7 +418,8 @@ def main(argv=None):
         if emotions:
             unknown = [e for e in emotions if e not in EMOTIONS]
             if unknown:
-                raise MachineRatingError("unknown emotion(s) %s; expected %s" % (", ".join(unknown), ", ".join(EMOTIONS)))
+                raise MachineRatingError("unknown emotion(s) %s; expected %s"
+                                         % (", ".join(unknown), ", ".join(EMOTIONS)))
         res = machine_rating(runs, args.out, render=render, score=score, library=library, emotions=emotions,
                              include_open=args.open, image_source=args.image_source, prototype_images=protos,
                              scorer_label=label)

@@ -25,7 +25,6 @@ No ROS here: this runs on any machine with the Python requirements.
 
 import argparse
 import logging
-import math
 import os
 import sys
 from dataclasses import dataclass, field
@@ -34,7 +33,6 @@ from typing import Dict, List, Optional
 import numpy as np
 import pandas as pd
 
-from borfeo_ros.emotions import EMOTIONS
 # The reading and the statistics live in their own modules; their public names stay reachable here
 # (``ratings.load_ratings``, ``ratings.two_way_rm_anova``, ...), as before the split.
 from borfeo_ros.analysis.ratings_io import (  # noqa: F401

@@ -195,7 +195,8 @@ def summary(run):
         phases=phases, n_trials_planned=run.meta.get("n_trials"),
         best_objective=float(best["objective"]) if best is not None else None,
         best_index=int(best["index"]) if best is not None else None,
-        prototype_objective=float(proto["objective"]) if proto is not None and finite_number(proto.get("objective")) else None,
+        prototype_objective=(float(proto["objective"]) if proto is not None and finite_number(proto.get("objective"))
+                             else None),
         prototype_index=proto.get("index") if proto is not None else None,
         wall_time=times["wall"], busy_time=times["busy"], timing_means=times["means"],
         scorer=scorer.get("backend"), scorer_version=scorer.get("version"),

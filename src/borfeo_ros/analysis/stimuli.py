@@ -30,12 +30,11 @@ import argparse
 import csv
 import hashlib
 import json
-import math
 import os
 import shutil
 import sys
 from dataclasses import dataclass, field
-from typing import Dict, List, Mapping, Sequence
+from typing import Dict, List, Mapping
 
 import numpy as np
 import pandas as pd
@@ -453,7 +452,8 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
             if not finite_number(score):
                 notes.append("%s: trial %s has no score for %s" % (r.name, t["index"], emo))
             stimuli.append(dict(condition="borfeo", target=emo, variant="rank%d" % rank, source_run=r.name,
-                                trial_index=int(t["index"]), machine_score=float(score) if finite_number(score) else None,
+                                trial_index=int(t["index"]),
+                                machine_score=float(score) if finite_number(score) else None,
                                 objective=float(t["objective"]),
                                 original_image=os.path.abspath(os.path.join(r.path, t["image"])),
                                 **_score_cells(scores)))

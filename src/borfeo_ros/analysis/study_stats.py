@@ -22,7 +22,7 @@ import math
 import os
 import warnings
 from dataclasses import dataclass, field
-from typing import Dict, List, Optional
+from typing import Dict, List
 
 import numpy as np
 import pandas as pd
@@ -195,8 +195,8 @@ def compare_with_anova(mixed, anova_table, alpha=0.05):
                            "Wald chi2(%d) of the interaction terms" % mixed.interaction["df"])):
         if src not in t.index:
             continue
-        ap = float(t.loc[src, "p_GG_corr"]) if ("p_GG_corr" in t.columns and src != "condition"
-                                                and np.isfinite(t.loc[src, "p_GG_corr"])) else float(t.loc[src, "p_unc"])
+        corrected = ("p_GG_corr" in t.columns and src != "condition" and np.isfinite(t.loc[src, "p_GG_corr"]))
+        ap = float(t.loc[src, "p_GG_corr"]) if corrected else float(t.loc[src, "p_unc"])
         agree = (ap < alpha) == (mp < alpha) if np.isfinite(ap) and np.isfinite(mp) else None
         rows.append(dict(effect=src, p_rm_anova=ap, p_mixed=float(mp), mixed_test=what, agree=agree))
     return pd.DataFrame(rows)
