@@ -169,6 +169,7 @@ def test_there_are_core_modules_to_check():
     assert any(not is_run_time(m) for m in mods) and is_run_time("borfeo_ros.scoring.backends")
 
 
+@pytest.mark.slow
 def test_every_core_module_imports_in_a_fresh_interpreter_without_rospy(probe):
     mods, out = probe
     assert out["all"]["failed"] == {}
@@ -184,6 +185,7 @@ def test_no_core_module_names_rospy_anywhere_in_its_code():
     assert {m: d for m, d in offenders.items() if d} == {}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("what", FORBIDDEN_AT_RUN_TIME)
 def test_run_time_modules_do_not_import_analysis_libraries(probe, what):
     mods, out = probe
@@ -194,6 +196,7 @@ def test_run_time_modules_do_not_import_analysis_libraries(probe, what):
     assert dynamic == [] and static == []
 
 
+@pytest.mark.slow
 def test_the_run_time_interpreter_never_loads_matplotlib_or_the_analysis_package():
     env = dict(os.environ, PYTHONPATH=SRC)
     names = sorted(m for m in core_modules() if is_run_time(m))

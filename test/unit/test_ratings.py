@@ -356,6 +356,7 @@ def test_cli_main(tmp_path, capsys):
     assert "line 5, column 'rating'" in err
 
 
+@pytest.mark.slow
 def test_script_runs_from_the_source_tree(tmp_path):
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
     script = os.path.join(REPO, "scripts", "analyze_ratings")

@@ -117,6 +117,7 @@ def write_attention(path, rows):
     pd.DataFrame(rows, columns=["participant", "check", "rated", "expected", "rating"]).to_csv(path, index=False)
 
 
+@pytest.mark.slow
 def test_attention_report_and_drop(tmp_path):
     st = S.simulate_study(n_participants=6, photos_per_cell=1, emotions=["anger", "fear"], seed=1)
     ratings = R.validate_ratings(st.ratings)
@@ -176,6 +177,7 @@ def test_power_against_the_noncentral_t():
     assert pw.loc["fear", "alpha"] == pytest.approx(0.025)
 
 
+@pytest.mark.slow
 def test_report_has_the_reviewer_sections(tmp_path):
     st = S.simulate_study(n_participants=8, photos_per_cell=2, emotions=["anger", "fear", "sadness"],
                           condition_effect=0.8, stimulus_sd=0.2, seed=6)

@@ -3,6 +3,7 @@
 import warnings
 
 import numpy as np
+import pytest
 from scipy import stats
 
 from borfeo_ros.analysis import ratings as R
@@ -17,6 +18,7 @@ def band(n=N_SIM, p=ALPHA, two_sided=0.001):
     return stats.binom.ppf(two_sided / 2, n, p), stats.binom.isf(two_sided / 2, n, p)
 
 
+@pytest.mark.slow
 def test_false_positive_rate_without_effect():
     """No condition effect: condition and interaction reject at ~alpha (pingouin table)."""
     hits = {"condition": 0, "condition * emotion": 0}

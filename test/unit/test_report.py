@@ -98,6 +98,7 @@ def test_synthetic_run_looks_like_the_optimizers(runs_root):
             assert t["objective"] is None and t["image"] is None
 
 
+@pytest.mark.slow
 def test_single_run_report_is_complete(runs_root, tmp_path):
     _, dirs = runs_root
     res = R.write_report([dirs["big"]], str(tmp_path / "out"))   # default partial-dependence settings
@@ -169,6 +170,7 @@ def test_best_so_far_skips_failed_trials():
     assert np.isnan(best[0]) and best[1] == 0.3
 
 
+@pytest.mark.slow
 def test_model_uses_robot_name_when_file_missing_and_fails_gracefully(tmp_path):
     d = write_synthetic_run(tmp_path, "fear", n_trials=12, n_initial=4, robot_file_in_yaml="gone/nikola.yaml")
     path, note = R.resolve_robot_file(R.read_run(d).meta, d)

@@ -37,6 +37,7 @@ def real_run(tmp_path_factory):
     return log.run_dir
 
 
+@pytest.mark.slow
 def test_report_of_a_real_run(real_run, tmp_path):
     res = R.write_report([real_run], str(tmp_path / "report"), n_points=6, n_samples=20)
     assert not res.errors, res.errors

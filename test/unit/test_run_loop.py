@@ -29,6 +29,7 @@ def make_run(tmp_path, n_trials, seed=0, seeds=(), face=None, robot=None, log=No
     return OptimizationRun(settings, SPACE, opt, robot, face(robot), log, ROBOT.neutral, seeds=seeds), log, robot
 
 
+@pytest.mark.slow
 def test_gp_beats_its_initial_points_on_an_analytic_face(tmp_path):
     run, log, _ = make_run(tmp_path, 30)
     state = run.run()
@@ -45,6 +46,7 @@ def test_gp_beats_its_initial_points_on_an_analytic_face(tmp_path):
     assert SPACE.to_values(t["params"]) == t["values"]
 
 
+@pytest.mark.slow
 def test_no_proposal_is_evaluated_twice(tmp_path):
     run, log, robot = make_run(tmp_path, 25)
     run.run()
@@ -113,6 +115,7 @@ def test_a_run_of_failures_ends_the_run(tmp_path):
     assert [t["status"] for t in trials] == ["ok"] * 3 + ["failed"] * 3
 
 
+@pytest.mark.slow
 def test_the_loop_on_the_simulated_face_and_the_real_scorer(tmp_path):
     """A short run on real objectives: the rendered face, scored by mini-Xception."""
     import cv2
@@ -151,6 +154,7 @@ def jaw_wide(values):
     return values[31] > 55
 
 
+@pytest.mark.slow
 def test_a_pose_that_hides_the_face_is_told_as_bad_and_the_run_goes_on(tmp_path):
     face = AnalyticFace(ROBOT, SPACE, PEAK, hides=jaw_wide)
     run, log, _ = make_run(tmp_path, 30, face=face, score_retries=0)
@@ -166,6 +170,7 @@ def test_a_pose_that_hides_the_face_is_told_as_bad_and_the_run_goes_on(tmp_path)
     assert sum(t["status"] == "ok" for t in model) > 0.7 * len(model)
 
 
+@pytest.mark.slow
 def test_without_the_telling_a_hidden_face_region_keeps_attracting_the_optimizer():
     """Why hidden poses are told: marked failed only, the GP proposes the same region again."""
     found_far = {}
@@ -202,6 +207,7 @@ def test_a_camera_that_loses_every_expression_ends_the_run_with_a_framing_hint(t
     assert len(read_trials(log.run_dir)[0]) == 6
 
 
+@pytest.mark.slow
 def test_resume_tells_hidden_poses_again(tmp_path):
     face = AnalyticFace(ROBOT, SPACE, PEAK, hides=jaw_wide)
     run, log, _ = make_run(tmp_path, 16, face=face, score_retries=0)

@@ -269,6 +269,7 @@ def test_missing_image_not_eligible(tmp_path):
     assert any("trial 11: image images/trial_0011.png missing" in n for n in res.notes)
 
 
+@pytest.mark.slow
 def test_export_then_analyse_round_trip(study):
     """Export, let synthetic raters fill the questionnaire (survey columns only), analyse with the manifest."""
     t = str(study["tmp"])

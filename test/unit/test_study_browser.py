@@ -99,6 +99,7 @@ class Rater:
             self.page(driver, participant, wrong_check)
 
 
+@pytest.mark.slow
 def test_two_participants_one_stops_and_resumes(study, tmp_path):
     store = study["store"]
     n_pages = len(store.plans["P01"])
