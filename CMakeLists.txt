@@ -34,6 +34,7 @@ catkin_package(CATKIN_DEPENDS actionlib_msgs message_runtime sensor_msgs std_msg
 # PYTHON_EXECUTABLE (the venv's interpreter).
 catkin_install_python(PROGRAMS
   nodes/camera_node
+  nodes/health_monitor
   nodes/optimizer_node
   nodes/robot_bridge
   nodes/run_recorder

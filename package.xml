@@ -24,6 +24,8 @@
 
   <exec_depend>rospy</exec_depend>
   <exec_depend>std_srvs</exec_depend>
+  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>diagnostic_updater</exec_depend>
   <exec_depend>actionlib</exec_depend>
   <exec_depend>cv_bridge</exec_depend>
   <exec_depend>camera_calibration_parsers</exec_depend>

@@ -31,6 +31,7 @@
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
   <arg name="camera_info_url" default="none" doc="real robot only: the camera's calibration (file:///abs/path.yaml, package://pkg/path.yaml); none: a fixed pinhole model"/>
+  <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
   <arg name="record" default="false" doc="true: rosbag records the run (commands, states, scores, trials, the camera at record_camera_rate) into its run directory as run.bag"/>
   <arg name="record_camera_rate" default="1" doc="with record: camera frames per second kept in the bag (topic_tools throttle)"/>
 
@@ -65,6 +66,10 @@
         /borfeo/scores, /borfeo/trials, /rc/command, /rc/return, /borfeo/optimize/goal, /borfeo/optimize/result, /rosout]</rosparam>
     </node>
   </group>
+
+  <node if="$(arg diagnostics)" pkg="borfeo" type="health_monitor" name="health_monitor">
+    <param name="robot_file" value="$(arg robot_file)"/>
+  </node>
 
   <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
     <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>

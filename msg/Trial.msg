@@ -16,6 +16,10 @@ uint8[] values
 # The positions measured when the trial was scored (empty: open loop or failed).
 uint8[] measured
 EmotionScores scores
+# Where the trial's time went (s): waiting for camera frames, scoring them, the whole trial.
+float32 capture_seconds
+float32 inference_seconds
+float32 trial_seconds
 float32 objective
 float32 best_objective
 uint32 best_index

@@ -26,6 +26,7 @@ APT_PACKAGES=(
   python3-actionlib libactionlib-dev ros-actionlib-msgs libactionlib-msgs-dev python3-actionlib-msgs
   python3-cv-bridge python3-venv python3-pip
   python3-camera-calibration-parsers python3-rosbag topic-tools libtopic-tools-dev
+  python3-diagnostic-updater python3-diagnostic-msgs ros-diagnostic-msgs libdiagnostic-msgs-dev
   chromium chromium-driver
 )
 

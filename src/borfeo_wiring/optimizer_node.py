@@ -61,11 +61,14 @@ def scores_msg(record):
 
 
 def trial_msg(record, state, n_trials):
+    timings = record.get("timings") or {}
     msg = Trial(index=record["index"], n_trials=n_trials, emotion=record["emotion"], phase=record["phase"],
                 status=record["status"], failure_cause=record.get("failure_cause") or "",
                 failure=record.get("failure") or "",
                 params=[float(p) for p in record["params"]], values=bytes(record["values"]),
                 measured=bytes(record.get("measured") or []), scores=scores_msg(record),
+                capture_seconds=timings.get("capture", 0.0), inference_seconds=timings.get("inference", 0.0),
+                trial_seconds=timings.get("trial", 0.0),
                 objective=record["objective"] if record["objective"] is not None else float("nan"),
                 best_objective=state.best_objective if state.best_index >= 0 else float("nan"),
                 best_index=max(state.best_index, 0))

@@ -1,0 +1,78 @@
+#!/usr/bin/env python3
+"""/diagnostics tells the state of each part: OK while the loop works, ERROR
+for a controller that stops answering, the run's progress from its trials."""
+
+import threading
+import unittest
+
+import actionlib
+import rospy
+import rostest
+from actionlib_msgs.msg import GoalStatus
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+
+from borfeo.msg import OptimizeAction, OptimizeGoal
+
+PARTS = tuple("health_monitor: " + p for p in ("robot_bridge", "camera", "scorer", "optimizer"))
+
+
+class Diagnostics(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_diagnostics")
+        cls.cond = threading.Condition()
+        cls.latest = {}
+        rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=20)
+
+    @classmethod
+    def on_diagnostics(cls, msg):
+        with cls.cond:
+            for status in msg.status:
+                cls.latest[status.name] = status
+            cls.cond.notify_all()
+
+    def wait_for(self, name, predicate, timeout=20.0):
+        deadline = rospy.get_time() + timeout
+        with self.cond:
+            while rospy.get_time() < deadline and not rospy.is_shutdown():
+                status = self.latest.get(name)
+                if status is not None and predicate(status):
+                    return status
+                self.cond.wait(0.2)
+        return self.latest.get(name)
+
+    def test_1_every_part_reports_and_the_loop_is_ok(self):
+        for name in PARTS:
+            self.assertIsNotNone(self.wait_for(name, lambda s: True), "no status for %s" % name)
+        bridge = self.wait_for(PARTS[0], lambda s: s.level == DiagnosticStatus.OK)
+        self.assertEqual(bridge.level, DiagnosticStatus.OK, bridge.message)
+        self.assertEqual(bridge.hardware_id, "nikola")
+        camera = self.wait_for(PARTS[1], lambda s: s.level == DiagnosticStatus.OK)
+        self.assertEqual(camera.level, DiagnosticStatus.OK, camera.message)
+        self.assertIn("rate (Hz)", [kv.key for kv in camera.values])
+
+    def test_2_a_run_shows_its_progress(self):
+        client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
+        self.assertTrue(client.wait_for_server(rospy.Duration(60)))
+        client.send_goal(OptimizeGoal(emotion="happiness", n_trials=3, n_initial=1))
+        self.assertTrue(client.wait_for_result(rospy.Duration(120)))
+        self.assertEqual(client.get_state(), GoalStatus.SUCCEEDED)
+        optimizer = self.wait_for(PARTS[3], lambda s: "trial 3 of 3" in s.message)
+        self.assertIn("trial 3 of 3", optimizer.message)
+        scorer = self.wait_for(PARTS[2], lambda s: any(kv.key == "latency median (s)" for kv in s.values))
+        self.assertEqual(scorer.level, DiagnosticStatus.OK, scorer.message)
+
+    def test_3_a_silent_controller_is_an_error_until_it_answers(self):
+        rospy.set_param("/sim_nikola/freeze", True)
+        try:
+            bridge = self.wait_for(PARTS[0], lambda s: s.level == DiagnosticStatus.ERROR)
+            self.assertEqual(bridge.level, DiagnosticStatus.ERROR, bridge.message)
+            self.assertIn("rc/return", bridge.message)
+        finally:
+            rospy.set_param("/sim_nikola/freeze", False)
+        bridge = self.wait_for(PARTS[0], lambda s: s.level == DiagnosticStatus.OK)
+        self.assertEqual(bridge.level, DiagnosticStatus.OK, bridge.message)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("borfeo", "diagnostics", Diagnostics)

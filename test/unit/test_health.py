@@ -1,0 +1,86 @@
+"""Diagnostic levels of each part of the loop, from what its topics say."""
+from types import SimpleNamespace
+
+import pytest
+
+from borfeo_ros import health
+from borfeo_ros.health import ERROR, OK, WARN
+
+T = health.load_thresholds()
+
+
+def state(**kw):
+    base = dict(arrival="arrived", feedback_age=0.05, feedback_rate=20.0, max_error=2.0, refused=0, faults=0,
+                owner="", last_error="", fault="", feedback_problem="", off_axes=b"", moving=False)
+    base.update(kw)
+    return SimpleNamespace(**base)
+
+
+@pytest.mark.parametrize("s, age, level, words", [
+    (None, 0.0, ERROR, "is robot_bridge running"),
+    (state(), 0.1, OK, "arrival arrived"),
+    (state(), 5.0, ERROR, "silent for 5.0 s"),
+    (state(fault="controller reports an error: valve"), 0.1, ERROR, "valve"),
+    (state(arrival="no_feedback", feedback_problem="no position feedback on /rc/return"), 0.1, ERROR, "/rc/return"),
+    (state(arrival="not_reached", off_axes=bytes([14, 32])), 0.1, ERROR, "x14, x32"),
+    (state(feedback_rate=4.0), 0.1, WARN, "feedback at 4.0 Hz"),
+    (state(max_error=25.0), 0.1, WARN, "tracking error 25 at rest"),          # a lagging actuator
+    (state(max_error=25.0, moving=True, arrival="moving"), 0.1, OK, "moving"),
+    (state(arrival="open_loop", feedback_rate=0.0), 0.1, OK, "open_loop"),
+])
+def test_the_bridge(s, age, level, words):
+    h = health.bridge_health(s, age, 10, T["bridge"])
+    assert h.level == level and words in h.message, h
+
+
+def test_the_camera_rate_and_age():
+    meter = health.RateMeter(window=2.0)
+    assert health.camera_health(meter, 0.0, T["camera"]).level == ERROR
+    for k in range(60):
+        meter.add(k / 30.0)                     # 30 Hz for 2 s
+    assert health.camera_health(meter, 2.0, T["camera"]).level == OK
+    meter2 = health.RateMeter(window=2.0)
+    for k in range(10):
+        meter2.add(k / 5.0)                     # 5 Hz
+    assert health.camera_health(meter2, 1.9, T["camera"]).level == WARN
+    assert health.camera_health(meter2, 5.0, T["camera"]).level == ERROR     # frozen
+
+
+def test_the_scorer():
+    assert health.scorer_health([0.02] * 5, [True] * 5, T["scorer"]).level == OK
+    assert health.scorer_health([0.9] * 5, [True] * 5, T["scorer"]).level == WARN
+    assert health.scorer_health([3.0] * 5, [True] * 5, T["scorer"]).level == ERROR
+    h = health.scorer_health([0.02] * 5, [True, False, False, True, True], T["scorer"])
+    assert h.level == WARN and "60%" in h.message
+
+
+def trial(i, status="ok", failure=""):
+    return SimpleNamespace(index=i, n_trials=10, status=status, failure=failure, best_objective=0.5)
+
+
+def test_the_optimizer():
+    trials = [(2.0 * i, trial(i)) for i in range(4)]
+    h = health.optimizer_health(trials, 7.0, True, T["optimizer"])
+    assert h.level == OK and "30.0 per minute" in h.message
+    trials += [(8.0, trial(4, "failed", "scorer unavailable"))]
+    assert health.optimizer_health(trials, 9.0, True, T["optimizer"]).level == WARN
+    trials += [(10.0 + i, trial(5 + i, "failed", "robot: not reached")) for i in range(2)]
+    h = health.optimizer_health(trials, 12.0, True, T["optimizer"])
+    assert h.level == ERROR and "3 failed trials in a row" in h.message and "not reached" in h.message
+    assert health.optimizer_health(trials[:4], 200.0, True, T["optimizer"]).level == WARN    # stalled
+
+
+def test_thresholds_file_is_checked(tmp_path):
+    p = tmp_path / "d.yaml"
+    p.write_text("camera: {rate_min: 25}\n")
+    assert health.load_thresholds(str(p))["camera"]["rate_min"] == 25.0
+    p.write_text("camera: {fps: 25}\n")
+    with pytest.raises(ValueError, match="camera.fps is not a threshold"):
+        health.load_thresholds(str(p))
+
+
+def test_the_shipped_thresholds_file_loads_and_matches_the_defaults():
+    import os
+    path = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "config", "diagnostics.yaml")
+    assert health.load_thresholds(path) == {k: {kk: float(vv) for kk, vv in v.items()}
+                                            for k, v in health.DEFAULT_THRESHOLDS.items()}
