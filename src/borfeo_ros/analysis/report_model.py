@@ -1,0 +1,170 @@
+"""What the model learned: the GP rebuilt from run.yaml and trials.jsonl, drawn as partial dependence."""
+
+import os
+import sys
+import warnings
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from borfeo_ros.trial_record import (finite_number, is_ok)
+from borfeo_ros.analysis.report_run import ReportError
+
+
+# Partial dependence: a 12-dimension space has 66 pair panels of
+# n_points^2 grid points, each averaging the GP over n_samples points.
+DEFAULT_PD_POINTS = 12
+DEFAULT_PD_SAMPLES = 60
+
+
+# --------------------------------------------------------------------------
+# The model: rebuilt GP, partial dependence
+# --------------------------------------------------------------------------
+
+def resolve_robot_file(meta, run_dir, override=None):
+    """(path or None, note or None): the run's robot file, else config/<robot name>.yaml."""
+    if override:
+        return (override, None) if os.path.isfile(override) else (None, "robot file %s not found" % override)
+    robot = meta.get("robot") or {}
+    if not isinstance(robot, dict):
+        robot = {"name": str(robot)}
+    try:
+        from borfeo_ros.robot import package_dir
+        pkg = package_dir()
+    except RuntimeError:
+        pkg = None
+    f = robot.get("file")
+    by_file = []
+    if f:
+        f = os.path.expanduser(str(f))
+        by_file = [f] if os.path.isabs(f) else (
+            [os.path.join(run_dir, f), os.path.abspath(f)] + ([os.path.join(pkg, f)] if pkg else []))
+    for c in by_file:
+        if os.path.isfile(c):
+            return c, None
+    name = robot.get("name")
+    if name and pkg:
+        c = os.path.join(pkg, "config", "%s.yaml" % name)
+        if os.path.isfile(c):
+            return c, ("robot file %s not found; used %s (by robot name)" % (f, c)) if f else None
+    return None, ("no robot file: run.yaml names %s, not found (pass --robot)"
+                  % (f or ("robot %r" % name if name else "no robot")))
+
+
+def rebuild_optimizer(run, robot_file=None):
+    """(ExpressionOptimizer fitted to the run's ok trials, space, notes).
+
+    Uses the run's space, antagonist encoding, kappa and seed. ``n_initial``
+    is set to 0 so the GP is fitted however few trials there are (the model
+    does not depend on it; only the choice of the next point does) and the
+    acquisition is optimized by sampling (its next point is not needed).
+    Raises ReportError with a readable reason when it cannot be rebuilt.
+    """
+    from borfeo_ros.optimizer import ExpressionOptimizer
+    from borfeo_ros.robot import RobotFileError, load_robot
+    from borfeo_ros.space import ParameterSpace
+
+    notes = []
+    path, note = resolve_robot_file(run.meta, run.path, robot_file)
+    if note:
+        notes.append(note)
+    if path is None:
+        raise ReportError(note)
+    try:
+        robot = load_robot(path)
+    except RobotFileError as e:
+        raise ReportError(str(e)) from None
+    want = (run.meta.get("robot") or {}).get("sha256") if isinstance(run.meta.get("robot"), dict) else None
+    if want and robot.sha256 != want:
+        notes.append("robot file %s differs from the run's (sha256 %s..., run %s...): axis names and bounds "
+                     "may not match" % (path, robot.sha256[:10], str(want)[:10]))
+    try:
+        space = ParameterSpace(robot, run.meta.get("space", "symmetric"), run.meta.get("antagonists", "signed"))
+    except ValueError as e:
+        raise ReportError("parameter space: %s" % e) from None
+    xs, ys = [], []
+    for t in run.trials:
+        if not is_ok(t):
+            continue
+        p = t.get("params")
+        if p is None and t.get("values") is not None:
+            p = space.from_values(t["values"])
+        if p is None or len(p) != space.n_dims:
+            raise ReportError("trial %s: params %r do not fit the %d-dimension space %r"
+                              % (t["index"], p, space.n_dims, space.name))
+        xs.append([int(round(float(v))) for v in p])
+        ys.append(float(t["objective"]))
+    if len(xs) < 2:
+        raise ReportError("fewer than 2 successful trials: nothing to model")
+    kappa = run.meta.get("kappa", 1.96)
+    seed = run.meta.get("seed", 0)
+    opt = ExpressionOptimizer(space, n_initial=0, kappa=float(kappa) if finite_number(kappa) else 1.96,
+                              initial_point_generator="random", seed=int(seed) if finite_number(seed) else 0,
+                              acq_optimizer="sampling")
+    try:
+        opt.tell_many(xs, ys)
+    except ValueError as e:
+        raise ReportError("the optimizer refused the trials: %s" % e) from None
+    return opt, space, notes
+
+
+class _NegatedModel:
+    """skopt minimizes -objective; the plots show the objective itself."""
+
+    def __init__(self, model):
+        self.model = model
+
+    def predict(self, X, **kwargs):
+        return -np.asarray(self.model.predict(X, **kwargs))
+
+
+def _dimension_label(d):
+    if d.signed and " | " in d.label:
+        pos, neg = d.label.split(" | ", 1)
+        return "+%s\n\u2212%s" % (pos, neg)
+    return d.label
+
+
+def plot_partial_dependence(opt, space, n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, seed=0,
+                            size=1.45):
+    """skopt.plots.plot_objective of the rebuilt GP, in objective units (higher is better)."""
+    import matplotlib
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")        # skopt.plots imports pyplot; never open a window
+    from skopt.plots import plot_objective
+
+    res = opt.result()
+    if res is None or not res.models:
+        raise ReportError("the optimizer has no fitted model")
+    res = type(res)(dict(res))
+    res.models = [_NegatedModel(res.models[-1])]
+    labels = [_dimension_label(d) for d in space.dimensions]
+    n = len(labels)
+    fig = Figure(figsize=(size * n + 0.8, size * n + 0.6))
+    ax = fig.add_subplot(111)
+    state = np.random.get_state()            # space.rvs draws from the global RNG
+    np.random.seed(seed)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            plot_objective(res, n_points=n_points, n_samples=n_samples, dimensions=labels, ax=ax,
+                           cmap="viridis", levels=8)
+    finally:
+        np.random.set_state(state)
+    for a in fig.axes:
+        a.tick_params(labelsize=6)
+        a.xaxis.label.set_fontsize(7)
+        a.yaxis.label.set_fontsize(7)
+    fig.suptitle("partial dependence of the GP's predicted objective (higher is better); "
+                 "black dots: trials, red star: best trial", fontsize=9)
+    fig.subplots_adjust(left=0.09, bottom=0.09, right=0.95, top=0.96)
+    return fig
+
+
+def model_description(opt):
+    """The GP's fitted kernel (length scales per dimension) as text."""
+    res = opt.result()
+    try:
+        return str(res.models[-1].kernel_)
+    except (AttributeError, IndexError, TypeError):
+        return ""

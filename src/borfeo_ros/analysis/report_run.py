@@ -1,0 +1,162 @@
+"""Reading a run folder for the report: RunData, best and top trials, times, the summary table."""
+
+import datetime
+import os
+from dataclasses import dataclass, field
+from typing import List, Optional
+
+import numpy as np
+import yaml
+
+from borfeo_ros.analysis.stimuli import StimulusExportError, load_run
+from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, finite_number, is_ok, prototype_trial,
+                                     select_dissimilar)
+
+
+class ReportError(ValueError):
+    """A run folder cannot be reported on; the message names the file."""
+
+
+# --------------------------------------------------------------------------
+# Reading a run
+# --------------------------------------------------------------------------
+
+@dataclass
+class RunData:
+    path: str
+    name: str
+    emotion: str
+    meta: dict
+    trials: List[dict]
+    best: Optional[dict]                 # best.yaml, None when absent
+    notes: List[str] = field(default_factory=list)
+
+
+def read_run(run_dir):
+    """A run folder as :class:`RunData` (a half-written last trial line is dropped and noted)."""
+    try:
+        run = load_run(run_dir)
+    except StimulusExportError as e:
+        raise ReportError(str(e)) from None
+    trials = sorted(run.trials, key=lambda t: int(t["index"]))
+    notes = list(run.notes)
+    best = None
+    best_path = os.path.join(run_dir, "best.yaml")
+    if os.path.isfile(best_path):
+        try:
+            with open(best_path) as f:
+                best = yaml.safe_load(f)
+        except yaml.YAMLError as e:
+            notes.append("%s: invalid YAML (%s); ignored" % (best_path, e))
+        if best is not None and not isinstance(best, dict):
+            notes.append("%s: expected a mapping; ignored" % best_path)
+            best = None
+    return RunData(path=run.path, name=run.name, emotion=run.emotion, meta=run.meta, trials=trials,
+                   best=best, notes=notes)
+
+
+def best_so_far(trials):
+    """(indices, objective or nan, best so far or nan), in index order."""
+    idx = np.array([int(t["index"]) for t in trials], dtype=int)
+    obj = np.array([float(t["objective"]) if is_ok(t) else np.nan for t in trials], dtype=float)
+    best = np.full(len(obj), np.nan)
+    cur = -np.inf
+    for i, y in enumerate(obj):
+        if np.isfinite(y) and y > cur:
+            cur = y
+        best[i] = cur if np.isfinite(cur) else np.nan
+    return idx, obj, best
+
+
+def top_trials(run, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DISTANCE):
+    """The best dissimilar trials: best.yaml's top_k when present, else select_dissimilar."""
+    by_index = {int(t["index"]): t for t in run.trials}
+    if run.best and isinstance(run.best.get("top_k"), list) and run.best["top_k"]:
+        out = []
+        for entry in run.best["top_k"][:k]:
+            t = by_index.get(int(entry.get("index", -1))) if isinstance(entry, dict) else None
+            if t is None:
+                run.notes.append("best.yaml: top_k trial %r is not in trials.jsonl"
+                                 % (entry.get("index") if isinstance(entry, dict) else entry))
+                continue
+            out.append(t)
+        if out:
+            return out
+    return select_dissimilar(run.trials, k, min_distance)
+
+
+def best_trial(run):
+    """best.yaml's best trial when it is in trials.jsonl, else the ok trial with the highest objective."""
+    by_index = {int(t["index"]): t for t in run.trials}
+    if run.best and "index" in run.best:
+        try:
+            t = by_index.get(int(run.best["index"]))
+        except (TypeError, ValueError):
+            t = None
+        if t is not None:
+            return t
+    ok = [t for t in run.trials if is_ok(t)]
+    return max(ok, key=lambda t: float(t["objective"])) if ok else None
+
+
+def _parse_stamp(s):
+    if not isinstance(s, str) or not s:
+        return None
+    try:
+        return datetime.datetime.fromisoformat(s.replace("Z", "+00:00"))
+    except ValueError:
+        return None
+
+
+def run_times(trials):
+    """dict: wall (first to last trial stamp, s), busy (sum of per-trial timings, s), per-key means."""
+    stamps = [d for d in (_parse_stamp(t.get("stamp")) for t in trials) if d is not None]
+    wall = (max(stamps) - min(stamps)).total_seconds() if len(stamps) >= 2 else None
+    busy, means, have = 0.0, {}, False
+    for t in trials:
+        tm = t.get("timings")
+        if not isinstance(tm, dict):
+            continue
+        have = True
+        if finite_number(tm.get("trial")):
+            busy += float(tm["trial"]) + sum(float(tm[k]) for k in ("ask", "tell") if finite_number(tm.get(k)))
+        else:
+            busy += sum(float(v) for k, v in tm.items() if k != "tell_previous" and finite_number(v))
+        for k, v in tm.items():
+            if finite_number(v) and k != "tell_previous":
+                means.setdefault(k, []).append(float(v))
+    return dict(wall=wall, busy=busy if have else None,
+                means={k: float(np.mean(v)) for k, v in means.items()})
+
+
+def summary(run):
+    """The summary table's fields of one run."""
+    ok = [t for t in run.trials if is_ok(t)]
+    best = best_trial(run)
+    proto = prototype_trial(run.trials)
+    if proto is None and run.best and isinstance(run.best.get("prototype"), dict):
+        proto = {"index": run.best["prototype"].get("index"), "objective": run.best["prototype"].get("objective")}
+    scorer = run.meta.get("scorer") or {}
+    if not isinstance(scorer, dict):
+        scorer = {"backend": str(scorer)}
+    robot = run.meta.get("robot") or {}
+    if not isinstance(robot, dict):
+        robot = {"name": str(robot)}
+    times = run_times(run.trials)
+    phases = {}
+    for t in run.trials:
+        phases[t.get("phase", "?")] = phases.get(t.get("phase", "?"), 0) + 1
+    return dict(
+        run=run.name, emotion=run.emotion, trials=len(run.trials), failed=len(run.trials) - len(ok),
+        phases=phases, n_trials_planned=run.meta.get("n_trials"),
+        best_objective=float(best["objective"]) if best is not None else None,
+        best_index=int(best["index"]) if best is not None else None,
+        prototype_objective=(float(proto["objective"]) if proto is not None and finite_number(proto.get("objective"))
+                             else None),
+        prototype_index=proto.get("index") if proto is not None else None,
+        wall_time=times["wall"], busy_time=times["busy"], timing_means=times["means"],
+        scorer=scorer.get("backend"), scorer_version=scorer.get("version"),
+        robot=robot.get("name"), robot_sha256=robot.get("sha256"),
+        space=run.meta.get("space"), antagonists=run.meta.get("antagonists"),
+        objective=run.meta.get("objective", "target"), seed=run.meta.get("seed"),
+        n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"))
