@@ -18,7 +18,7 @@ import actionlib
 import cv2
 import numpy as np
 import rospy
-from actionlib_msgs.msg import GoalStatus
+from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from sensor_msgs.msg import Image
 
 from borfeo.msg import (ActuatorState, EmotionScores, OptimizeAction, OptimizeActionGoal, OptimizeActionResult,
@@ -35,6 +35,7 @@ from borfeo_wiring.params import runs_root
 from borfeo_wiring.web_ratings import REQUEST, SUBMIT, snapshot_from_msg
 
 ACTION = "borfeo/optimize"
+ACTIVE = (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.PREEMPTING, GoalStatus.RECALLING)
 STATUS = {GoalStatus.SUCCEEDED: "succeeded", GoalStatus.PREEMPTED: "cancelled", GoalStatus.RECALLED: "cancelled",
           GoalStatus.ABORTED: "aborted", GoalStatus.REJECTED: "aborted"}
 
@@ -55,9 +56,23 @@ class RosControls(Controls):
         self.state = state
         self.client = actionlib.SimpleActionClient(ACTION, OptimizeAction)
         self.lock = threading.Lock()
+        self.statuses = []
+        rospy.Subscriber(ACTION + "/status", GoalStatusArray, self._on_status, queue_size=1)
+
+    def _on_status(self, msg):
+        self.statuses = list(msg.status_list)
+
+    def _goal_active(self):
+        """The action server's own word (any client's goal), not the console's picture."""
+        return any(s.status in ACTIVE for s in self.statuses)
+
+    def _own_run(self):
+        """A run the optimizer started itself (~emotion): it has no goal to cancel."""
+        run = self.state.live()["run"]
+        return run["status"] == "running" and run["source"] == "observed"
 
     def start_run(self, emotion, n_trials, seed):
-        if self.state.live()["run"]["status"] == "running":
+        if self._goal_active() or self._own_run():
             raise ControlError("a run is going on: cancel it first")
         if not self.client.wait_for_server(rospy.Duration(3.0)):
             raise ControlError("no optimizer on %s (optimize.launch without emotion:= serves goals)"
@@ -68,7 +83,10 @@ class RosControls(Controls):
         return "goal sent: %s, %d trials%s" % (emotion, n_trials, "" if seed is None else ", seed %d" % seed)
 
     def cancel_run(self):
-        if self.state.live()["run"]["status"] != "running":
+        if not self._goal_active():
+            if self._own_run():
+                raise ControlError("this run was started by the optimizer's ~emotion, not by a goal: "
+                                   "stop it where it was launched")
             raise ControlError("no run is going on")
         if not self.client.wait_for_server(rospy.Duration(3.0)):
             raise ControlError("no optimizer on %s" % rospy.resolve_name(ACTION), 503)
