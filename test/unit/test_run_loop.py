@@ -8,7 +8,8 @@ import pytest
 from borfeo_ros.expressions import ExpressionLibrary
 from borfeo_ros.optimizer import ExpressionOptimizer
 from borfeo_ros.robot import load_robot
-from borfeo_ros.run_loop import OptimizationRun, RobotUnavailable, RunAborted, RunSettings, Score
+from borfeo_ros.run_loop import (OptimizationRun, RobotFault, RobotUnavailable, RunAborted, RunSettings, Score,
+                                 TrialInvalid)
 from borfeo_ros.run_results import best_record
 from borfeo_ros.space import ParameterSpace
 from borfeo_ros.trial_log import RunLog, read_trials
@@ -273,3 +274,58 @@ def test_a_robot_lost_during_the_look_at_neutral_keeps_the_trial(tmp_path):
         run.run()
     trials = read_trials(log.run_dir)[0]
     assert len(trials) == 1 and trials[0]["status"] == "failed" and trials[0]["failure_cause"] == "setup"
+
+
+class FaultOnce(InstantRobot):
+    """A robot whose controller reports a fault on one move, cleared by the operator later."""
+
+    def __init__(self, neutral, fault_on):
+        super().__init__(neutral)
+        self.fault_on, self.cleared = fault_on, 0
+
+    def move(self, values):
+        if len(self.moves) == self.fault_on:
+            self.moves.append(None)
+            raise RobotFault("controller reports an error: valve 7")
+        return super().move(values)
+
+    def wait_fault_cleared(self, should_stop):
+        self.cleared += 1
+
+
+def test_a_robot_fault_aborts_the_run_by_default_and_the_trial_is_a_robot_failure(tmp_path):
+    run, log, _ = make_run(tmp_path, 8, robot=FaultOnce(ROBOT.neutral, 3))
+    with pytest.raises(RobotFault):
+        run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert [t["status"] for t in trials] == ["ok"] * 3 + ["failed"]
+    assert trials[-1]["failure_cause"] == "robot" and "valve 7" in trials[-1]["failure"]
+
+
+def test_on_robot_fault_pause_waits_for_the_clear_and_goes_on(tmp_path):
+    robot = FaultOnce(ROBOT.neutral, 3)
+    run, log, _ = make_run(tmp_path, 8, robot=robot, on_robot_fault="pause")
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert len(trials) == 8 and robot.cleared == 1
+    assert trials[3]["failure_cause"] == "robot" and all(t["status"] == "ok" for t in trials[4:])
+
+
+def test_a_pose_not_reached_is_a_robot_failure_never_told_and_the_run_goes_on(tmp_path):
+    class Stuck(InstantRobot):
+        def move(self, values):
+            arrival = super().move(values)
+            if len(self.moves) == 2:
+                raise TrialInvalid("the face did not reach the pose: x14 200->120")
+            return arrival
+
+    run, log, _ = make_run(tmp_path, 5, robot=Stuck(ROBOT.neutral))
+    told = []
+    real_tell = run.optimizer.tell
+    run.optimizer.tell = lambda p, y: (told.append(list(p)), real_tell(p, y))
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert trials[1]["status"] == "failed" and trials[1]["failure_cause"] == "robot"
+    assert "x14 200->120" in trials[1]["failure"] and trials[1]["measured"] is None
+    assert trials[1]["params"] not in told and len(trials) == 5
+    assert all(t["measured"] == t["values"] for t in trials if t["status"] == "ok")
