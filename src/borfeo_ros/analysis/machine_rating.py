@@ -37,7 +37,7 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
 from borfeo_ros.analysis.report import ReportError, best_trial, read_run, resolve_robot_file
 from borfeo_ros.trial_record import prototype_trial
-from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs
+from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
 
 CONDITIONS = ("prototype", "borfeo")
 IMAGE_SOURCES = ("render", "run")
@@ -303,7 +303,7 @@ def machine_rating(runs=(), out_dir=None, render=None, score=None, library=None,
     if dirs:
         try:
             loaded += [read_run(d) for d in discover_runs(dirs)]
-        except (StimulusExportError, ReportError) as e:
+        except (RunFolderError, ReportError) as e:
             raise MachineRatingError(str(e)) from None
     for r in loaded:
         notes.extend("%s: %s" % (r.name, n) for n in r.notes)
@@ -411,7 +411,7 @@ def main(argv=None):
         render = default_renderer(robot, args.render_seed)
         protos = None
         if args.prototypes:
-            from borfeo_ros.analysis.stimuli import find_prototypes
+            from borfeo_ros.analysis.prototype_photos import find_prototypes
             protos = {e: {v: spec["image"] for v, spec in vs.items()}
                       for e, vs in find_prototypes(args.prototypes).items()}
         emotions = [e.strip().lower() for e in args.emotions.split(",") if e.strip()] if args.emotions else None
@@ -423,7 +423,7 @@ def main(argv=None):
         res = machine_rating(runs, args.out, render=render, score=score, library=library, emotions=emotions,
                              include_open=args.open, image_source=args.image_source, prototype_images=protos,
                              scorer_label=label)
-    except (MachineRatingError, ReportError, StimulusExportError, ValueError, OSError, RuntimeError) as e:
+    except (MachineRatingError, ReportError, RunFolderError, ValueError, OSError, RuntimeError) as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
     for n in res.notes:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 from typing import Dict, List
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.stimuli import StimulusExportError, discover_runs
+from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
 from borfeo_ros.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
 # The pieces, by concern (report_run, _figures, _model, _html); their names stay report.<name>.
 from borfeo_ros.analysis.report_run import (ReportError, RunData, best_so_far, best_trial, read_run, run_times, summary,
@@ -86,7 +86,7 @@ def write_report(paths, out_dir=None, robot_file=None, k=DEFAULT_TOP_K, min_dist
     """
     try:
         run_dirs = discover_runs(paths)
-    except StimulusExportError as e:
+    except RunFolderError as e:
         raise ReportError(str(e)) from None
     if not run_dirs:
         raise ReportError("no runs in %s" % ", ".join(paths))

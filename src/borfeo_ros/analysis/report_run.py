@@ -8,7 +8,7 @@ from typing import List, Optional
 import numpy as np
 import yaml
 
-from borfeo_ros.analysis.stimuli import StimulusExportError, load_run
+from borfeo_ros.analysis.run_folders import RunFolderError, load_run
 from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, finite_number, is_ok, prototype_trial,
                                      select_dissimilar)
 
@@ -36,7 +36,7 @@ def read_run(run_dir):
     """A run folder as :class:`RunData` (a half-written last trial line is dropped and noted)."""
     try:
         run = load_run(run_dir)
-    except StimulusExportError as e:
+    except RunFolderError as e:
         raise ReportError(str(e)) from None
     trials = sorted(run.trials, key=lambda t: int(t["index"]))
     notes = list(run.notes)

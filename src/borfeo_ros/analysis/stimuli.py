@@ -27,49 +27,37 @@ No ROS here.
 """
 
 import argparse
-import csv
 import hashlib
 import json
 import os
 import shutil
 import sys
-from dataclasses import dataclass, field
-from typing import Dict, List, Mapping
+from dataclasses import dataclass
+from typing import Dict, List
 
 import numpy as np
 import pandas as pd
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
-                                     read_trials_file, select_dissimilar)
+from borfeo_ros.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
 from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
-from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN
-from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
+from borfeo_ros.analysis.scores import SCORE_COLUMNS
+# Reading runs, the study design and the prototype photos have their own modules;
+# their names stay reachable as stimuli.<name>.
+from borfeo_ros.analysis.run_folders import Run, RunFolderError, discover_runs, load_run  # noqa: F401
+from borfeo_ros.analysis.study_design import DEFAULT_PARTICIPANTS, participant_ids  # noqa: F401
+from borfeo_ros.analysis.study_design import presentation_orders, questionnaire  # noqa: F401
+from borfeo_ros.analysis.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL  # noqa: F401
+from borfeo_ros.analysis.prototype_photos import IMAGE_EXTS, find_prototypes, score_prototypes  # noqa: F401
+from borfeo_ros.analysis.prototype_photos import _normalize_prototypes, _read_image  # noqa: F401
+
+# An unusable run, prototype or output folder; the message names file, line and key.
+StimulusExportError = RunFolderError
 
 DEFAULT_K = 3
 DEFAULT_PHASES = ("initial", "model")
-DEFAULT_PARTICIPANTS = 40
-IMAGE_EXTS = (".png", ".jpg", ".jpeg")
-QUESTION_ADJECTIVES = {"anger": "angry", "disgust": "disgusted", "fear": "afraid", "happiness": "happy",
-                       "sadness": "sad", "surprise": "surprised", "neutral": "neutral"}
-SCALE_MIN_LABEL = "not at all"
-SCALE_MAX_LABEL = "very much"
 OUTPUT_FILES = ("manifest.csv", "orders.csv", "questionnaire.csv", "export.yaml")
-
-
-class StimulusExportError(ValueError):
-    """A run, prototype or output folder is unusable; the message names file, line and key."""
-
-
-@dataclass
-class Run:
-    path: str
-    name: str
-    meta: dict
-    emotion: str
-    trials: List[dict]
-    notes: List[str] = field(default_factory=list)
 
 
 # --------------------------------------------------------------------------
@@ -83,158 +71,10 @@ class Run:
 # Reading runs
 # --------------------------------------------------------------------------
 
-def _check_trial(t, path, emotion):
-    where = "%s: line %d" % (path, t["_line"])
-    if not is_ok(t):
-        return
-    vals = t.get("values")
-    if not isinstance(vals, list) or not vals or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
-                                                         for v in vals):
-        raise StimulusExportError("%s: key 'values': expected a list of numbers, got %r" % (where, vals))
-    scores = t.get("scores")
-    if scores is not None and not isinstance(scores, dict):
-        raise StimulusExportError("%s: key 'scores': expected an object, got %r" % (where, scores))
-
-
-def load_run(run_dir):
-    """Read a run folder: run.yaml (emotion, robot, scorer, ...) and trials.jsonl."""
-    run_dir = os.path.normpath(run_dir)
-    name = os.path.basename(run_dir)
-    meta_path = os.path.join(run_dir, "run.yaml")
-    meta = {}
-    if os.path.exists(meta_path):
-        try:
-            with open(meta_path) as f:
-                meta = yaml.safe_load(f) or {}
-        except yaml.YAMLError as e:
-            raise StimulusExportError("%s: invalid YAML (%s)" % (meta_path, e)) from None
-        if not isinstance(meta, dict):
-            raise StimulusExportError("%s: expected a mapping" % meta_path)
-    emotion = meta.get("emotion")
-    if emotion is None:
-        emotion = name.split("_", 1)[0]
-        if emotion not in EMOTIONS:
-            raise StimulusExportError("%s: no run.yaml 'emotion' and the folder name does not start with one"
-                                      % run_dir)
-    emotion = str(emotion).strip().lower()
-    if emotion not in EMOTIONS:
-        raise StimulusExportError("%s: key 'emotion': unknown emotion %r; expected one of %s"
-                                  % (meta_path, emotion, ", ".join(EMOTIONS)))
-    tpath = os.path.join(run_dir, "trials.jsonl")
-    try:
-        trials, problem = read_trials_file(tpath, line_numbers=True)
-    except TrialFileError as e:
-        raise StimulusExportError(str(e)) from None
-    notes = [problem] if problem else []
-    for t in trials:
-        _check_trial(t, tpath, emotion)
-    return Run(path=run_dir, name=name, meta=meta, emotion=emotion, trials=trials, notes=notes)
-
-
-def discover_runs(paths):
-    """Run folders among ``paths``: each is a run folder (has trials.jsonl) or a folder of them."""
-    found = []
-    for p in paths:
-        if os.path.isfile(os.path.join(p, "trials.jsonl")):
-            found.append(p)
-        elif os.path.isdir(p):
-            subs = sorted(os.path.join(p, d) for d in os.listdir(p)
-                          if os.path.isfile(os.path.join(p, d, "trials.jsonl")))
-            if not subs:
-                raise StimulusExportError("%s: neither a run folder (no trials.jsonl) nor a folder of runs" % p)
-            found.extend(subs)
-        else:
-            raise StimulusExportError("%s: no such folder" % p)
-    out, seen = [], set()
-    for p in found:
-        r = os.path.realpath(p)
-        if r not in seen:
-            seen.add(r)
-            out.append(p)
-    return out
-
 
 # --------------------------------------------------------------------------
 # Prototypes
 # --------------------------------------------------------------------------
-
-def find_prototypes(folder):
-    """Prototype images of a folder: ``<emotion>_<variant>.png`` or ``<emotion>/<variant>.png``.
-
-    ``render_prototypes --frames`` names are read too: ``prototype_<emotion>.png``
-    is variant ``closed``, ``prototype_<emotion>_open.png`` variant ``open``.
-
-    Returns {emotion: {variant: {"image": path, "machine_score": float or None}}};
-    machine scores come from an optional ``scores.csv`` (target, variant,
-    machine_score) in the folder.  Other files are ignored.
-    """
-    if not os.path.isdir(folder):
-        raise StimulusExportError("%s: prototype folder not found" % folder)
-    protos: Dict[str, Dict[str, dict]] = {}
-
-    def add(emotion, variant, path):
-        if variant in protos.setdefault(emotion, {}):
-            raise StimulusExportError("%s: prototype %s/%s given twice (also %s)"
-                                      % (path, emotion, variant, protos[emotion][variant]["image"]))
-        protos[emotion][variant] = {"image": path, "machine_score": None}
-
-    for entry in sorted(os.listdir(folder)):
-        p = os.path.join(folder, entry)
-        stem, ext = os.path.splitext(entry)
-        if os.path.isdir(p) and entry.lower() in EMOTIONS:
-            for f in sorted(os.listdir(p)):
-                s, e = os.path.splitext(f)
-                if e.lower() in IMAGE_EXTS:
-                    add(entry.lower(), s, os.path.join(p, f))
-        elif ext.lower() in IMAGE_EXTS and stem.lower().startswith("prototype_"):
-            # render_prototypes --frames: prototype_<emotion>.png (closed), prototype_<emotion>_open.png
-            rest = stem[len("prototype_"):]
-            emo, _, variant = rest.partition("_")
-            if emo.lower() in EMOTIONS:
-                add(emo.lower(), variant or "closed", p)
-        elif ext.lower() in IMAGE_EXTS and "_" in stem and stem.split("_", 1)[0].lower() in EMOTIONS:
-            emo, variant = stem.split("_", 1)
-            add(emo.lower(), variant, p)
-    scores_path = os.path.join(folder, "scores.csv")
-    if os.path.exists(scores_path):
-        with open(scores_path, newline="", encoding="utf-8-sig") as f:
-            reader = csv.DictReader(f)
-            need = {"target", "variant", "machine_score"}
-            if not need <= set(reader.fieldnames or ()):
-                raise StimulusExportError("%s: line 1: needs columns target, variant, machine_score" % scores_path)
-            for row in reader:
-                emo, var = row["target"].strip().lower(), row["variant"].strip()
-                if emo not in protos or var not in protos[emo]:
-                    raise StimulusExportError("%s: line %d: no prototype image %s/%s"
-                                              % (scores_path, reader.line_num, emo, var))
-                try:
-                    protos[emo][var]["machine_score"] = float(row["machine_score"])
-                except ValueError:
-                    raise StimulusExportError("%s: line %d, column 'machine_score': %r is not a number"
-                                              % (scores_path, reader.line_num, row["machine_score"])) from None
-    if not protos:
-        raise StimulusExportError("%s: no prototype images (<emotion>_<variant>.png, <emotion>/<variant>.png or "
-                                  "prototype_<emotion>[_open].png)" % folder)
-    return protos
-
-
-def _normalize_prototypes(prototypes):
-    if prototypes is None:
-        return {}
-    if isinstance(prototypes, (str, os.PathLike)):
-        return find_prototypes(prototypes)
-    out = {}
-    for emo, variants in prototypes.items():
-        e = str(emo).strip().lower()
-        if e not in EMOTIONS:
-            raise StimulusExportError("prototypes: unknown emotion %r; expected one of %s" % (emo, ", ".join(EMOTIONS)))
-        out[e] = {}
-        for var, spec in variants.items():
-            if isinstance(spec, Mapping):
-                out[e][str(var)] = {"image": spec["image"], "machine_score": spec.get("machine_score")}
-            else:
-                out[e][str(var)] = {"image": spec, "machine_score": None}
-    return out
 
 
 # --------------------------------------------------------------------------
@@ -259,72 +99,11 @@ def file_sha256(path):
     return h.hexdigest()
 
 
-def participant_ids(n):
-    width = max(2, len(str(n)))
-    return ["P%0*d" % (width, i + 1) for i in range(n)]
-
-
-def presentation_orders(stimuli, n_participants, seed):
-    """orders.csv rows: each participant's own seeded permutation of ``stimuli``.
-
-    Participant i's order depends only on (seed, i, stimuli), not on how many
-    participants there are.
-    """
-    stimuli = sorted(stimuli)
-    rows = []
-    for i, pid in enumerate(participant_ids(n_participants)):
-        perm = np.random.default_rng(np.random.SeedSequence([int(seed), 1, i])).permutation(len(stimuli))
-        rows.extend((pid, pos + 1, stimuli[j]) for pos, j in enumerate(perm))
-    return pd.DataFrame(rows, columns=["participant", "position", "stimulus"])
-
-
-def questionnaire(manifest):
-    """questionnaire.csv rows: per stimulus, one 1..7 item per rated emotion."""
-    rows = []
-    for s in manifest.sort_values("stimulus").itertuples():
-        for e in EMOTIONS:
-            rows.append(dict(item="%s_%s" % (s.stimulus, e), stimulus=s.stimulus, image=s.image, rated=e,
-                             question="How %s does this face look?" % QUESTION_ADJECTIVES[e],
-                             scale_min=RATING_MIN, scale_max=RATING_MAX,
-                             min_label="%d = %s" % (RATING_MIN, SCALE_MIN_LABEL),
-                             max_label="%d = %s" % (RATING_MAX, SCALE_MAX_LABEL)))
-    return pd.DataFrame(rows)
-
-
 def _robot_key(meta):
     robot = meta.get("robot") or {}
     if not isinstance(robot, dict):
         return (str(robot), None)
     return (robot.get("name"), robot.get("sha256"))
-
-
-def _read_image(path, what):
-    import cv2
-    img = cv2.imread(os.fspath(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise StimulusExportError("%s: cannot read image %s" % (what, path))
-    return img
-
-
-def score_prototypes(protos, score):
-    """Fill each prototype's ``scores`` (7 floats, NaN without a face) and ``machine_score`` with ``score``.
-
-    ``score``: callable BGR image -> a scorer's answer (see
-    :func:`analysis.scores.seven_scores`).  Returns notes (faces not found).
-    """
-    notes = []
-    for emo in sorted(protos):
-        for var, spec in sorted(protos[emo].items()):
-            try:
-                vals, face = seven_scores(score(_read_image(spec["image"], "prototype %s/%s" % (emo, var))))
-            except ValueError as e:
-                raise StimulusExportError("prototype %s/%s: %s" % (emo, var, e)) from None
-            if not face:
-                notes.append("prototype %s/%s: the scorer found no face; no machine score" % (emo, var))
-                vals = [float("nan")] * len(EMOTIONS)
-            spec["scores"] = dict(zip(EMOTIONS, vals))
-            spec["machine_score"] = spec["scores"][emo] if face else None
-    return notes
 
 
 def _n_run_trials(run):
