@@ -36,6 +36,20 @@ class Latest:
             time.sleep(0.01)
         return None
 
+    def seen(self, predicate, timeout=10.0):
+        """The first message since the last clear() satisfying predicate, or None on timeout."""
+        deadline = time.monotonic() + timeout
+        checked = 0
+        while time.monotonic() < deadline and not rospy.is_shutdown():
+            with self.lock:
+                new = [m for _, m in self.history[checked:]]
+                checked = len(self.history)
+            for m in new:
+                if predicate(m):
+                    return m
+            time.sleep(0.01)
+        return None
+
 
 def wait_for_subscribers(pub, n=1, timeout=10.0):
     deadline = time.monotonic() + timeout

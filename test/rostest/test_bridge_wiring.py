@@ -9,8 +9,10 @@ import subprocess
 import time
 import unittest
 
+import rosgraph
 import rospy
 import rostest
+from rosgraph_msgs.msg import Log
 from std_msgs.msg import String, UInt8MultiArray, UInt32
 
 from std_srvs.srv import Trigger
@@ -24,6 +26,7 @@ from rostest_utils import Latest, wait_for_subscribers
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
 LIBRARY = ExpressionLibrary(ROBOT, os.path.join(PKG, "config", "expressions.yaml"))
+MARKER_DURATION = 0.4     # s: the valid move sent after a refused command
 
 
 def values_of(msg):
@@ -77,15 +80,31 @@ class BridgeWiring(unittest.TestCase):
         self.assertEqual(values_of(self.received.msg), target)
 
     def refused(self, values):
+        previous = self.state.wait_for(lambda m: not m.moving, 10)
+        self.assertIsNotNone(previous, "the face never came to rest")
         before = self.count.msg.data
-        previous = self.state.msg.last_error if self.state.msg else ""
         self.rc.clear()
         self.send(values)
-        state = self.state.wait_for(lambda m: "refused" in m.last_error and m.last_error != previous, 5)
+        # The structured refusal count, not the wording of last_error.
+        state = self.state.wait_for(lambda m: m.refused > previous.refused, 5)
         self.assertIsNotNone(state, "no refusal was reported on actuator_state")
-        time.sleep(0.5)
-        self.assertEqual(self.rc.history, [], "an invalid command reached rc/command")
-        self.assertEqual(self.count.msg.data, before)
+        # Nothing was sent: a valid marker move published after the invalid
+        # command reaches rc/command after anything the invalid one could have
+        # caused (one publisher, one bridge thread, in order); once the marker
+        # has arrived, every step seen and counted must be the marker's.
+        marker = list(bytearray(previous.target))
+        marker[31] = 30 if marker[31] != 30 else 31        # the jaw: free of the other rules
+        self.send(marker, duration=MARKER_DURATION)
+        self.assertIsNotNone(self.arrive(marker), "the marker move after a refusal never arrived")
+        steps = [vals(m) for _, m in self.rc.history]
+        n_marker = int(round(MARKER_DURATION * ROBOT.controller.output_rate))
+        self.assertEqual(len(steps), n_marker, "an invalid command reached rc/command")
+        # (a move starts from the measured pose: other axes within the arrival tolerance)
+        stray = [s for s in steps if any(abs(v - t) > ROBOT.arrival_tolerance[a + 1]
+                                         for a, (v, t) in enumerate(zip(s, marker)) if a != 31)]
+        self.assertEqual(stray, [], "an invalid command reached rc/command")
+        self.assertIsNotNone(self.count.wait_for(lambda m: m.data >= before + n_marker, 5))
+        self.assertEqual(self.count.msg.data, before + n_marker)
         return state.last_error
 
     def test_2_invalid_commands_never_reach_the_robot(self):
@@ -120,11 +139,23 @@ class BridgeWiring(unittest.TestCase):
     def test_5_malformed_feedback_does_not_crash_the_bridge(self):
         junk = rospy.Publisher("/rc/return", String, queue_size=10)
         wait_for_subscribers(junk)
+        log = Latest("/rosout", Log)
+        # connected to every node that logs (the bridge among them) before the junk goes out
+        publishers = [p for t, p in rosgraph.Master("/test_bridge_wiring").getSystemState()[0] if t == "/rosout"][0]
+        self.assertTrue(any(p.endswith("robot_bridge") for p in publishers), publishers)
+        deadline = time.monotonic() + 10
+        while log.sub.get_num_connections() < len(publishers) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        self.assertGreaterEqual(log.sub.get_num_connections(), len(publishers), "not connected to /rosout")
         for payload in ["{", "[]", '{"Message": "PotentioVals", "Vals": "1,2"}', '{"Message": 5}']:
             junk.publish(String(data=payload))
-        time.sleep(0.5)
+        # The bridge has read the junk when it says so (not after a guessed sleep).
+        said = log.seen(lambda m: m.name.endswith("robot_bridge") and "ignoring malformed message" in m.msg, 10)
+        log.sub.unregister()
+        self.assertIsNotNone(said, "the bridge never read the malformed feedback")
         resp = self.set_expression(name="neutral")
         self.assertTrue(resp.success, resp.message)
+        self.assertIsNotNone(self.arrive(list(bytearray(resp.values))), "the bridge stopped measuring arrival")
 
     def test_7_another_robot_with_another_output(self):
         out = Latest("/tiny/tiny/command", UInt8MultiArray)
@@ -229,13 +260,22 @@ class BridgeWiring(unittest.TestCase):
             while time.monotonic() - start < 2.0:
                 target = list(ROBOT.neutral)
                 target[31] = 40 + (k * 13) % 150
-                self.send(target, duration=0.8)
+                self.send(target, duration=ROBOT.controller.move_duration)
                 k += 1
                 time.sleep(1.0 / hz)
-            sent = len(self.rc.history)
-            # Most of the controller's ticks carried a step (the stream never starves it).
-            self.assertGreater(sent, 0.6 * 2.0 * rate, "%d steps at %d Hz of commands (%s)"
-                               % (sent, hz, self.state.msg.last_error))
+            end = time.monotonic()
+            # The output flowed to the end of the stream...
+            self.assertIsNotNone(self.rc.seen(lambda m: True, 5))
+            self.assertTrue(self.rc.wait_for(lambda m: self.rc.history[-1][0] >= end, 5) is not None,
+                            "rc/command stopped before the command stream did")
+            # ...and most of the controller's ticks while it flowed carried a
+            # step (the stream never starves it): counted over the span the steps
+            # arrived in, not over a span of this test's own (loaded) clock.
+            with self.rc.lock:
+                times = [t for t, _ in self.rc.history]
+            sent, span = len(times), times[-1] - times[0]
+            self.assertGreater(sent, 0.6 * span * rate, "%d steps in %.2f s at %d Hz of commands (%s)"
+                               % (sent, span, hz, self.state.msg.last_error))
             jaw = [vals(m)[31] for _, m in self.rc.history]
             self.assertLessEqual(max(abs(a - b) for a, b in zip(jaw, jaw[1:])),
                                  ROBOT.speed_limits[32] / rate)
