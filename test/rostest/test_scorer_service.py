@@ -80,7 +80,9 @@ class ScorerService(unittest.TestCase):
         resp = self.silent(n_frames=2, not_before=rospy.Time.now())
         self.assertFalse(resp.success)
         self.assertIn("got 0 of 2 frames", resp.message)
-        self.assertLess(time.monotonic() - t0, 5.0)
+        # It gave up after its own frame_timeout (scorer.test), not after a hang.
+        timeout = float(rospy.get_param("/silent/scorer_node/frame_timeout"))
+        self.assertLess(time.monotonic() - t0, timeout + 4.0)
 
 
 if __name__ == "__main__":
