@@ -309,6 +309,8 @@ def main(argv=None):
     p.add_argument("--optuna-gp", action="store_true", help="also Optuna's GPSampler (slow: ~1-2 s per trial)")
     p.add_argument("--repeats-others", type=int, default=None,
                    help="repeats for bayesopt / optuna_gp (default --repeats)")
+    p.add_argument("--others-up-to", type=int, default=0,
+                   help="run bayesopt / optuna_gp only up to this many observations (0: as borfeo)")
     p.add_argument("--plot", default=None, help="write the growth plot (PNG) here")
     p.add_argument("--breakdown", action="store_true", help="also time borfeo's GP fit alone")
     p.add_argument("--log-root", default=None, help="where the RunLogs go (default a temp dir, removed)")
@@ -338,7 +340,10 @@ def main(argv=None):
                 if fn is not run_borfeo and rep >= others:
                     continue
                 t0 = time.perf_counter()
-                rows[m] += fn(space, robot, n_trials, rep, frame, root, kw)
+                n = n_trials
+                if fn is not run_borfeo and args.others_up_to:
+                    n = min(n_trials, args.others_up_to + args.window)
+                rows[m] += fn(space, robot, n, rep, frame, root, kw)
                 wall[m] += time.perf_counter() - t0
                 print("repeat %d %-40s %.1f s" % (rep, m, time.perf_counter() - t0), flush=True)
     finally:

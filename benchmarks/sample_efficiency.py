@@ -451,6 +451,79 @@ def markdown(report):
     return "\n".join(L) + "\n"
 
 
+def read_peers(md_path):
+    """Published per-emotion tables (docs/benchmarks.md, as `markdown` writes
+    them) -> {emotion: {method: {"observed": {c: (med, q25, q75)}, "rescored": ...}}}.
+    The other methods' runs are deterministic (seeded optimizers and frames)
+    and do not use borfeo's code, so their published figures can stand in for
+    a re-run."""
+    import re
+    cell = re.compile(r"([0-9.]+) \[([0-9.]+)-([0-9.]+)\]")
+    out, emotion, cps = {}, None, []
+    with open(md_path) as f:
+        for line in f:
+            m = re.match(r"#{3,4} (\w+)\s*$", line)
+            if m:
+                emotion = m.group(1) if m.group(1) in EMOTIONS else None
+                continue
+            if emotion and line.startswith("| method | runs |"):
+                cps = [int(c) for c in re.findall(r"best @(\d+)", line)]
+                continue
+            if emotion and cps and line.startswith("| ") and not line.startswith("| ---"):
+                parts = [x.strip() for x in line.strip().strip("|").split("|")]
+                vals = [cell.match(x) for x in parts[2:2 + 2 * len(cps)]]
+                if len(vals) < 2 * len(cps) or not all(vals):
+                    continue
+                t = lambda m: tuple(float(g) for g in m.groups())  # noqa: E731
+                out.setdefault(emotion, {})[parts[0]] = {
+                    "observed": {str(c): t(v) for c, v in zip(cps, vals[:len(cps)])},
+                    "rescored": {str(c): t(v) for c, v in zip(cps, vals[len(cps):])},
+                    "trials_to": parts[2 + 2 * len(cps)]}
+    return out
+
+
+def peer_targets(report, peers, mine_prefix=("borfeo", "borfeo_proto")):
+    """Each borfeo method of this run against every published peer, re-scored
+    @30 and @100: PASS (median >=), and whether the IQRs overlap (within noise)."""
+    rows = []
+    for e, er in report["emotions"].items():
+        theirs = {m: v for m, v in peers.get(e, {}).items() if m not in er["methods"]}
+        for m, md in er["methods"].items():
+            if m.split(":")[0] not in mine_prefix:
+                continue
+            for c in ("30", "100"):
+                mine = md["rescored"].get(c)
+                if not mine:
+                    continue
+                for pm, pv in sorted(theirs.items()):
+                    if pm.split(":")[0] in mine_prefix or c not in pv["rescored"]:
+                        continue
+                    o = pv["rescored"][c]
+                    rows.append({"emotion": e, "method": m, "peer": pm, "at": int(c), "mine": mine, "theirs": o,
+                                 "pass": mine[0] >= o[0], "overlap": not (mine[1] > o[2] or o[1] > mine[2])})
+        # trials to 95% of the best median final value over this run's methods and the peers
+        finals = [v["observed"]["100"][0] for v in peers.get(e, {}).values() if "100" in v["observed"]]
+        ref = max([er["reference"]] + finals)
+        for m, md in er["methods"].items():
+            hit = np.flatnonzero(np.array(md["median_curve"]) >= 0.95 * ref)
+            rows.append({"emotion": e, "method": m, "threshold": 0.95 * ref, "n_trials": er["n_trials"],
+                         "trials_to_95": int(hit[0] + 1) if hit.size else None})
+    return rows
+
+
+def print_peer_targets(rows, out=sys.stdout):
+    w = out.write
+    w("\nre-scored medians [IQR] against the published peers (PASS: >=; ~: the IQRs overlap)\n")
+    for r in rows:
+        if "threshold" in r:
+            w("  %-9s %-62s trials to %.3f (95%% of the best median final value, peers included): %s\n"
+              % (r["emotion"], r["method"], r["threshold"], r["trials_to_95"] or ">%d" % r["n_trials"]))
+            continue
+        w("  %s %s %-9s %-62s @%-3d %s vs %-12s %s\n" % (
+            "PASS" if r["pass"] else "MISS", "~" if r["overlap"] else " ", r["emotion"], r["method"],
+            r["at"], fmt(r["mine"]), r["peer"], fmt(r["theirs"])))
+
+
 def plot(report, folder):
     import matplotlib
     matplotlib.use("Agg")
@@ -549,6 +622,8 @@ def main(argv=None):
                    "seeded); borfeo:prior_trials=N warm-starts from N trials on the unworn face")
     p.add_argument("--quick", action="store_true", help="smoke run: 1 emotion, 2 seeds, 30 trials")
     p.add_argument("--fresh", action="store_true", help="ignore runs already in <out>.jsonl")
+    p.add_argument("--peers-md", metavar="MD", help="compare with the per-emotion tables published "
+                   "there (e.g. docs/benchmarks.md) for methods not in this run")
     p.add_argument("--report-only", metavar="JSONL", help="only re-make tables and plots from a .jsonl")
     args = p.parse_args(argv)
     if args.quick:
@@ -616,6 +691,9 @@ def main(argv=None):
     report["camera"] = camera
     report["argv"] = sys.argv[1:]
     print_report(report)
+    if args.peers_md:
+        report["peer_targets"] = peer_targets(report, read_peers(args.peers_md))
+        print_peer_targets(report["peer_targets"])
     with open(out + ".json", "w") as f:
         json.dump(report, f, indent=1)
     write_csv(results, out + ".csv")
