@@ -29,6 +29,7 @@ from typing import Any, Callable, List, Optional
 import numpy as np
 
 from .emotions import EMOTIONS
+from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
 from .objective import objective_value
 from .trial_log import utc_now
 from .trial_record import new_trial
@@ -111,10 +112,15 @@ class RunSettings:
     on_robot_fault: str = "abort"
     # objective "human_model": the loaded model of people's ratings (analysis.human_model).
     objective_model: Any = None
+    # The last confirm_top trials of the budget re-film the best candidates by
+    # the model's posterior mean (phase "confirm", confirm.py); 0: none.
+    confirm_top: int = 0
 
     def __post_init__(self):
         if self.on_robot_fault not in ("abort", "pause"):
             raise ValueError("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
+        if not 0 <= int(self.confirm_top) < max(1, int(self.n_trials)):
+            raise ValueError("confirm_top must be in [0, n_trials), got %r" % (self.confirm_top,))
 
 
 @dataclass
@@ -160,6 +166,7 @@ class OptimizationRun:
         self.on_trial = on_trial
         self.state = RunState()
         self._last_tell = 0.0
+        self._confirm_plan = None     # the poses the confirm phase re-films, once chosen
 
     # ---- resume -----------------------------------------------------------
     def restore(self, trials):
@@ -346,6 +353,32 @@ class OptimizationRun:
         else:
             self.logger.warning("trial %3d %-7s FAILED: %s", t["index"], t["phase"], t["failure"])
 
+    def _next_confirm(self):
+        """The next pose to re-film in the confirm phase, or None (not there yet, or done)."""
+        k = int(self.settings.confirm_top)
+        left = self.settings.n_trials - len(self.state.trials)
+        if not k or left > k:
+            return None
+        trials = self.state.trials
+        if self._confirm_plan is None:
+            # Chosen once, when the phase starts (or resumes), from the trials before it.
+            mean = getattr(self.optimizer, "posterior_mean", None)
+            self._confirm_plan = confirm_candidates([t for t in trials if t.get("phase") != "confirm"], k, mean)
+        done = [t["params"] for t in trials if t.get("phase") == "confirm"]
+        todo = [c for c in self._confirm_plan if c not in done]
+        return todo[0] if todo else None
+
+    def confirmed_best(self):
+        """(trial record, rule record) of the pose kept by the confirm phase: the
+        best re-filmed mean among its candidates; None if no re-film produced a value."""
+        refilms = [t for t in self.state.trials if t.get("phase") == "confirm"]
+        chosen = choose_confirmed(refilms)
+        if chosen is None:
+            return None
+        params, mean, n = chosen
+        record = [t for t in refilms if t["params"] == params and t.get("status") == "ok"][-1]
+        return record, best_rule_record(RULE_CONFIRMED, int(self.settings.confirm_top), mean, n)
+
     def run(self):
         """Run the remaining budget; returns the RunState. Ends the face at neutral."""
         try:
@@ -354,7 +387,10 @@ class OptimizationRun:
                     raise RunCancelled()
                 index = len(self.state.trials)
                 t0 = time.monotonic()
-                if self.seeds:
+                confirm = self._next_confirm()
+                if confirm is not None:
+                    params, phase, seed_label = confirm, "confirm", None
+                elif self.seeds:
                     label, values = self.seeds.pop(0)
                     params, phase, seed_label = self.space.from_values(values), "seed", label
                 else:

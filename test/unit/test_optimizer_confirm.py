@@ -77,3 +77,37 @@ def test_candidates_from_a_real_model_prefer_the_region_the_data_support(gp_prio
     assert len(got) == 3
     assert far["params"] not in got
     assert all((g[0] - lo) / float(hi - lo) > 0.4 for g in got)
+
+
+def test_the_run_loop_spends_its_last_trials_re_filming_the_model_s_best(tmp_path, monkeypatch):
+    from borfeo_ros.run_loop import OptimizationRun, RunSettings
+    from borfeo_ros.trial_log import RunLog, read_trials
+    from rigs import AnalyticFace, InstantRobot
+    robot_file = load_robot(NIKOLA)
+    space = ParameterSpace(robot_file, "symmetric")
+    robot = InstantRobot(robot_file.neutral)
+    face = AnalyticFace(robot_file, space, [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20])
+    settings = RunSettings(emotion="sadness", n_trials=16, settle=0.0, robot_retry_wait=0.0, confirm_top=3)
+    opt = ExpressionOptimizer(space, n_initial=8, seed=0)
+    log = RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness"})
+    run = OptimizationRun(settings, space, opt, robot, face(robot), log, robot_file.neutral)
+    seen = {}
+
+    def spy(trials, k, mean=None):
+        got = confirm_candidates(trials, k, mean)
+        seen["plan"], seen["n_before"] = got, len(trials)
+        return got
+
+    import borfeo_ros.run_loop as rl
+    monkeypatch.setattr(rl, "confirm_candidates", spy)
+    run.run()
+    trials, _ = read_trials(log.run_dir)
+    assert [t["phase"] for t in trials[-3:]] == ["confirm"] * 3
+    assert all(t["phase"] != "confirm" for t in trials[:-3]) and len(trials) == 16
+    assert seen["n_before"] == 13 and [t["params"] for t in trials[-3:]] == seen["plan"]
+    assert all(p in [t["params"] for t in trials[:-3]] for p in seen["plan"])   # re-films, not new poses
+    record, rule = run.confirmed_best()
+    assert record["phase"] == "confirm" and rule["rule"] == "confirmed" and rule["confirm_top"] == 3
+    assert rule["refilmed_mean"] == max(t["objective"] for t in trials[-3:])
+    with pytest.raises(ValueError):
+        RunSettings(emotion="sadness", n_trials=3, confirm_top=3)
