@@ -33,7 +33,7 @@ NOETIC_NODEPS = os.path.join(REPO, "requirements-noetic-nodeps.txt")
 TARGET = ["--python-version", "3.8", "--only-binary=:all:", "--platform", "manylinux2014_x86_64",
           "--implementation", "cp"]
 # In requirements.txt for CI only: not needed on the robot's machine.
-NOT_ON_NOETIC = {"vermin"}
+NOT_ON_NOETIC = {"vermin", "ruff"}   # CI-only tools: the code check and the linter
 
 
 def vermin_paths():
