@@ -1,5 +1,6 @@
 """objective human in the real OptimizationRun (no ROS): ratings in the record, a timeout, resume."""
 
+import os
 import threading
 import time
 
@@ -91,3 +92,21 @@ def test_a_timed_out_trial_fails_untold_and_a_resumed_human_run_goes_on(tmp_path
     assert [t["index"] for t in final] == list(range(8))
     assert sorted(rater2.given) == [5, 6, 7]       # only the new trials were asked about
     assert all(t["ratings"][0]["ratings"]["sadness"] == rater2.given[t["index"]] for t in final[5:])
+
+
+def test_the_report_shows_the_ratings_beside_the_machine_score(tmp_path):
+    """A human run's report: mean and spread per trial, machine vs human per trial."""
+    from borfeo_ros.analysis.report import write_report
+    run, log, rater = human_run(tmp_path, 5)
+    try:
+        run.run()
+    finally:
+        rater.stop.set()
+    with open(os.path.join(log.run_dir, "run.yaml"), "w") as f:
+        f.write("emotion: sadness\nobjective: human\nrobot: {name: nikola}\n")
+    res = write_report([log.run_dir], str(tmp_path / "report"), with_model=False)
+    with open(res.run_pages[log.run_dir]) as f:
+        html = f.read()
+    assert "People's ratings" in html and "mean rating" in html
+    for index, value in rater.given.items():
+        assert "<td>%d</td>" % index in html and "%.2f" % value in html

@@ -158,3 +158,40 @@ def plot_scores(entries, emotion):
     ax.set_title("the seven scores of the prototype and the best dissimilar expressions", fontsize=10)
     fig.tight_layout()
     return fig
+
+
+def rated_trials(run):
+    """The trials people rated (objective human or blend): [(trial, mean, sd, n, machine)] for the run's emotion."""
+    out = []
+    for t in run.trials:
+        summary = ((t.get("human") or {}).get("summary") or {}).get(run.emotion)
+        if summary:
+            machine = ((t.get("machine") or {}).get("scores") or {}).get(run.emotion)
+            out.append((t, summary["mean"], summary["sd"], summary["n"], machine))
+    return out
+
+
+def plot_ratings(rated, emotion):
+    """Per trial the mean rating and its spread; beside it, the machine's score against people's."""
+    fig = Figure(figsize=(10, 3.6))
+    FigureCanvasAgg(fig)
+    ax, bx = fig.add_subplot(1, 2, 1), fig.add_subplot(1, 2, 2)
+    color = EMOTION_COLORS[EMOTIONS.index(emotion)]
+    idx = [t["index"] for t, _, _, _, _ in rated]
+    ax.errorbar(idx, [m for _, m, _, _, _ in rated], yerr=[s for _, _, s, _, _ in rated], fmt="o",
+                color=color, ecolor="#999999", capsize=3)
+    ax.set_ylim(0.5, 7.5)
+    ax.set_xlabel("trial")
+    ax.set_ylabel("rating of %s (1..7), mean \u00b1 sd" % emotion)
+    pairs = [(machine, m) for _, m, _, _, machine in rated if machine is not None]
+    if pairs:
+        bx.scatter([p[0] for p in pairs], [p[1] for p in pairs], color=color)
+        if len(pairs) > 2 and np.std([p[0] for p in pairs]) > 0 and np.std([p[1] for p in pairs]) > 0:
+            r = float(np.corrcoef([p[0] for p in pairs], [p[1] for p in pairs])[0, 1])
+            bx.set_title("Pearson r = %.2f over %d trials" % (r, len(pairs)), fontsize=9)
+    bx.set_xlim(-0.02, 1.02)
+    bx.set_ylim(0.5, 7.5)
+    bx.set_xlabel("machine score of %s" % emotion)
+    bx.set_ylabel("mean human rating")
+    fig.tight_layout()
+    return fig

@@ -11,7 +11,8 @@ import numpy as np
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok)
 from borfeo_ros.analysis.report_figures import (aggregate_best_so_far, data_uri, figure_png, plot_aggregate,
-                                                 plot_convergence, plot_scores, score_entries)
+                                                 plot_convergence, plot_ratings, plot_scores, rated_trials,
+                                                 score_entries)
 from borfeo_ros.analysis.report_model import (DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES, model_description,
                                                plot_partial_dependence, rebuild_optimizer)
 from borfeo_ros.analysis.report_run import summary
@@ -181,6 +182,17 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
                 % (k, min_distance, "from best.yaml" if run.best and run.best.get("top_k") else
                    "chosen with select_dissimilar"))
     body.append(_gallery(run, entries))
+
+    rated = rated_trials(run)
+    if rated:
+        body.append("<h2>People's ratings</h2>")
+        body.append(_img_tag(figure_png(plot_ratings(rated, run.emotion)), "ratings"))
+        rows = [[str(t["index"]), (str(n), "num"), (_e("%.2f" % m), "num"), (_e("%.2f" % sd), "num"),
+                 (_e(_fmt(machine)) if machine is not None else "-", "num")] for t, m, sd, n, machine in rated]
+        body.append(_table(rows, header=["trial", "raters", "mean rating", "sd", "machine score"]))
+        body.append("<p>Each rated trial's mean rating of %s on the 1..7 scale and its spread across raters "
+                    "(left), and the machine scorer's value for the same frames against it (right): where they "
+                    "disagree, the scorer and people do not see the same face.</p>" % _e(run.emotion))
 
     body.append("<h2>What the model learned</h2>")
     if with_model:
