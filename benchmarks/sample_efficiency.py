@@ -536,7 +536,7 @@ def plot(report, folder):
         for m in ms:
             md = er["methods"][m]
             x = np.arange(1, len(md["median_curve"]) + 1)
-            c = COLORS.get(m, None)
+            c = COLORS.get(m) or "C%d" % (ms.index(m) % 10)
             ax.plot(x, md["median_curve"], color=c, label="%s (n=%d)" % (m, md["n_runs"]), lw=2)
             ax.fill_between(x, md["q25_curve"], md["q75_curve"], color=c, alpha=0.15, lw=0)
         ax.axhline(er["threshold"], color="k", ls=":", lw=1, label="95%% of best median (%.3f)" % er["threshold"])
@@ -555,7 +555,7 @@ def plot(report, folder):
                 if v:
                     xs.append(i + (j - (len(ms) - 1) / 2.0) * width)
                     med.append(v[0]); lo.append(v[0] - v[1]); hi.append(v[2] - v[0])
-            bx.errorbar(xs, med, yerr=[lo, hi], fmt="o", color=COLORS.get(m), capsize=3, label=m)
+            bx.errorbar(xs, med, yerr=[lo, hi], fmt="o", color=COLORS.get(m) or "C%d" % (j % 10), capsize=3, label=m)
         bx.legend(fontsize=7, loc="best")
         bx.set_xticks(range(len(cps)))
         bx.set_xticklabels(["@%d" % c for c in cps])
