@@ -173,26 +173,29 @@ class BridgeWiring(unittest.TestCase):
         self.assertIsNotNone(state.wait_for(lambda m: "x3=100 and x5=100" in m.last_error, 5))
 
     def test_6_shutdown_returns_to_neutral(self):
-        # A second bridge, stopped the way roslaunch stops nodes (SIGINT).
-        # Its own controller topic: two gates on one controller would be a fault.
-        second = Latest("/second/rc/command", String)
+        # A second bridge, stopped the way roslaunch stops nodes (SIGINT). It drives a
+        # controller of its own (the 7-axis face, open loop): two gates on one
+        # controller would be a fault, and this one's feedback would be another face's.
+        tiny = load_robot(os.path.join(PKG, "test", "fixtures", "robots", "tiny_face.yaml"))
+        out = Latest("/second/tiny/command", UInt8MultiArray)
         proc = subprocess.Popen(["rosrun", "borfeo", "robot_bridge", "__name:=bridge_to_stop", "__ns:=/second",
-                                 "rc/return:=/rc/return"])
+                                 "_robot_file:=test/fixtures/robots/tiny_face.yaml"])
         try:
             rospy.wait_for_service("/second/borfeo/set_expression", 30)
-            heard = Latest("/second/borfeo/actuator_state", ActuatorState)
-            self.assertIsNotNone(heard.wait_for(lambda m: m.feedback_age >= 0, 10), "no feedback reached it")
-            surprise = LIBRARY.get("prototype_surprise")
-            resp = rospy.ServiceProxy("/second/borfeo/set_expression", SetExpression)(name="prototype_surprise")
+            smile = [10, 10, 200, 200, 0, 90, 128]
+            resp = rospy.ServiceProxy("/second/borfeo/set_expression", SetExpression)(values=bytes(smile))
             self.assertTrue(resp.success, resp.message)
-            self.assertIsNotNone(second.wait_for(lambda m: vals(m) == surprise, 10))
+            self.assertIsNotNone(out.wait_for(lambda m: list(bytearray(m.data)) == smile, 10))
             proc.send_signal(signal.SIGINT)
             proc.wait(20)
         finally:
             if proc.poll() is None:
                 proc.kill()
-        self.assertIsNotNone(second.wait_for(lambda m: vals(m) == ROBOT.neutral, 5),
+        self.assertIsNotNone(out.wait_for(lambda m: list(bytearray(m.data)) == tiny.neutral, 5),
                              "the face did not return to neutral on shutdown")
+        steps = [list(bytearray(m.data)) for _, m in out.history]
+        back = steps[steps.index(smile):]
+        self.assertGreater(len(back), 2, "the way back was a jump, not a ramp")
 
     # ---- one owner of the face, faults, and the controller's rate --------------
     def test_8_the_lease_holder_alone_moves_the_face_and_the_operator_takes_it_back(self):

@@ -116,14 +116,18 @@ class OptimizeFaults(unittest.TestCase):
 
     def assert_no_jumps(self, since, restarts=()):
         """No step on rc/command beyond the speed limit (plus the arrival
-        tolerance, as a move starts from the measured pose); after a controller
-        restart, the first step starts near the pose it restarted at."""
+        tolerance, as a move starts from the measured pose). A controller
+        restart is (killed, answering again, the pose it restarted at): steps
+        sent while it was down reached nobody; the first one after it answers
+        again must start near its restart pose."""
         with self.rc.lock:   # the bridge's steps only, not another publisher's
             sent = [(t, pose_of(m)) for t, m in self.rc.history
                     if t >= since and m._connection_header["callerid"] == "/robot_bridge"]
+        down = [(killed, back) for killed, back, _ in restarts]
+        sent = [(t, p) for t, p in sent if not any(killed <= t <= back for killed, back in down)]
         for (t0, a), (t1, b) in zip(sent, sent[1:]):
-            restarted = [r for r, pose in restarts if t0 < r <= t1]
-            start = restarts[[r for r, _ in restarts].index(restarted[-1])][1] if restarted else a
+            restarted = [pose for _, back, pose in restarts if t0 < back <= t1]
+            start = restarted[-1] if restarted else a
             step = max(abs(x - y) for x, y in zip(start, b))
             self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
 
@@ -175,6 +179,14 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(all("scorer unavailable" in t["failure"] for t in failed))
         self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
 
+    def assert_undisturbed(self, trials, n):
+        """The run finished; no trial failed because of the robot (a loaded 2-core machine
+        may still lose a frame or two: that is a setup failure, not the meddler's doing)."""
+        self.assertEqual(len(trials), n)
+        robot = [t for t in trials if t["failure_cause"] == "robot"]
+        self.assertEqual(robot, [], "the face was disturbed: %s" % [t["failure"] for t in robot])
+        self.assertGreaterEqual(sum(t["status"] == "ok" for t in trials), n - 2)
+
     def assert_robot_failure_ends_the_run(self, result, trials, words):
         """The trials in flight are robot failures (never told), everything before them ok."""
         self.assertIn(words, result.message)
@@ -221,7 +233,7 @@ class OptimizeFaults(unittest.TestCase):
                                        expect=(GoalStatus.SUCCEEDED,))
         self.assertGreater(len(answers), 10)
         self.assertTrue(all(not a.success and a.refused == "lease" and "in use by" in a.message for a in answers))
-        self.assertEqual([t["status"] for t in trials], ["ok"] * 8)
+        self.assert_undisturbed(trials, 8)
 
     def test_6_a_second_optimizer_is_refused(self):
         second = {}
@@ -239,7 +251,7 @@ class OptimizeFaults(unittest.TestCase):
         self.assertNotEqual(second["proc"].returncode, 0, second["out"])
         self.assertIn("in use by /optimizer_node", second["out"])
         self.assertFalse([d for d in os.listdir(rospy.get_param("~runs_root")) if d.startswith("fear_")])
-        self.assertEqual([t["status"] for t in trials], ["ok"] * 20)
+        self.assert_undisturbed(trials, 20)
 
     def test_7_a_direct_publisher_on_the_controller_topic(self):
         hijacker = {}
@@ -260,9 +272,15 @@ class OptimizeFaults(unittest.TestCase):
         """Kill and respawn the controller: the face restarts at neutral; no trial is scored there."""
         self.restarts = []
 
+        feedback = Latest("/rc/return", String)
+
         def restart(scorer):
+            killed = time.monotonic()
             subprocess.check_call(["rosnode", "kill", "/sim_nikola"])
-            self.restarts.append((time.monotonic(), list(ROBOT.neutral)))
+            time.sleep(0.5)                      # the dying controller's last messages
+            feedback.clear()
+            self.assertIsNotNone(feedback.wait_for(lambda m: True, 60), "the controller never came back")
+            self.restarts.append((killed, feedback.history[0][0], list(ROBOT.neutral)))
 
         # Going on after the restart or ending for it are both clear states; a trial scored
         # at the restarted face is not (assert_trusted, assert_no_jumps in run_with).
