@@ -86,7 +86,8 @@ def main(argv=None):
             t3 = time.perf_counter()
             lk = locked.score(frame)
             t4 = time.perf_counter()
-            t_haar.append(t1 - t0); t_mp.append(t2 - t1); t_score.append(t3 - t2); t_locked.append(t4 - t3)
+            for times, dt in ((t_haar, t1 - t0), (t_mp, t2 - t1), (t_score, t3 - t2), (t_locked, t4 - t3)):
+                times.append(dt)
             lost_haar += not found
             lost_mp += not mp_found
             lost_locked += not lk.face_found

@@ -670,8 +670,8 @@ def main(argv=None):
             else:
                 import multiprocessing as mp
                 from concurrent.futures import ProcessPoolExecutor, as_completed
-                with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn"),
-                                         initializer=_init_worker, initargs=(camera, args.face_lock, args.worn_face)) as ex:
+                with ProcessPoolExecutor(args.workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
+                                         initargs=(camera, args.face_lock, args.worn_face)) as ex:
                     futs = [ex.submit(run_job, j) for j in jobs]
                     for k, fu in enumerate(as_completed(futs), 1):
                         keep(fu.result(), k)
