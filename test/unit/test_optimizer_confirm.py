@@ -54,6 +54,7 @@ def test_rule_record():
         best_rule_record("luck")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("gp_prior", ["none", "dim_scaled"])
 def test_candidates_from_a_real_model_prefer_the_region_the_data_support(gp_prior):
     # A smooth bump in dimension 0 with one outlier frame far from it: the

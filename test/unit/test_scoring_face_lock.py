@@ -48,6 +48,7 @@ def hiding_pose(robot, face, backend):
     pytest.skip("no face-hiding pose in 400 corners")
 
 
+@pytest.mark.slow
 def test_a_locked_box_scores_a_pose_that_hides_the_face_and_release_restores_detection(scene):
     robot, face, backend = scene
     neutral = [backend.score(face.render(list(robot.neutral), seed=s)) for s in range(3)]
