@@ -39,6 +39,7 @@ class ExpressionOptimizer:
                            in zip(space.dimensions, space.bounds)]
         # Seeds are told first and count against skopt's initial points, so
         # add them to keep n_initial space-filling points after the seeds.
+        self.n_initial_points = max(1, int(n_initial) + int(n_seeds))
         if gp_prior == "dim_scaled":
             # MAP fit with length-scale and noise priors (gp_prior.py), one start,
             # warm-started from the previous fit's hyperparameters (see tell).
@@ -50,7 +51,7 @@ class ExpressionOptimizer:
             self.dimensions, base_estimator=estimator, acq_func=acq_func,
             acq_func_kwargs=acq_kwargs, acq_optimizer=acq_optimizer,
             acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": 2000},
-            n_initial_points=max(1, int(n_initial) + int(n_seeds)),
+            n_initial_points=self.n_initial_points,
             initial_point_generator=initial_point_generator, random_state=seed)
         # One start for the GP's kernel fit instead of skopt's three: at 100
         # observations tell() drops from ~0.5 s to ~0.15 s, with no measurable
@@ -72,7 +73,9 @@ class ExpressionOptimizer:
 
     @property
     def in_initial_phase(self):
-        return self._opt._n_initial_points > 0
+        # skopt proposes space-filling points until it has been told this many
+        # (its own count is private); every tell adds one observation.
+        return len(self._opt.yi) < self.n_initial_points
 
     def _random_point(self):
         return [int(self._rng.integers(lo, hi + 1)) for lo, hi in self.space.bounds]

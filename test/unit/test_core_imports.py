@@ -26,12 +26,7 @@ SRC = os.path.join(REPO, "src")
 CORE = "borfeo_ros"
 ANALYSIS = CORE + ".analysis"
 FORBIDDEN_AT_RUN_TIME = ("pandas", "matplotlib", ANALYSIS)
-# scoring/backends.py imports its backends inside backend() and the backends
-# import its base class: scoring/* is being changed by another engineer (issue
-# 13 lists it); the leaf module for the base class belongs to that change.
-KNOWN_CYCLES = [{"borfeo_ros.scoring.backends", "borfeo_ros.scoring.minixception",
-                 "borfeo_ros.scoring.minixception_onnx", "borfeo_ros.scoring.minixception_torch",
-                 "borfeo_ros.scoring.minixception_weights", "borfeo_ros.scoring.pyfeat_backend"}]
+KNOWN_CYCLES = []      # none: a new one fails the test
 
 
 def core_modules():

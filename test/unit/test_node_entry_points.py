@@ -13,8 +13,7 @@ import pytest
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 NODES = os.path.join(REPO, "nodes")
 WIRING = os.path.join(REPO, "src", "borfeo_wiring")
-# scorer_node is being changed by another engineer (issue 13 leaves it to that change).
-NOT_YET = {"scorer_node"}
+NOT_YET = set()          # every node is an entry point
 MAX_LINES = 12
 
 

@@ -26,7 +26,6 @@ runtime: see test/fixtures/scoring/README.md):
   disgust, fear, happy, sad, surprise, neutral (= borfeo's order).
 """
 
-import time
 from typing import Optional
 
 import numpy as np

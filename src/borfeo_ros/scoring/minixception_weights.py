@@ -15,7 +15,7 @@ from typing import Dict, Tuple
 
 import numpy as np
 
-from borfeo_ros.scoring.backends import ModelUnavailable
+from borfeo_ros.scoring.backend_base import ModelUnavailable
 
 WEIGHTS_FILE = "emotion_model.hdf5"
 TFLITE_FILE = "emotion_model_quantized.tflite"

@@ -32,7 +32,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from borfeo_ros.scoring.backends import Backend, MissingDependency, ModelUnavailable
+from borfeo_ros.scoring.backend_base import Backend, MissingDependency, ModelUnavailable
 from borfeo_ros.scoring.result import EmotionResult, no_face_result
 
 # (repo id, acceptable file names: the first is what py-feat asks for; any

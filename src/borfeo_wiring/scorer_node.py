@@ -1,0 +1,138 @@
+"""scorer_node: /borfeo/score (ScoreImage) on an image, or on camera frames
+(nodes/scorer_node runs main()).
+
+An image in the request is scored. An empty one means: average the next
+n_frames camera frames stamped at or after not_before (never an older one),
+or fail with a message when the camera stays silent. The model loads once,
+when the node starts; a missing model fails the node at once, clearly.
+"""
+
+import collections
+import threading
+import time
+
+import numpy as np
+import rospy
+from sensor_msgs.msg import Image
+
+from borfeo.msg import EmotionScores
+from borfeo.srv import ScoreImage, ScoreImageResponse
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.scoring import BackendUnavailable, ImageDecodeError, average_results, decode_image, make_backend
+
+
+def scores_msg(result, stamp, n_frames):
+    msg = EmotionScores(labels=list(EMOTIONS), scores=[float(s) for s in result.scores],
+                        face_found=bool(result.face_found),
+                        face_box=list(result.face_box) if result.face_box else [],
+                        n_frames=n_frames, backend="%s %s" % (result.backend, result.version))
+    msg.header.stamp = stamp
+    return msg
+
+
+class ScorerNode:
+    def __init__(self):
+        p = rospy.get_param
+        name = p("~backend", "minixception")
+        options = dict(p("~backend_options", {}) or {})
+        face_box = p("~face_box", [])
+        if face_box:
+            options["face_box"] = [int(v) for v in face_box]
+        self.default_frames = int(p("~n_frames", 3))
+        self.frame_timeout = float(p("~frame_timeout", 5.0))
+        self.max_pixels = int(p("~max_pixels", 4096 * 4096))
+        t0 = time.perf_counter()
+        try:
+            self.backend = make_backend(name, **options)
+        except (BackendUnavailable, ValueError) as e:
+            rospy.logfatal("scorer_node: cannot load backend %r: %s", name, e)
+            raise SystemExit(2)
+        rospy.loginfo("scorer_node: %s %s loaded in %.2f s", self.backend.name, self.backend.version,
+                      time.perf_counter() - t0)
+        rospy.set_param("/borfeo/scorer/backend", self.backend.name)
+        rospy.set_param("/borfeo/scorer/version", self.backend.version)
+        self.model_lock = threading.Lock()
+        self.frames = collections.deque(maxlen=int(p("~buffer", 30)))
+        self.cond = threading.Condition()
+        self.latencies = collections.deque(maxlen=200)
+        self.n_scored = self.n_reported = 0
+        self.pub = rospy.Publisher("borfeo/scores", EmotionScores, queue_size=10)
+        rospy.Subscriber("camera/image_raw", Image, self.on_frame, queue_size=2, buff_size=2 ** 24)
+        rospy.Service("borfeo/score", ScoreImage, self.on_score)
+        rospy.Timer(rospy.Duration(30.0), self.report_latency)
+
+    def on_frame(self, msg):
+        with self.cond:
+            self.frames.append(msg)
+            self.cond.notify_all()
+
+    def decode(self, msg):
+        return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data, msg.is_bigendian,
+                            max_pixels=self.max_pixels)
+
+    def score_one(self, bgr):
+        t0 = time.perf_counter()
+        with self.model_lock:
+            result = self.backend.score(bgr)
+        self.latencies.append(time.perf_counter() - t0)
+        self.n_scored += 1
+        return result
+
+    def camera_frames(self, n, not_before):
+        """n frames stamped at or after not_before, oldest first (or fewer on timeout)."""
+        deadline = time.monotonic() + self.frame_timeout
+        with self.cond:
+            while True:
+                fresh = [m for m in self.frames if m.header.stamp >= not_before]
+                if len(fresh) >= n or rospy.is_shutdown():
+                    return fresh[:n]
+                left = deadline - time.monotonic()
+                if left <= 0:
+                    return fresh
+                self.cond.wait(min(left, 0.1))
+
+    def on_score(self, req):
+        t_request = time.perf_counter()
+        wait = 0.0
+        try:
+            if req.image.width or req.image.height or len(req.image.data):
+                result = self.score_one(self.decode(req.image))
+                stamp, n = req.image.header.stamp, 1
+            else:
+                n = req.n_frames or self.default_frames
+                if n > self.frames.maxlen:
+                    msg = "asked to average %d frames; the scorer keeps %d (~buffer)" % (n, self.frames.maxlen)
+                    return ScoreImageResponse(success=False, message=msg)
+                frames = self.camera_frames(n, req.not_before)
+                wait = time.perf_counter() - t_request
+                if len(frames) < n:
+                    msg = ("camera: got %d of %d frames stamped after %.3f within %.1f s (is %s publishing?)"
+                           % (len(frames), n, req.not_before.to_sec(), self.frame_timeout,
+                              rospy.resolve_name("camera/image_raw")))
+                    rospy.logwarn("score: %s", msg)
+                    return ScoreImageResponse(success=False, message=msg)
+                result = average_results([self.score_one(self.decode(f)) for f in frames])
+                stamp = frames[-1].header.stamp
+        except ImageDecodeError as e:
+            rospy.logwarn("score: bad image: %s", e)
+            return ScoreImageResponse(success=False, message="bad image: %s" % e)
+        scores = scores_msg(result, stamp, n)
+        self.pub.publish(scores)
+        message = result.message or ("top: %s %.2f" % (EMOTIONS[int(np.argmax(result.scores))],
+                                                       float(np.max(result.scores))))
+        return ScoreImageResponse(success=True, message=message, scores=scores, wait_seconds=wait,
+                                  inference_seconds=time.perf_counter() - t_request - wait)
+
+    def report_latency(self, _event):
+        if self.n_scored != self.n_reported:
+            self.n_reported = self.n_scored
+            ms = np.array(self.latencies) * 1000.0
+            rospy.loginfo("scorer_node: per-frame latency p50 %.1f ms, p95 %.1f ms (%d frames)",
+                          np.percentile(ms, 50), np.percentile(ms, 95), len(ms))
+
+
+def main():
+    rospy.init_node("scorer_node")
+    ScorerNode()
+    rospy.spin()
+
