@@ -18,6 +18,7 @@ from sensor_msgs.msg import Image
 from borfeo.msg import EmotionScores
 from borfeo.srv import ScoreImage, ScoreImageResponse
 from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.frame_buffer import FrameBuffer
 from borfeo_ros.scoring import BackendUnavailable, ImageDecodeError, average_results, decode_image, make_backend
 
 
@@ -52,8 +53,7 @@ class ScorerNode:
         rospy.set_param("/borfeo/scorer/backend", self.backend.name)
         rospy.set_param("/borfeo/scorer/version", self.backend.version)
         self.model_lock = threading.Lock()
-        self.frames = collections.deque(maxlen=int(p("~buffer", 30)))
-        self.cond = threading.Condition()
+        self.frames = FrameBuffer(int(p("~buffer", 30)))
         self.latencies = collections.deque(maxlen=200)
         self.n_scored = self.n_reported = 0
         self.pub = rospy.Publisher("borfeo/scores", EmotionScores, queue_size=10)
@@ -62,9 +62,7 @@ class ScorerNode:
         rospy.Timer(rospy.Duration(30.0), self.report_latency)
 
     def on_frame(self, msg):
-        with self.cond:
-            self.frames.append(msg)
-            self.cond.notify_all()
+        self.frames.add(msg)
 
     def decode(self, msg):
         return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data, msg.is_bigendian,
@@ -78,19 +76,6 @@ class ScorerNode:
         self.n_scored += 1
         return result
 
-    def camera_frames(self, n, not_before):
-        """n frames stamped at or after not_before, oldest first (or fewer on timeout)."""
-        deadline = time.monotonic() + self.frame_timeout
-        with self.cond:
-            while True:
-                fresh = [m for m in self.frames if m.header.stamp >= not_before]
-                if len(fresh) >= n or rospy.is_shutdown():
-                    return fresh[:n]
-                left = deadline - time.monotonic()
-                if left <= 0:
-                    return fresh
-                self.cond.wait(min(left, 0.1))
-
     def on_score(self, req):
         t_request = time.perf_counter()
         wait = 0.0
@@ -100,10 +85,10 @@ class ScorerNode:
                 stamp, n = req.image.header.stamp, 1
             else:
                 n = req.n_frames or self.default_frames
-                if n > self.frames.maxlen:
-                    msg = "asked to average %d frames; the scorer keeps %d (~buffer)" % (n, self.frames.maxlen)
+                if n > self.frames.size:
+                    msg = "asked to average %d frames; the scorer keeps %d (~buffer)" % (n, self.frames.size)
                     return ScoreImageResponse(success=False, message=msg)
-                frames = self.camera_frames(n, req.not_before)
+                frames = self.frames.wait(n, req.not_before, self.frame_timeout, rospy.is_shutdown)
                 wait = time.perf_counter() - t_request
                 if len(frames) < n:
                     msg = ("camera: got %d of %d frames stamped after %.3f within %.1f s (is %s publishing?)"

@@ -1,0 +1,40 @@
+"""The scorer's camera frames, kept by stamp: a scoring waits for `n` frames
+stamped at or after a time (never an older one, so a pose is scored on
+frames that show it), or returns what it has when the camera stays silent.
+The clock is injected, so the waiting is tested without ROS.
+"""
+
+import collections
+import threading
+import time
+
+
+class FrameBuffer:
+    def __init__(self, size=30, clock=time.monotonic, stamp_of=lambda frame: frame.header.stamp):
+        self.frames = collections.deque(maxlen=int(size))
+        self.clock = clock
+        self.stamp_of = stamp_of
+        self.cond = threading.Condition()
+
+    @property
+    def size(self):
+        return self.frames.maxlen
+
+    def add(self, frame):
+        with self.cond:
+            self.frames.append(frame)
+            self.cond.notify_all()
+
+    def wait(self, n, not_before, timeout, stopped=lambda: False):
+        """`n` frames stamped at or after `not_before`, oldest first; fewer when
+        `timeout` seconds pass (or `stopped()`) before they arrive."""
+        deadline = self.clock() + timeout
+        with self.cond:
+            while True:
+                fresh = [f for f in self.frames if self.stamp_of(f) >= not_before]
+                if len(fresh) >= n or stopped():
+                    return fresh[:n]
+                left = deadline - self.clock()
+                if left <= 0:
+                    return fresh
+                self.cond.wait(min(left, 0.1))
