@@ -151,7 +151,7 @@ def test_stop_ends_open_streams_and_frees_the_port():
         except Exception as exc:  # the close may come as a reset
             got.append(exc)
 
-    reader = threading.Thread(target=listen)
+    reader = threading.Thread(target=listen, daemon=True)
     reader.start()
     deadline = time.monotonic() + 5
     while not got and time.monotonic() < deadline:

@@ -173,7 +173,7 @@ def test_the_stream_starts_with_a_snapshot_then_sends_only_new_trials(console):
     state.run_started("sadness", 5, "action")
     state.add_trial(trial(0, 0.3))
     got = []
-    reader = threading.Thread(target=lambda: got.extend(read_events(server, 3)))
+    reader = threading.Thread(target=lambda: got.extend(read_events(server, 3)), daemon=True)
     reader.start()
     deadline = time.monotonic() + 5
     while not server.app[HUB].clients and time.monotonic() < deadline:

@@ -96,14 +96,16 @@ def test_a_rater_rates_through_the_form_and_the_scorer_gets_exactly_that(site):
 
     scores = []
     scorer = RatedScorer(collector, Machine(), "sadness", trial_index=lambda: len(scores))
-    loop = threading.Thread(target=lambda: [scores.append(scorer(0.0)) for _ in range(2)])
+    # daemon: a failed wait must not leave a thread that keeps pytest from exiting
+    loop = threading.Thread(target=lambda: [scores.append(scorer(0.0)) for _ in range(2)], daemon=True)
     loop.start()
-    for value in (2, 6):
+    for k, value in enumerate((2, 6)):
         wait_for(tablet, lambda d: d.find_element("id", "rating-form").is_displayed())
         assert text(tablet, "question") == "How sad does the robot's face look?"
         tablet.execute_script("document.getElementById('rate-sadness-%d').click()" % value)
         tablet.find_element("id", "submit-rating").click()
-        wait_for(tablet, lambda d: "Thank you" in text(d, "question") or "counted" in text(d, "rating-msg"))
+        # The rating reached the scorer (the page may already show the next trial's question).
+        wait_for(tablet, lambda d: len(scores) > k)
     loop.join(30)
     assert not loop.is_alive(), "the scorer is still waiting for ratings"
     assert [s.record["ratings"][0]["ratings"] for s in scores] == [{"sadness": 2}, {"sadness": 6}]

@@ -29,7 +29,7 @@ def rate_when_open(collector, trial, raters, timeout=5.0):
             time.sleep(0.005)
         for rater, ratings in raters:
             collector.submit(trial, rater, ratings)
-    t = threading.Thread(target=go)
+    t = threading.Thread(target=go, daemon=True)
     t.start()
     return t
 
@@ -84,7 +84,7 @@ def test_a_trial_waits_for_min_raters():
     rater = rate_when_open(c, 4, [("R1", {"sadness": 3})])
     rater.join()
     done = []
-    waiter = threading.Thread(target=lambda: done.append(c.wait_for(4)))
+    waiter = threading.Thread(target=lambda: done.append(c.wait_for(4)), daemon=True)
     waiter.start()
     time.sleep(0.3)
     assert not done and c.snapshot()["raters"] == ["R1"]  # one of two
