@@ -167,9 +167,11 @@ class RobotBridge:
             self.stopping.wait(self.publisher_check)
 
     # ---- outputs ------------------------------------------------------------
-    def publish_state(self):
-        with self.lock:
-            status = self.core.status(time.monotonic())
+    def publish_state(self, status=None):
+        """Publish `status` (the one just computed), or the bridge's status now."""
+        if status is None:
+            with self.lock:
+                status = self.core.status(time.monotonic())
         msg = state_msg(status)
         msg.header.stamp = rospy.Time.now()
         self.state_pub.publish(msg)
@@ -191,7 +193,7 @@ class RobotBridge:
             # Publish at the state rate, and at once when something a client waits for changes.
             key = (s.arrival, s.move_id, s.fault, s.owner, s.feedback_gaps, s.excursions, s.last_error)
             if key != last or now >= next_state:
-                self.publish_state()
+                self.publish_state(s)
                 next_state, last = now + self.state_period, key
             time.sleep(0.005)
 
