@@ -8,23 +8,41 @@ the robot file's feedback_timeout. Every fresh -> stale transition is counted
 import collections
 
 
+class RateMeter:
+    """Events per second over a sliding window, and the age of the last, on an injected clock."""
+
+    def __init__(self, window=1.0):
+        self.window = float(window)
+        self.times = collections.deque()
+
+    def add(self, now):
+        self.times.append(now)
+
+    def rate(self, now):
+        while self.times and self.times[0] < now - self.window:
+            self.times.popleft()
+        return len(self.times) / self.window
+
+    def age(self, now):
+        return None if not self.times else now - self.times[-1]
+
+
 class FeedbackMonitor:
     def __init__(self, timeout, window=1.0):
         self.timeout = float(timeout)
-        self.window = float(window)
         self.measured = None          # the last readings (list of ints)
         self.last = None              # when they arrived
         self.gaps = 0                 # times the feedback went stale
         self.malformed = 0            # messages that were not valid feedback, since the last good one
         self.last_malformed = ""
-        self._arrivals = collections.deque()
+        self._arrivals = RateMeter(window)
         self._stale = True
 
     def on_values(self, values, now):
         self.measured = [int(v) for v in values]
         self.last = now
         self.malformed = 0
-        self._arrivals.append(now)
+        self._arrivals.add(now)
         self._stale = False
 
     def on_malformed(self, reason):
@@ -37,9 +55,7 @@ class FeedbackMonitor:
 
     def rate(self, now):
         """Readings per second over the last `window` seconds."""
-        while self._arrivals and self._arrivals[0] < now - self.window:
-            self._arrivals.popleft()
-        return len(self._arrivals) / self.window
+        return self._arrivals.rate(now)
 
     def fresh(self, now):
         """True while the readings are recent enough to trust; counts lapses."""

@@ -5,14 +5,12 @@ health_monitor node publishes them on /diagnostics for rqt_robot_monitor
 and the lab's own tools.
 """
 
-import collections
 from dataclasses import dataclass, field
 from typing import Dict, List
 
 import yaml
 
 OK, WARN, ERROR = 0, 1, 2      # diagnostic_msgs/DiagnosticStatus levels
-LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
 DEFAULT_THRESHOLDS = {
     "bridge": {"feedback_rate_min": 10.0,      # readings per second (the stub: 20)
@@ -86,25 +84,6 @@ def bridge_health(state, age, tolerance, t):
             problems.append((WARN, "tracking error %.0f at rest (tolerance %d)" % (state.max_error, tolerance)))
     level, message = _worst(problems)
     return Health(level, message or "arrival %s, feedback %.0f Hz" % (state.arrival, state.feedback_rate), values)
-
-
-class RateMeter:
-    """Events per second over a sliding window, on an injected clock."""
-
-    def __init__(self, window=5.0):
-        self.window = float(window)
-        self.times = collections.deque()
-
-    def add(self, now):
-        self.times.append(now)
-
-    def rate(self, now):
-        while self.times and self.times[0] < now - self.window:
-            self.times.popleft()
-        return len(self.times) / self.window
-
-    def age(self, now):
-        return None if not self.times else now - self.times[-1]
 
 
 def camera_health(meter, now, t):

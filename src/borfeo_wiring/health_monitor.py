@@ -20,6 +20,7 @@ from sensor_msgs.msg import CameraInfo
 
 from borfeo.msg import ActuatorState, Trial
 from borfeo_ros import health
+from borfeo_ros.feedback import RateMeter
 from borfeo_wiring.params import load_robot_param, resolve
 
 
@@ -30,7 +31,7 @@ class HealthMonitor:
         self.tolerance = max(self.robot.arrival_tolerance.values())
         self.lock = threading.Lock()
         self.state, self.state_time = None, None
-        self.frames = health.RateMeter(window=3.0)
+        self.frames = RateMeter(window=3.0)
         self.trials = collections.deque(maxlen=30)
         rospy.Subscriber("borfeo/actuator_state", ActuatorState, self.on_state, queue_size=5)
         rospy.Subscriber("camera/camera_info", CameraInfo, self.on_frame, queue_size=5)

@@ -4,6 +4,7 @@ from types import SimpleNamespace
 import pytest
 
 from borfeo_ros import health
+from borfeo_ros.feedback import RateMeter
 from borfeo_ros.health import ERROR, OK, WARN
 
 T = health.load_thresholds()
@@ -34,12 +35,12 @@ def test_the_bridge(s, age, level, words):
 
 
 def test_the_camera_rate_and_age():
-    meter = health.RateMeter(window=2.0)
+    meter = RateMeter(window=2.0)
     assert health.camera_health(meter, 0.0, T["camera"]).level == ERROR
     for k in range(60):
         meter.add(k / 30.0)                     # 30 Hz for 2 s
     assert health.camera_health(meter, 2.0, T["camera"]).level == OK
-    meter2 = health.RateMeter(window=2.0)
+    meter2 = RateMeter(window=2.0)
     for k in range(10):
         meter2.add(k / 5.0)                     # 5 Hz
     assert health.camera_health(meter2, 1.9, T["camera"]).level == WARN
