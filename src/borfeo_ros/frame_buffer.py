@@ -25,6 +25,11 @@ class FrameBuffer:
             self.frames.append(frame)
             self.cond.notify_all()
 
+    def nearest(self, distance):
+        """The kept frame with the smallest `distance(frame)`, or None when there is none."""
+        with self.cond:
+            return min(self.frames, key=distance) if self.frames else None
+
     def wait(self, n, not_before, timeout, stopped=lambda: False):
         """`n` frames stamped at or after `not_before`, oldest first; fewer when
         `timeout` seconds pass (or `stopped()`) before they arrive."""

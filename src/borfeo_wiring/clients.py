@@ -5,7 +5,6 @@ timeouts, refusals and anything the run did not do itself into
 RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable.
 """
 
-import collections
 import threading
 
 import numpy as np
@@ -15,6 +14,7 @@ from sensor_msgs.msg import Image
 from borfeo.msg import ActuatorState
 from borfeo.srv import FaceLease, ScoreImage, ScoreImageRequest, SetExpression
 from borfeo_ros.bridge_core import EMERGENCY, describe_off
+from borfeo_ros.frame_buffer import FrameBuffer
 from borfeo_ros.run_loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
                                  TrialInvalid)
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
@@ -195,14 +195,9 @@ class ScorerClient:
     def __init__(self, n_frames=3, timeout=10.0, keep_frames=60):
         self.n_frames = int(n_frames)
         self.timeout = float(timeout)
-        self.frames = collections.deque(maxlen=keep_frames)
-        self.lock = threading.Lock()
+        self.frames = FrameBuffer(keep_frames, clock=rospy.get_time)
         self.proxy = rospy.ServiceProxy("borfeo/score", ScoreImage, persistent=False)
-        rospy.Subscriber("camera/image_raw", Image, self._on_frame, queue_size=2, buff_size=2 ** 24)
-
-    def _on_frame(self, msg):
-        with self.lock:
-            self.frames.append(msg)
+        rospy.Subscriber("camera/image_raw", Image, self.frames.add, queue_size=2, buff_size=2 ** 24)
 
     def wait_ready(self, timeout=60.0):
         try:
@@ -213,15 +208,9 @@ class ScorerClient:
     def wait_frames(self, n, timeout=5.0):
         """Camera frames arrive, at least `n` within `timeout`; says what was seen."""
         topic = rospy.resolve_name("camera/image_raw")
-        start = rospy.get_rostime()
-        deadline = rospy.get_time() + timeout
-        fresh = []
-        while rospy.get_time() < deadline and not rospy.is_shutdown():
-            with self.lock:
-                fresh = [m for m in self.frames if m.header.stamp >= start]
-            if len(fresh) >= n:
-                return
-            rospy.sleep(0.05)
+        fresh = self.frames.wait(n, rospy.get_rostime(), timeout, rospy.is_shutdown)
+        if len(fresh) >= n:
+            return
         if not fresh:
             raise ScorerUnavailable("pre-flight: no camera frames on %s within %.0f s: is the camera publishing?"
                                     % (topic, timeout))
@@ -230,10 +219,9 @@ class ScorerClient:
 
     def frame_at(self, stamp):
         """The scored frame (by stamp); the nearest one if this node missed it."""
-        with self.lock:
-            if not self.frames:
-                return None
-            msg = min(self.frames, key=lambda m: abs((m.header.stamp - stamp).to_sec()))
+        msg = self.frames.nearest(lambda m: abs((m.header.stamp - stamp).to_sec()))
+        if msg is None:
+            return None
         try:
             return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data)
         except ImageDecodeError:

@@ -52,3 +52,5 @@ def test_the_buffer_keeps_its_size_and_a_stop_ends_the_wait():
         fb.add(frame(float(s)))
     assert fb.size == 3 and [f.stamp for f in fb.wait(5, 0.0, timeout=0.0)] == [3.0, 4.0, 5.0]
     assert fb.wait(2, 100.0, timeout=60.0, stopped=lambda: True) == []
+    assert fb.nearest(lambda f: abs(f.stamp - 4.2)).stamp == 4.0
+    assert buffer().nearest(lambda f: 0.0) is None
