@@ -134,10 +134,6 @@ class MotionPlayer:
     def moving(self):
         return bool(self._poses)
 
-    @property
-    def remaining_s(self):
-        return len(self._poses) / self.rate
-
     def start(self, target, duration=0.0, start=None):
         """Plan a move to a safe `target`; returns its duration in seconds."""
         duration = self.default_duration if not duration else float(duration)
