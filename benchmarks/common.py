@@ -47,14 +47,14 @@ DEFAULT_CAMERA = {"noise": 2.0, "lighting_jitter": 0.02, "head_motion": 0.0}
 
 
 def robot_and_space(space_name="symmetric", antagonists="signed"):
-    from borfeo_ros.robot import load_robot
-    from borfeo_ros.space import ParameterSpace
+    from borfeo_ros.robot.robot_file import load_robot
+    from borfeo_ros.robot.space import ParameterSpace
     robot = load_robot(os.path.join(ROOT, "config", "nikola.yaml"))
     return robot, ParameterSpace(robot, space_name, antagonists)
 
 
 def expression_library(robot):
-    from borfeo_ros.expressions import ExpressionLibrary
+    from borfeo_ros.robot.expressions import ExpressionLibrary
     return ExpressionLibrary(robot, os.path.join(ROOT, "config", "expressions.yaml"))
 
 
@@ -104,7 +104,7 @@ class BlackBox:
 
     def objective(self, values, emotion, seed, kind="target"):
         """(objective, face_found); objective is None when no face was found."""
-        from borfeo_ros.objective import objective_value
+        from borfeo_ros.run.objective import objective_value
         s, found = self.scores(values, seed)
         return (objective_value(s, emotion, kind) if found else None), found
 
@@ -184,5 +184,5 @@ def parse_variant(spec):
 def make_borfeo(space, **kwargs):
     """ExpressionOptimizer(space, **kwargs); `borfeo:key=value` variants pass
     their settings here (e.g. gp_restarts=2, the default before 2026-12-13)."""
-    from borfeo_ros.optimizer import ExpressionOptimizer
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
     return ExpressionOptimizer(space, **kwargs)

@@ -43,7 +43,7 @@ def mediapipe_detector():
 
 def main(argv=None):
     import sample_efficiency as se
-    from borfeo_ros.objective import objective_value
+    from borfeo_ros.run.objective import objective_value
     from borfeo_ros.scoring import face_detect, make_backend
     from borfeo_ros.scoring.face_lock import lock_box
     import cv2

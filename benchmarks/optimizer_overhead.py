@@ -70,7 +70,7 @@ def test_frame():
 
 
 def timed_log_class():
-    from borfeo_ros.trial_log import RunLog
+    from borfeo_ros.run.trial_log import RunLog
 
     class TimedLog(RunLog):
         """RunLog whose append (json + write + fsync) is timed."""
@@ -84,8 +84,8 @@ def timed_log_class():
 
 
 def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
-    from borfeo_ros.run_loop import Arrival, OptimizationRun, RunSettings, Score
-    from borfeo_ros.trial_log import read_trials
+    from borfeo_ros.run.loop import Arrival, OptimizationRun, RunSettings, Score
+    from borfeo_ros.run.trial_log import read_trials
 
     bump = Bump(space, seed)
 
@@ -155,7 +155,7 @@ class TimedOptimizer:
 def log_trial(log, index, params, values, s, frame):
     """The loop's bookkeeping for one trial: its record, its PNG, the append.
     Returns (record, seconds spent on the record and the PNG)."""
-    from borfeo_ros.trial_log import utc_now
+    from borfeo_ros.run.trial_log import utc_now
     t0 = time.perf_counter()
     record = {"index": index, "phase": "model", "emotion": "sadness", "params": params,
               "values": [int(v) for v in values], "scores": {e: float(v) for e, v in zip(EMOTIONS, s)},

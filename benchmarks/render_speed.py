@@ -21,8 +21,8 @@ for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 import cv2  # noqa: E402
 import numpy as np  # noqa: E402
 
-from borfeo_ros.expressions import ExpressionLibrary  # noqa: E402
-from borfeo_ros.robot import load_robot  # noqa: E402
+from borfeo_ros.robot.expressions import ExpressionLibrary  # noqa: E402
+from borfeo_ros.robot.robot_file import load_robot  # noqa: E402
 from borfeo_ros.simface import FaceRenderer  # noqa: E402
 
 

@@ -186,7 +186,7 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
 
 
 def _confirm(trace, opt, checkpoint, k):
-    from borfeo_ros.confirm import choose_confirmed, confirm_candidates
+    from borfeo_ros.run.confirm import choose_confirmed, confirm_candidates
     records = [{"params": p, "objective": y, "status": "ok" if y is not None else "failed"}
                for p, y in zip(trace.params, trace.objectives)]
     cands = confirm_candidates(records, k, opt.posterior_mean)

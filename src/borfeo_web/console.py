@@ -27,8 +27,8 @@ from typing import Optional
 
 from aiohttp import web
 
-from borfeo_ros.ratings_collector import RatingRefused
-from borfeo_ros.trial_log import IMAGES
+from borfeo_ros.run.ratings_collector import RatingRefused
+from borfeo_ros.run.trial_log import IMAGES
 
 from .server import ServerError
 from .state import ConsoleState

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 from typing import Optional
 
-from borfeo_ros.trial_log import RUN, TRIALS, read_trials
+from borfeo_ros.run.trial_log import RUN, TRIALS, read_trials
 
 # What the console takes from a record beyond the Trial message.
 RECORD_FIELDS = ("image", "status", "failure", "failure_cause", "ratings", "human", "machine", "timings")

@@ -1,6 +1,6 @@
 """A camera's CameraInfo from `~camera_info_url`, read as ROS drivers read it.
 
-The URL follows camera_info_manager's rules (borfeo_ros.camera_info_url); the
+The URL follows camera_info_manager's rules (borfeo_ros.scoring.camera_info_url); the
 file (camera_calibration's YAML, or INI) is parsed by camera_calibration_parsers
 (Debian: python3-camera-calibration-parsers; Noetic:
 ros-noetic-camera-calibration-parsers), the parser camera_info_manager uses.
@@ -15,7 +15,7 @@ import copy
 import rospkg
 from camera_calibration_parsers import readCalibration
 
-from borfeo_ros.camera_info_url import CameraInfoUrlError, resolve_camera_info_url
+from borfeo_ros.scoring.camera_info_url import CameraInfoUrlError, resolve_camera_info_url
 
 
 class CameraInfoError(ValueError):

@@ -19,7 +19,7 @@ import time
 import rospy
 from sensor_msgs.msg import CameraInfo, Image
 
-from borfeo_ros.frame_source import Backoff, DeviceSource, RateMeter, SourceError, make_source
+from borfeo_ros.scoring.frame_source import Backoff, DeviceSource, RateMeter, SourceError, make_source
 from borfeo_wiring.camera_info import CameraInfoError, load_camera_info, size_mismatch, stamped
 from borfeo_wiring.images import bgr_to_image_msg, camera_info
 

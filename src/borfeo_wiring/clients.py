@@ -1,6 +1,6 @@
 """The optimizer's view of the robot and the scorer, over ROS.
 
-They implement the interfaces that borfeo_ros.run_loop expects, turning
+They implement the interfaces that borfeo_ros.run.loop expects, turning
 timeouts, refusals and anything the run did not do itself into
 RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable.
 """
@@ -13,9 +13,9 @@ from sensor_msgs.msg import Image
 
 from borfeo.msg import ActuatorState
 from borfeo.srv import FaceLease, ScoreImage, ScoreImageRequest, SetExpression
-from borfeo_ros.bridge_core import EMERGENCY, describe_off
-from borfeo_ros.frame_buffer import FrameBuffer
-from borfeo_ros.run_loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
+from borfeo_ros.robot.bridge_core import EMERGENCY, describe_off
+from borfeo_ros.scoring.frame_buffer import FrameBuffer
+from borfeo_ros.run.loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
                                  TrialInvalid)
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 

@@ -20,7 +20,7 @@ from sensor_msgs.msg import CameraInfo
 
 from borfeo.msg import ActuatorState, Trial
 from borfeo_ros import health
-from borfeo_ros.feedback import RateMeter
+from borfeo_ros.robot.feedback import RateMeter
 from borfeo_wiring.params import load_robot_param, resolve
 
 

@@ -28,17 +28,17 @@ import yaml
 from borfeo.msg import EmotionScores, OptimizeAction, OptimizeFeedback, OptimizeResult, Trial
 from borfeo_ros import __version__
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.expressions import ExpressionError
+from borfeo_ros.robot.expressions import ExpressionError
 from borfeo_ros.files import write_shared_file
-from borfeo_ros.objective import MODEL_OBJECTIVES
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.ratings_collector import MODES as RATED_OBJECTIVES, RatedScorer
-from borfeo_ros.run_config import RunConfig, RunConfigError, nonempty
-from borfeo_ros.run_loop import (OptimizationRun, RobotUnavailable, RunAborted, RunCancelled, RunSettings,
+from borfeo_ros.run.objective import MODEL_OBJECTIVES
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.run.ratings_collector import MODES as RATED_OBJECTIVES, RatedScorer
+from borfeo_ros.run.config import RunConfig, RunConfigError, nonempty
+from borfeo_ros.run.loop import (OptimizationRun, RobotUnavailable, RunAborted, RunCancelled, RunSettings,
                                  ScorerUnavailable, TrialInvalid)
-from borfeo_ros.run_results import best_record, library_decision, save_to_library, summary_text
-from borfeo_ros.space import ParameterSpace
-from borfeo_ros.trial_log import RUN, RunLog, read_run_config
+from borfeo_ros.run.results import best_record, library_decision, save_to_library, summary_text
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.run.trial_log import RUN, RunLog, read_run_config
 from borfeo_wiring.clients import BridgeClient, ScorerClient
 from borfeo_wiring.params import load_library, load_robot_param, runs_root
 from borfeo_wiring.web_ratings import RatingService

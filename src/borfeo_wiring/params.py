@@ -5,8 +5,8 @@ import os
 import rospkg
 import rospy
 
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.robot import RobotFileError, load_robot
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import RobotFileError, load_robot
 
 
 def package_path(*parts):

@@ -5,7 +5,7 @@ even part of it), plays moves one step per controller tick within the speed
 limits, measures arrival from the controller's feedback, holds the face for
 one run at a time (/borfeo/lease), watches that nobody else publishes on the
 controller's topic, and returns the face to neutral on shutdown. The logic is
-borfeo_ros.bridge_core; this node passes topics, services and the time in.
+borfeo_ros.robot.bridge_core; this node passes topics, services and the time in.
 
 The node's body; nodes/robot_bridge is its entry point.
 """
@@ -20,8 +20,8 @@ from std_srvs.srv import Trigger, TriggerResponse
 
 from borfeo.msg import ActuatorCommand, ActuatorState
 from borfeo.srv import FaceLease, FaceLeaseResponse, SetExpression, SetExpressionResponse
-from borfeo_ros import nikola_protocol as proto
-from borfeo_ros.bridge_core import BridgeCore
+from borfeo_ros.robot import nikola_protocol as proto
+from borfeo_ros.robot.bridge_core import BridgeCore
 from borfeo_wiring.params import load_library, load_robot_param
 
 OUTPUTS = {

@@ -2,7 +2,7 @@
 
 Runs `rosbag record` on ~topics from the start, into
 <runs_root>/bags/<emotion>_<stamp>.bag, and moves the closed bag to
-<run dir>/run.bag when the run ends (borfeo_ros.run_bag says how the run
+<run dir>/run.bag when the run ends (borfeo_ros.run.bag says how the run
 directory is found). ~emotion and ~resume only name the bag and point at a
 resumed run; ~lz4 (false: camera frames hardly compress) compresses it.
 
@@ -17,7 +17,7 @@ import time
 import roslib.packages
 import rospy
 
-from borfeo_ros.run_bag import RunWatch, place_bag, staging_path
+from borfeo_ros.run.bag import RunWatch, place_bag, staging_path
 from borfeo_wiring.params import runs_root
 
 

@@ -18,7 +18,7 @@ from sensor_msgs.msg import Image
 from borfeo.msg import EmotionScores
 from borfeo.srv import ScoreImage, ScoreImageResponse
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.frame_buffer import FrameBuffer
+from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.scoring import BackendUnavailable, ImageDecodeError, average_results, decode_image, make_backend
 
 

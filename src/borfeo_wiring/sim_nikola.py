@@ -21,8 +21,8 @@ import rospy
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import String, UInt8MultiArray, UInt32
 
-from borfeo_ros import nikola_protocol as proto
-from borfeo_ros.sim_controller import SimulatedController
+from borfeo_ros.robot import nikola_protocol as proto
+from borfeo_ros.simface.controller import SimulatedController
 from borfeo_wiring.images import bgr_to_image_msg, camera_info
 from borfeo_wiring.params import load_robot_param, resolve
 

@@ -24,7 +24,7 @@ from sensor_msgs.msg import Image
 from borfeo.msg import (ActuatorState, EmotionScores, OptimizeAction, OptimizeActionGoal, OptimizeActionResult,
                         OptimizeGoal, RatingRequest, Trial)
 from borfeo.srv import SetExpression, SetExpressionRequest, SubmitRating, SubmitRatingRequest
-from borfeo_ros.ratings_collector import RatingRefused, check_trial, check_value
+from borfeo_ros.run.ratings_collector import RatingRefused, check_trial, check_value
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 from borfeo_web.access import resolve_access
 from borfeo_web.console import ControlError, Controls, EventHub, connect, make_console_app

@@ -11,7 +11,7 @@ import rospy
 
 from borfeo.msg import RatingRequest
 from borfeo.srv import SubmitRating, SubmitRatingResponse
-from borfeo_ros.ratings_collector import RatingCollector, RatingRefused
+from borfeo_ros.run.ratings_collector import RatingCollector, RatingRefused
 
 SUBMIT = "borfeo/submit_rating"
 REQUEST = "borfeo/rating_request"

@@ -19,8 +19,8 @@ from std_srvs.srv import Trigger
 
 from borfeo.msg import ActuatorCommand, ActuatorState
 from borfeo.srv import FaceLease, SetExpression
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
 from rostest_utils import Latest, wait_for_subscribers
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

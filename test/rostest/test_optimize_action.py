@@ -19,7 +19,7 @@ from actionlib_msgs.msg import GoalStatus
 from std_msgs.msg import UInt8MultiArray
 
 from borfeo.msg import OptimizeAction, OptimizeGoal, Trial
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.robot_file import load_robot
 from rostest_utils import Latest
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))

@@ -30,8 +30,8 @@ from std_srvs.srv import Trigger
 
 from borfeo.msg import ActuatorCommand, OptimizeAction, OptimizeGoal, Trial
 from borfeo.srv import SetExpression
-from borfeo_ros.motion import max_steps_per_tick
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.motion import max_steps_per_tick
+from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer
 from rostest_utils import Latest
 

@@ -12,8 +12,8 @@ import rostest
 from sensor_msgs.msg import Image
 
 from borfeo.msg import EmotionScores, Trial
-from borfeo_ros.run_bag import BAG_NAME, END_FILE
-from borfeo_ros.trial_log import RUN
+from borfeo_ros.run.bag import BAG_NAME, END_FILE
+from borfeo_ros.run.trial_log import RUN
 from borfeo_wiring.images import bgr_to_image_msg
 
 

@@ -17,8 +17,8 @@ from actionlib_msgs.msg import GoalStatus
 from selenium.webdriver.support.ui import Select
 
 from borfeo.msg import ActuatorState, OptimizeActionResult, Trial
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
 from rostest_utils import Latest
 from web_helpers import console_url, open_page, text, wait_for
 

@@ -4,7 +4,7 @@ import time
 import numpy as np
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run_loop import Arrival, RobotUnavailable, Score, ScorerUnavailable
+from borfeo_ros.run.loop import Arrival, RobotUnavailable, Score, ScorerUnavailable
 
 
 class InstantRobot:

@@ -17,8 +17,8 @@ import numpy as np
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.robot import default_robot_file, load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.robot.robot_file import default_robot_file, load_robot
+from borfeo_ros.robot.space import ParameterSpace
 
 
 def _stamp(t0, seconds):
@@ -66,7 +66,7 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
     """
     import cv2
 
-    from borfeo_ros.trial_record import select_dissimilar
+    from borfeo_ros.run.trial_record import select_dissimilar
 
     robot_file = robot_file or default_robot_file()
     robot = load_robot(robot_file)
@@ -85,7 +85,7 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
     seeds = []
     if with_prototype and emotion != "neutral":
         try:
-            from borfeo_ros.expressions import ExpressionLibrary
+            from borfeo_ros.robot.expressions import ExpressionLibrary
             expr = os.path.join(os.path.dirname(os.path.abspath(robot_file)), "expressions.yaml")
             lib = ExpressionLibrary(robot, expr if os.path.isfile(expr) else None)
             seeds.append(("prototype", space.from_values(lib.get("prototype_" + emotion))))

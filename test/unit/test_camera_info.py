@@ -10,7 +10,7 @@ import os
 import pytest
 import yaml
 
-from borfeo_ros.camera_info_url import CameraInfoUrlError, resolve_camera_info_url
+from borfeo_ros.scoring.camera_info_url import CameraInfoUrlError, resolve_camera_info_url
 from borfeo_wiring.camera_info import CameraInfoError, load_camera_info, size_mismatch, stamped
 
 FIXTURES = os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "fixtures", "camera")

@@ -160,7 +160,7 @@ def probe():
 
 def test_there_are_core_modules_to_check():
     mods = core_modules()
-    assert "borfeo_ros.run_loop" in mods and "borfeo_ros.trial_record" in mods and len(mods) > 40
+    assert "borfeo_ros.run.loop" in mods and "borfeo_ros.run.trial_record" in mods and len(mods) > 40
     assert any(not is_run_time(m) for m in mods) and is_run_time("borfeo_ros.scoring.backends")
 
 

@@ -1,9 +1,9 @@
 import pytest
 import yaml
 
-from borfeo_ros.expressions import ExpressionError, ExpressionLibrary
-from borfeo_ros.robot import load_robot
-from borfeo_ros.safety import validate
+from borfeo_ros.robot.expressions import ExpressionError, ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.safety import validate
 from helpers import EXPRESSIONS, NIKOLA
 
 

@@ -3,7 +3,7 @@ import threading
 import time
 from types import SimpleNamespace
 
-from borfeo_ros.frame_buffer import FrameBuffer
+from borfeo_ros.scoring.frame_buffer import FrameBuffer
 
 
 def frame(stamp):

@@ -2,7 +2,7 @@ import cv2
 import numpy as np
 import pytest
 
-from borfeo_ros.frame_source import (Backoff, DeviceSource, ImageFolderSource, RateMeter, SourceError,
+from borfeo_ros.scoring.frame_source import (Backoff, DeviceSource, ImageFolderSource, RateMeter, SourceError,
                                      VideoFileSource, make_source)
 
 

@@ -4,7 +4,7 @@ from types import SimpleNamespace
 import pytest
 
 from borfeo_ros import health
-from borfeo_ros.feedback import RateMeter
+from borfeo_ros.robot.feedback import RateMeter
 from borfeo_ros.health import ERROR, OK, WARN
 
 T = health.load_thresholds()

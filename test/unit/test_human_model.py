@@ -12,7 +12,7 @@ from borfeo_ros.analysis import human_model as H
 from borfeo_ros.analysis import human_model_fit as F
 from borfeo_ros.analysis import ratings as R
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.objective import model_objective_value
+from borfeo_ros.run.objective import model_objective_value
 
 SCORER = {"backend": "minixception", "version": "1.0"}
 
@@ -102,11 +102,11 @@ def test_model_refuses_another_scorer_and_bad_files(tmp_path):
 def test_a_run_optimizes_what_the_model_predicts(tmp_path):
     """objective human_model in the real loop: each trial's objective is the model's
     prediction from that trial's scores; the scores themselves stay in the record."""
-    from borfeo_ros.optimizer import ExpressionOptimizer
-    from borfeo_ros.robot import load_robot
-    from borfeo_ros.run_loop import OptimizationRun, RunSettings
-    from borfeo_ros.space import ParameterSpace
-    from borfeo_ros.trial_log import RunLog, read_trials
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
+    from borfeo_ros.robot.robot_file import load_robot
+    from borfeo_ros.run.loop import OptimizationRun, RunSettings
+    from borfeo_ros.robot.space import ParameterSpace
+    from borfeo_ros.run.trial_log import RunLog, read_trials
     from helpers import NIKOLA
     from rigs import AnalyticFace, InstantRobot
 

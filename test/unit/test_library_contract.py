@@ -5,11 +5,11 @@ import stat
 
 import pytest
 
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.library_cli import main as expressions_cli
-from borfeo_ros.robot import load_robot
-from borfeo_ros.run_results import library_decision, save_to_library
-from borfeo_ros.trial_log import RunLog
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.library_cli import main as expressions_cli
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.run.results import library_decision, save_to_library
+from borfeo_ros.run.trial_log import RunLog
 from helpers import EXPRESSIONS, NIKOLA
 
 ROBOT = load_robot(NIKOLA)

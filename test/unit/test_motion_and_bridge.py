@@ -4,12 +4,12 @@ import math
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from borfeo_ros.bridge_core import BridgeCore
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.motion import MotionPlayer, max_steps_per_tick, plan_move, safe_start
-from borfeo_ros.robot import load_robot
-from borfeo_ros.safety import validate
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.robot.bridge_core import BridgeCore
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.motion import MotionPlayer, max_steps_per_tick, plan_move, safe_start
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.safety import validate
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import EXPRESSIONS, NIKOLA, TINY
 
 ROBOT = load_robot(NIKOLA)

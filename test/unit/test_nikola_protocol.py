@@ -4,7 +4,7 @@ import json
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from borfeo_ros import nikola_protocol as proto
+from borfeo_ros.robot import nikola_protocol as proto
 
 
 def test_command_round_trip():

@@ -50,7 +50,7 @@ def test_robot_bridge_state_message_carries_every_core_field():
     pytest.importorskip("rospy")
     pytest.importorskip("borfeo.msg", reason="the workspace's messages (source tools/env.sh)")
     from borfeo_wiring.robot_bridge import state_msg
-    from borfeo_ros.bridge_core import BridgeStatus
+    from borfeo_ros.robot.bridge_core import BridgeStatus
     import dataclasses
     fields = {f.name for f in dataclasses.fields(BridgeStatus)}
     values = {}

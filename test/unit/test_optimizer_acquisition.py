@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 from skopt.acquisition import gaussian_acquisition_1D
 
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.robot import load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
 
 SPACE = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")

@@ -3,11 +3,11 @@ re-filmed, which one is kept, and what is recorded about the choice."""
 import numpy as np
 import pytest
 
-from borfeo_ros.confirm import (RULE_CONFIRMED, RULE_OBSERVED, best_rule_record, choose_confirmed,
+from borfeo_ros.run.confirm import (RULE_CONFIRMED, RULE_OBSERVED, best_rule_record, choose_confirmed,
                                 confirm_candidates)
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.robot import load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
 
 
@@ -81,8 +81,8 @@ def test_candidates_from_a_real_model_prefer_the_region_the_data_support(gp_prio
 
 
 def test_the_run_loop_spends_its_last_trials_re_filming_the_model_s_best(tmp_path, monkeypatch):
-    from borfeo_ros.run_loop import OptimizationRun, RunSettings
-    from borfeo_ros.trial_log import RunLog, read_trials
+    from borfeo_ros.run.loop import OptimizationRun, RunSettings
+    from borfeo_ros.run.trial_log import RunLog, read_trials
     from rigs import AnalyticFace, InstantRobot
     robot_file = load_robot(NIKOLA)
     space = ParameterSpace(robot_file, "symmetric")
@@ -99,7 +99,7 @@ def test_the_run_loop_spends_its_last_trials_re_filming_the_model_s_best(tmp_pat
         seen["plan"], seen["n_before"] = got, len(trials)
         return got
 
-    import borfeo_ros.run_loop as rl
+    import borfeo_ros.run.loop as rl
     monkeypatch.setattr(rl, "confirm_candidates", spy)
     run.run()
     trials, _ = read_trials(log.run_dir)

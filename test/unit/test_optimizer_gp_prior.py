@@ -5,11 +5,11 @@ import math
 import numpy as np
 import pytest
 
-from borfeo_ros.gp_prior import (MapFit, MapGaussianProcess, NOISE_LOC, length_scale_prior, log_prior,
+from borfeo_ros.run.gp_prior import (MapFit, MapGaussianProcess, NOISE_LOC, length_scale_prior, log_prior,
                                  make_map_gp)
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.robot import load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
 
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 import yaml
 
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.prior_runs import find_prior_runs, load_prior_trials, split_dirs
-from borfeo_ros.robot import load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.run.prior_runs import find_prior_runs, load_prior_trials, split_dirs
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
 
 ROBOT = load_robot(NIKOLA)

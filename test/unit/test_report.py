@@ -14,8 +14,8 @@ import yaml
 from borfeo_ros.analysis import report as R
 from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.robot import load_robot
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
 
 from helpers import NIKOLA, REPO
 

@@ -12,8 +12,8 @@ import yaml
 from borfeo_ros.analysis import machine_rating as M
 from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
 
 from helpers import EXPRESSIONS, NIKOLA
 

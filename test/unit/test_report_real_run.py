@@ -4,16 +4,16 @@ import os
 import pytest
 
 from borfeo_ros.analysis import report as R
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.robot import load_robot
-from borfeo_ros.run_loop import OptimizationRun, RunSettings
-from borfeo_ros.run_results import best_record
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.run.loop import OptimizationRun, RunSettings
+from borfeo_ros.run.results import best_record
 from borfeo_ros.scoring import make_backend
-from borfeo_ros.sim_rig import InProcessRig
+from borfeo_ros.simface.rig import InProcessRig
 from borfeo_ros.simface import FaceRenderer
-from borfeo_ros.space import ParameterSpace
-from borfeo_ros.trial_log import RunLog
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.run.trial_log import RunLog
 from helpers import EXPRESSIONS, NIKOLA
 from test_report import check_refs
 

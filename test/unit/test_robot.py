@@ -3,7 +3,7 @@ import copy
 import pytest
 import yaml
 
-from borfeo_ros.robot import RobotFileError, load_robot, robot_from_dict
+from borfeo_ros.robot.robot_file import RobotFileError, load_robot, robot_from_dict
 from helpers import NIKOLA, TINY
 
 

@@ -4,8 +4,8 @@ import datetime
 import os
 import time
 
-from borfeo_ros.run_bag import BAG_NAME, END_FILE, RunWatch, place_bag, staging_path
-from borfeo_ros.trial_log import RUN
+from borfeo_ros.run.bag import BAG_NAME, END_FILE, RunWatch, place_bag, staging_path
+from borfeo_ros.run.trial_log import RUN
 
 NOW = datetime.datetime(2026, 12, 15, 10, 15, 0)
 

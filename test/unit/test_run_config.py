@@ -4,8 +4,8 @@ import re
 
 import pytest
 
-from borfeo_ros.run_config import RunConfig, RunConfigError, parameters_doc
-from borfeo_ros.trial_log import read_run_config
+from borfeo_ros.run.config import RunConfig, RunConfigError, parameters_doc
+from borfeo_ros.run.trial_log import read_run_config
 
 DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "parameters.md")
 

@@ -5,14 +5,14 @@ import os
 import numpy as np
 import pytest
 
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.robot import load_robot
-from borfeo_ros.run_loop import (OptimizationRun, RobotFault, RobotUnavailable, RunAborted, RunSettings, Score,
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.run.loop import (OptimizationRun, RobotFault, RobotUnavailable, RunAborted, RunSettings, Score,
                                  TrialInvalid)
-from borfeo_ros.run_results import best_record
-from borfeo_ros.space import ParameterSpace
-from borfeo_ros.trial_log import RunLog, read_trials
+from borfeo_ros.run.results import best_record
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.run.trial_log import RunLog, read_trials
 from helpers import EXPRESSIONS, NIKOLA
 from rigs import AnalyticFace, InstantRobot
 
@@ -121,7 +121,7 @@ def test_the_loop_on_the_simulated_face_and_the_real_scorer(tmp_path):
     """A short run on real objectives: the rendered face, scored by mini-Xception."""
     import cv2
     from borfeo_ros.scoring import make_backend
-    from borfeo_ros.sim_rig import InProcessRig
+    from borfeo_ros.simface.rig import InProcessRig
     from borfeo_ros.simface import FaceRenderer
 
     face = FaceRenderer(ROBOT, noise=2.0)
@@ -228,7 +228,7 @@ def test_resume_tells_hidden_poses_again(tmp_path):
 def test_a_trial_records_where_the_scoring_time_went(tmp_path):
     """The in-process rig reports render (capture) and scoring (inference) time, as scorer_node does."""
     from borfeo_ros.scoring import make_backend
-    from borfeo_ros.sim_rig import InProcessRig
+    from borfeo_ros.simface.rig import InProcessRig
     from borfeo_ros.simface import FaceRenderer
 
     rig = InProcessRig(ROBOT, FaceRenderer(ROBOT).render, make_backend("minixception"), n_frames=2)

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from borfeo_ros.robot import load_robot
-from borfeo_ros.safety import UnsafeCommand, require_safe, validate
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.safety import UnsafeCommand, require_safe, validate
 from helpers import NIKOLA
 
 

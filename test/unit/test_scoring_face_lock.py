@@ -4,12 +4,12 @@ is still scored when the box is locked."""
 import numpy as np
 import pytest
 
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.scoring import make_backend
 from borfeo_ros.scoring.face_lock import FaceBoxLock, FaceLockError, lock_box
 from borfeo_ros.scoring.result import EmotionResult
 from borfeo_ros.simface import FaceRenderer
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
 
 

@@ -1,5 +1,5 @@
-from borfeo_ros import nikola_protocol as proto
-from borfeo_ros.sim_controller import SimulatedController
+from borfeo_ros.robot import nikola_protocol as proto
+from borfeo_ros.simface.controller import SimulatedController
 
 NEUTRAL = [86, 86, 128, 128, 128] + [0] * 27 + [128, 128, 122]
 

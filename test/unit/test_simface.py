@@ -8,8 +8,8 @@ import yaml
 
 from helpers import EXPRESSIONS, NIKOLA
 
-from borfeo_ros.expressions import ExpressionLibrary
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer, load_face_config, topology
 
 RIGHT_CORNER, LEFT_CORNER = topology.OUTER_LIP_CORNER_RIGHT, topology.OUTER_LIP_CORNER_LEFT

@@ -7,7 +7,7 @@ import pytest
 
 from helpers import NIKOLA, REPO
 
-from borfeo_ros.robot import load_robot
+from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import calibration, load_face_config, twin
 from borfeo_ros.simface.actuation import response_curve
 from borfeo_ros.simface import topology

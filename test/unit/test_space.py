@@ -2,9 +2,9 @@
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from borfeo_ros.robot import load_robot
-from borfeo_ros.safety import validate
-from borfeo_ros.space import ParameterSpace
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.safety import validate
+from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA, TINY
 
 ROBOTS = {"nikola": load_robot(NIKOLA), "tiny": load_robot(TINY)}

@@ -149,7 +149,7 @@ def test_alignment_maps_eyes_to_their_places():
 def test_face_crop_of_the_simulated_face():
     """The real landmark model on two framings of the simulated face: the eyes land at one place."""
     pytest.importorskip("mediapipe")
-    from borfeo_ros.robot import load_robot
+    from borfeo_ros.robot.robot_file import load_robot
     from borfeo_ros.simface import FaceRenderer
     robot = load_robot(NIKOLA)
     frame = FaceRenderer(robot).render(list(robot.neutral), seed=0)

@@ -4,10 +4,10 @@ import os
 
 import pytest
 
-from borfeo_ros import run_results, trial_log
+from borfeo_ros.run import results as run_results, trial_log
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run_loop import Arrival
-from borfeo_ros.trial_record import (FIELDS, TrialFileError, append_trial, is_ok, new_trial, prototype_trial,
+from borfeo_ros.run.loop import Arrival
+from borfeo_ros.run.trial_record import (FIELDS, TrialFileError, append_trial, is_ok, new_trial, prototype_trial,
                                      read_trials_file)
 
 SCORES = [0.1, 0.0, 0.0, 0.0, 0.8, 0.1, 0.0]

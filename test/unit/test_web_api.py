@@ -14,7 +14,7 @@ import urllib.request
 import pytest
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.ratings_collector import RatingCollector
+from borfeo_ros.run.ratings_collector import RatingCollector
 from borfeo_web.access import resolve_access
 from borfeo_web.console import HUB, ControlError, Controls, EventHub, connect, make_console_app
 from borfeo_web.server import WebServer

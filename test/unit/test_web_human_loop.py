@@ -6,10 +6,10 @@ import time
 
 import pytest
 
-from borfeo_ros.optimizer import ExpressionOptimizer
-from borfeo_ros.ratings_collector import RatedScorer, RatingCollector
-from borfeo_ros.run_loop import OptimizationRun, RunSettings
-from borfeo_ros.trial_log import RunLog, read_trials
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.run.ratings_collector import RatedScorer, RatingCollector
+from borfeo_ros.run.loop import OptimizationRun, RunSettings
+from borfeo_ros.run.trial_log import RunLog, read_trials
 from rigs import AnalyticFace, InstantRobot
 from test_run_loop import PEAK, ROBOT, SPACE
 

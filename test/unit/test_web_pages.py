@@ -10,7 +10,7 @@ import cv2
 import numpy as np
 import pytest
 
-from borfeo_ros.ratings_collector import RatedScorer, RatingCollector
+from borfeo_ros.run.ratings_collector import RatedScorer, RatingCollector
 from borfeo_web.access import resolve_access
 from borfeo_web.console import Controls, EventHub, connect, make_console_app
 from borfeo_web.server import WebServer

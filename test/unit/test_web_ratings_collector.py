@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.objective import objective_value
-from borfeo_ros.ratings_collector import (RatedScorer, RatingCollector, RatingRefused, RatingsTimedOut,
+from borfeo_ros.run.objective import objective_value
+from borfeo_ros.run.ratings_collector import (RatedScorer, RatingCollector, RatingRefused, RatingsTimedOut,
                                           rating_to_unit, summarize)
-from borfeo_ros.run_loop import RunCancelled, Score, ScorerUnavailable
+from borfeo_ros.run.loop import RunCancelled, Score, ScorerUnavailable
 
 SAD = EMOTIONS.index("sadness")
 

@@ -36,7 +36,7 @@ from matplotlib.figure import Figure
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
 from borfeo_ros.analysis.report import ReportError, best_trial, read_run, resolve_robot_file
-from borfeo_ros.trial_record import prototype_trial
+from borfeo_ros.run.trial_record import prototype_trial
 from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
 
 CONDITIONS = ("prototype", "borfeo")
@@ -385,8 +385,8 @@ def main(argv=None):
     """``machine_rating`` command line; returns the exit status (2: unusable input)."""
     args = build_parser().parse_args(argv)
     try:
-        from borfeo_ros.expressions import ExpressionLibrary
-        from borfeo_ros.robot import default_robot_file, load_robot
+        from borfeo_ros.robot.expressions import ExpressionLibrary
+        from borfeo_ros.robot.robot_file import default_robot_file, load_robot
         runs = [read_run(d) for d in discover_runs(args.runs)] if args.runs else []
         robot_file = args.robot
         if robot_file is None:

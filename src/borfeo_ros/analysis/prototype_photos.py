@@ -6,7 +6,7 @@ from typing import Dict, Mapping
 
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
+from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
                                      read_trials_file, select_dissimilar)
 from borfeo_ros.analysis.scores import seven_scores
 from borfeo_ros.analysis.run_folders import RunFolderError as StimulusExportError

@@ -28,7 +28,7 @@ from typing import Dict, List
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
-from borfeo_ros.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
 # The pieces, by concern (report_run, _figures, _model, _html); their names stay report.<name>.
 from borfeo_ros.analysis.report_run import (ReportError, RunData, best_so_far, best_trial, read_run, run_times, summary,
                                             top_trials)

@@ -10,7 +10,7 @@ from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
-from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
+from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
 from borfeo_ros.analysis.report_run import best_so_far, top_trials
 
 

@@ -9,7 +9,7 @@ import time
 import numpy as np
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok)
+from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok)
 from borfeo_ros.analysis.report_figures import (aggregate_best_so_far, data_uri, figure_png, plot_aggregate,
                                                  plot_convergence, plot_ratings, plot_scores, rated_trials,
                                                  score_entries)

@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 from matplotlib.figure import Figure
 
-from borfeo_ros.trial_record import (finite_number, is_ok)
+from borfeo_ros.run.trial_record import (finite_number, is_ok)
 from borfeo_ros.analysis.report_run import ReportError
 
 
@@ -29,7 +29,7 @@ def resolve_robot_file(meta, run_dir, override=None):
     if not isinstance(robot, dict):
         robot = {"name": str(robot)}
     try:
-        from borfeo_ros.robot import package_dir
+        from borfeo_ros.robot.robot_file import package_dir
         pkg = package_dir()
     except RuntimeError:
         pkg = None
@@ -60,9 +60,9 @@ def rebuild_optimizer(run, robot_file=None):
     acquisition is optimized by sampling (its next point is not needed).
     Raises ReportError with a readable reason when it cannot be rebuilt.
     """
-    from borfeo_ros.optimizer import ExpressionOptimizer
-    from borfeo_ros.robot import RobotFileError, load_robot
-    from borfeo_ros.space import ParameterSpace
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
+    from borfeo_ros.robot.robot_file import RobotFileError, load_robot
+    from borfeo_ros.robot.space import ParameterSpace
 
     notes = []
     path, note = resolve_robot_file(run.meta, run.path, robot_file)

@@ -11,7 +11,7 @@ from typing import List
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
+from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
                                      read_trials_file, select_dissimilar)
 
 

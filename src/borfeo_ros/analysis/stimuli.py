@@ -40,7 +40,7 @@ import pandas as pd
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
 from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
 from borfeo_ros.analysis.scores import SCORE_COLUMNS
 # Reading runs, the study design and the prototype photos have their own modules;

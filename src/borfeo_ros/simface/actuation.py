@@ -22,7 +22,7 @@ from collections import OrderedDict
 
 import numpy as np
 
-from ..safety import validate
+from ..robot.safety import validate
 
 SIDES = ("L", "R")
 

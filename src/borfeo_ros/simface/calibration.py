@@ -30,7 +30,7 @@ import numpy as np
 import yaml
 from scipy.optimize import least_squares
 
-from ..robot import load_robot, package_dir
+from ..robot.robot_file import load_robot, package_dir
 from .actuation import ActuationModel
 from .config import default_face_file, load_face_config, resolve_path
 from .mesh_model import canonical_au

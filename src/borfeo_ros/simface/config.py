@@ -12,7 +12,7 @@ import os
 
 import yaml
 
-from ..robot import package_dir
+from ..robot.robot_file import package_dir
 from . import eyelids, mouth
 
 # Generic FACS knowledge, not about any robot: AUs the AU-to-mesh model has

@@ -14,8 +14,8 @@ import cv2
 import numpy as np
 
 from ..emotions import EMOTIONS
-from ..expressions import ExpressionLibrary
-from ..robot import load_robot, package_dir
+from ..robot.expressions import ExpressionLibrary
+from ..robot.robot_file import load_robot, package_dir
 
 PROTOTYPE_EMOTIONS = [e for e in EMOTIONS if e != "neutral"]
 

@@ -28,7 +28,7 @@ from typing import Any, Callable, List, Optional
 
 import numpy as np
 
-from .emotions import EMOTIONS
+from ..emotions import EMOTIONS
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
 from .objective import objective_value
 from .trial_log import utc_now

@@ -17,7 +17,7 @@ from typing import List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .emotions import EMOTIONS
+from ..emotions import EMOTIONS
 
 # The top set of a run's end (best.yaml) and of the report: the paper's human
 # study used the five best expressions that are not near-copies of one another.

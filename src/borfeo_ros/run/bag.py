@@ -17,7 +17,7 @@ import datetime
 import os
 import shutil
 
-from borfeo_ros.trial_log import RUN
+from borfeo_ros.run.trial_log import RUN
 
 BAG_NAME = "run.bag"
 BAGS_DIR = "bags"

@@ -6,7 +6,7 @@ import os
 import sys
 
 from .expressions import ExpressionError, ExpressionLibrary
-from .robot import RobotFileError, default_robot_file, load_robot
+from .robot_file import RobotFileError, default_robot_file, load_robot
 
 
 def build_parser():

@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Optional
 
-from .emotions import EMOTIONS
+from ..emotions import EMOTIONS
 
 
 class RunConfigError(ValueError):
@@ -223,9 +223,9 @@ def parameter_table():
 
 PARAMETERS_DOC_HEADER = """# optimizer_node parameters
 
-Generated from `src/borfeo_ros/run_config.py` (`RunConfig`, the one definition of a run's
+Generated from `src/borfeo_ros/run/config.py` (`RunConfig`, the one definition of a run's
 settings); `test/unit/test_run_config.py` fails when this file and the code drift apart.
-Regenerate with `.venv/bin/python -m borfeo_ros.run_config > docs/parameters.md`.
+Regenerate with `.venv/bin/python -m borfeo_ros.run.config > docs/parameters.md`.
 
 A setting *kept on resume* is part of what a run is: `resume:=DIR` continues with the value
 in the run's `run.yaml`, and a value given anew that differs from it (and from the default)

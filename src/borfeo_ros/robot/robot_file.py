@@ -334,8 +334,8 @@ def package_dir():
     Works from the source tree and from a catkin devel space, where the
     package's Python is a symlinked or __init__-forwarded copy of src/.
     """
-    here = os.path.dirname(os.path.realpath(__file__))
-    root = os.path.dirname(os.path.dirname(here))
+    here = os.path.dirname(os.path.realpath(__file__))   # src/borfeo_ros/robot
+    root = os.path.normpath(os.path.join(here, os.pardir, os.pardir, os.pardir))
     if os.path.isdir(os.path.join(root, "config")):
         return root
     env = os.environ.get("BORFEO_PACKAGE_DIR")

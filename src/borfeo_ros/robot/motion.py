@@ -12,7 +12,7 @@ holds at zero, then the incoming one ramps up.
 
 import math
 
-from .robot import EASINGS
+from .robot_file import EASINGS
 from .safety import validate
 
 

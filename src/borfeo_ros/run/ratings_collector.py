@@ -39,9 +39,9 @@ from typing import Callable, Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .emotions import EMOTIONS, emotion_index
+from ..emotions import EMOTIONS, emotion_index
 from .objective import OBJECTIVES
-from .run_loop import RunCancelled, Score, ScorerUnavailable
+from .loop import RunCancelled, Score, ScorerUnavailable
 from .trial_log import utc_now
 
 RATING_MIN = 1

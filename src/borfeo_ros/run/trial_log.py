@@ -14,8 +14,8 @@ import os
 
 import yaml
 
-from .files import write_shared_file
-from .run_config import RunConfigError
+from ..files import write_shared_file
+from .config import RunConfigError
 from .trial_record import append_trial, read_trials_file, write_trials
 
 TRIALS = "trials.jsonl"

@@ -7,7 +7,7 @@ import random
 
 import numpy as np
 
-from . import nikola_protocol as proto
+from ..robot import nikola_protocol as proto
 
 
 class SimulatedActuators:

@@ -8,7 +8,7 @@ objective, keeping a trial only if its 35 actuator values are at least
 
 import collections
 
-from .emotions import EMOTIONS
+from ..emotions import EMOTIONS
 from .trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial, select_dissimilar
 
 

@@ -9,7 +9,7 @@ whose scores are a softmax, useful for independent ratings such as human
 
 import numpy as np
 
-from .emotions import EMOTIONS, emotion_index
+from ..emotions import EMOTIONS, emotion_index
 
 OBJECTIVES = ("target", "normalized", "margin")
 

@@ -5,9 +5,9 @@ ROS clients (borfeo_wiring.clients), so OptimizationRun cannot tell.
 
 import time
 
-from .run_loop import Arrival, Score
-from .safety import require_safe
-from .scoring import average_results
+from ..run.loop import Arrival, Score
+from ..robot.safety import require_safe
+from ..scoring import average_results
 
 
 class InProcessRig:

@@ -13,8 +13,8 @@ import os
 
 import yaml
 
-from .emotions import EMOTIONS
-from .files import write_shared_file
+from ..emotions import EMOTIONS
+from ..files import write_shared_file
 from .safety import describe, validate
 
 
