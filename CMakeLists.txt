@@ -19,6 +19,7 @@ add_message_files(FILES
 )
 add_service_files(FILES
   FaceLease.srv
+  LockFaceBox.srv
   ScoreImage.srv
   SetExpression.srv
   SubmitRating.srv

@@ -81,6 +81,9 @@ linear_limits:
 
 # Gaze and head are left out of the optimization (as in the paper).
 fixed: [3, 4, 5, 33, 34, 35]
+# The axes that move the whole head. All fixed: the face stays where it is at
+# neutral, so a run locks the face box found there (~face_lock auto).
+head_axes: [33, 34, 35]
 
 # Units per second an axis may move, enforced by robot_bridge on every move
 # whatever duration a caller asks for (a shorter one is stretched). The

@@ -12,7 +12,7 @@ import rospy
 from sensor_msgs.msg import Image
 
 from borfeo.msg import ActuatorState
-from borfeo.srv import FaceLease, ScoreImage, ScoreImageRequest, SetExpression
+from borfeo.srv import FaceLease, LockFaceBox, ScoreImage, ScoreImageRequest, SetExpression
 from borfeo_ros.robot.bridge_core import EMERGENCY, describe_off
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.run.loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
@@ -197,6 +197,8 @@ class ScorerClient:
         self.timeout = float(timeout)
         self.frames = FrameBuffer(keep_frames, clock=rospy.get_time)
         self.proxy = rospy.ServiceProxy("borfeo/score", ScoreImage, persistent=False)
+        self.lock_proxy = rospy.ServiceProxy("borfeo/lock_face_box", LockFaceBox, persistent=False)
+        self.locked_box = None          # the face box the scorer holds for this run, if locked
         rospy.Subscriber("camera/image_raw", Image, self.frames.add, queue_size=2, buff_size=2 ** 24)
 
     def wait_ready(self, timeout=60.0):
@@ -226,6 +228,44 @@ class ScorerClient:
             return decode_image(msg.encoding, msg.height, msg.width, msg.step, msg.data)
         except ImageDecodeError:
             return None
+
+    def lock_face(self, not_before):
+        """Lock the face box on the neutral frames from `not_before` on:
+        (box, px it moved since the last lock or None). ScorerUnavailable when
+        the scorer refuses (no steady face at neutral) or cannot lock."""
+        try:
+            rospy.wait_for_service(self.lock_proxy.resolved_name, min(2.0, self.timeout))
+            resp = self.lock_proxy(lock=True, n_frames=0, not_before=rospy.Time.from_sec(not_before))
+        except (rospy.ROSException, rospy.ServiceException) as e:
+            raise ScorerUnavailable("face lock: %s" % e)
+        if not resp.success:
+            raise ScorerUnavailable("face lock: %s" % resp.message)
+        self.locked_box = list(resp.face_box)
+        return self.locked_box, (None if resp.moved < 0 else float(resp.moved))
+
+    def release_face_lock(self):
+        """The detector on every frame again (the end of a locked run); never raises."""
+        if self.locked_box is None:
+            return
+        self.locked_box = None
+        try:
+            self.lock_proxy(lock=False, n_frames=0, not_before=rospy.Time(0))
+        except (rospy.ROSException, rospy.ServiceException) as e:
+            rospy.logwarn("face lock: could not release: %s", e)
+
+    def face_at_neutral(self, not_before):
+        """The run loop's look at neutral: locked, the lock is checked anew on
+        the neutral frames (re-locked, and the shift logged); else one score."""
+        if self.locked_box is None:
+            return self(not_before).face_found
+        try:
+            box, moved = self.lock_face(not_before)
+        except ScorerUnavailable as e:
+            rospy.logwarn("look at neutral: %s", e)
+            return False
+        if moved:
+            rospy.logwarn("look at neutral: the face box moved %.0f px; locked again at %s", moved, box)
+        return True
 
     def __call__(self, not_before):
         req = ScoreImageRequest(n_frames=self.n_frames, not_before=rospy.Time.from_sec(not_before))

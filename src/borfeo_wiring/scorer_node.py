@@ -5,6 +5,9 @@ An image in the request is scored. An empty one means: average the next
 n_frames camera frames stamped at or after not_before (never an older one),
 or fail with a message when the camera stays silent. The model loads once,
 when the node starts; a missing model fails the node at once, clearly.
+
+/borfeo/lock_face_box (LockFaceBox) locks the box of the face found at
+neutral for the scores that follow (scoring/face_lock.py), or releases it.
 """
 
 import collections
@@ -16,10 +19,13 @@ import rospy
 from sensor_msgs.msg import Image
 
 from borfeo.msg import EmotionScores
-from borfeo.srv import ScoreImage, ScoreImageResponse
+from borfeo.srv import LockFaceBox, LockFaceBoxResponse, ScoreImage, ScoreImageResponse
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.scoring import BackendUnavailable, ImageDecodeError, average_results, decode_image, make_backend
+from borfeo_ros.scoring.face_lock import FaceBoxLock, FaceLockError
+
+LOCK_FRAMES = 5       # neutral frames a lock takes its box from
 
 
 def scores_msg(result, stamp, n_frames):
@@ -58,7 +64,10 @@ class ScorerNode:
         self.n_scored = self.n_reported = 0
         self.pub = rospy.Publisher("borfeo/scores", EmotionScores, queue_size=10)
         rospy.Subscriber("camera/image_raw", Image, self.on_frame, queue_size=2, buff_size=2 ** 24)
+        # Backends without a fixed-box option cannot be locked: the service says so.
+        self.lock = FaceBoxLock(self.backend) if hasattr(self.backend, "face_box") else None
         rospy.Service("borfeo/score", ScoreImage, self.on_score)
+        rospy.Service("borfeo/lock_face_box", LockFaceBox, self.on_lock)
         rospy.Timer(rospy.Duration(30.0), self.report_latency)
 
     def on_frame(self, msg):
@@ -71,7 +80,7 @@ class ScorerNode:
     def score_one(self, bgr):
         t0 = time.perf_counter()
         with self.model_lock:
-            result = self.backend.score(bgr)
+            result = self.lock.score(bgr) if self.lock is not None else self.backend.score(bgr)
         self.latencies.append(time.perf_counter() - t0)
         self.n_scored += 1
         return result
@@ -107,6 +116,33 @@ class ScorerNode:
                                                        float(np.max(result.scores))))
         return ScoreImageResponse(success=True, message=message, scores=scores, wait_seconds=wait,
                                   inference_seconds=time.perf_counter() - t_request - wait)
+
+    def on_lock(self, req):
+        if self.lock is None:
+            return LockFaceBoxResponse(success=False, moved=-1.0,
+                                       message="backend %s cannot lock a face box" % self.backend.name)
+        if not req.lock:
+            with self.model_lock:
+                self.lock.release()
+            rospy.loginfo("scorer_node: face box released; the detector runs on every frame")
+            return LockFaceBoxResponse(success=True, message="released", moved=-1.0)
+        n = req.n_frames or LOCK_FRAMES
+        frames = self.frames.wait(n, req.not_before, self.frame_timeout, rospy.is_shutdown)
+        if len(frames) < n:
+            return LockFaceBoxResponse(success=False, moved=-1.0, message="camera: got %d of %d neutral frames "
+                                       "within %.1f s" % (len(frames), n, self.frame_timeout))
+        try:
+            images = [self.decode(f) for f in frames]
+            with self.model_lock, self.lock.detecting():
+                results = [self.backend.score(img) for img in images]
+            with self.model_lock:
+                box, moved = self.lock.relock(results, images)
+        except (ImageDecodeError, FaceLockError) as e:
+            return LockFaceBoxResponse(success=False, moved=-1.0, message="no lock: %s" % e)
+        rospy.loginfo("scorer_node: face box locked at %s%s", box,
+                      "" if moved is None else " (moved %.0f px)" % moved)
+        return LockFaceBoxResponse(success=True, message="locked at %s" % box, face_box=box,
+                                   moved=-1.0 if moved is None else moved)
 
     def report_latency(self, _event):
         if self.n_scored != self.n_reported:

@@ -61,6 +61,8 @@ def _broken(d, mutate):
     (lambda d: d["controller"].update(move_steps=20), "controller.move_steps", "unknown key"),
     (lambda d: d["controller"].update(return_topic=""), "controller.return_topic", "feedback: true needs"),
     (lambda d: d["controller"].update(protocol="can_bus"), "controller.protocol", "expected one of"),
+    (lambda d: d.update(head_axes=33), "head_axes", "expected a list"),
+    (lambda d: d.update(head_axes=[33, 99]), "head_axes", "unknown axis 99"),
     (lambda d: d["controller"].update(output_rate=float("inf")), "controller.output_rate", "positive number"),
 ])
 def test_bad_robot_file_names_key_and_problem(nikola_dict, mutate, key, problem):
@@ -84,3 +86,15 @@ def test_invalid_yaml_is_a_clear_error(tmp_path):
 def test_the_robot_file_names_its_expression_file():
     assert load_robot(NIKOLA).expression_file.endswith("config/expressions.yaml")
     assert load_robot(TINY).expression_file is None
+
+
+def test_a_head_is_fixed_only_when_the_file_names_its_axes_and_all_are_fixed(nikola_dict):
+    """face_lock auto locks the face box only for a head known not to move."""
+    assert robot_from_dict(nikola_dict).head_fixed
+    d = copy.deepcopy(nikola_dict)
+    d["fixed"] = [3, 4, 5, 33, 34]                 # the head can turn about x35
+    assert not robot_from_dict(d).head_fixed
+    d.pop("head_axes")
+    assert not robot_from_dict(d).head_fixed        # not said: not assumed
+    d["head_axes"] = []
+    assert robot_from_dict(d).head_fixed            # a face without a neck

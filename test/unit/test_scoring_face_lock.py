@@ -66,3 +66,38 @@ def test_a_locked_box_scores_a_pose_that_hides_the_face_and_release_restores_det
     assert not backend.score(frame).face_found and backend.face_box is None
     with pytest.raises(ValueError):
         FaceBoxLock(object())
+
+
+@pytest.mark.slow
+def test_a_locked_box_still_reports_a_covered_lens_a_moved_camera_and_noise_as_no_face(scene):
+    """Locked, the detector no longer says whether a face is there: the check
+    against the neutral frames does, and extreme poses pass it."""
+    robot, face, backend = scene
+    values, seed = hiding_pose(robot, face, backend)
+    frame = face.render(values, seed=seed)
+    neutral_frames = [face.render(list(robot.neutral), seed=s) for s in range(3)]
+    lock = FaceBoxLock(backend)
+    with lock.detecting():
+        box, moved = lock.relock([backend.score(f) for f in neutral_frames], neutral_frames)
+    assert moved is None and lock.locked
+    assert lock.score(frame).face_found                        # the pose the detector loses
+    rng = np.random.default_rng(1)
+    space = ParameterSpace(robot, "symmetric", "signed")
+    for k in range(20):                                       # corners: the most extreme faces
+        pose = space.to_values([int(rng.choice([lo, hi])) for lo, hi in space.bounds])
+        assert lock.score(face.render(pose, seed=100 + k)).face_found
+    neutral = face.render(list(robot.neutral), seed=7)
+    covered = (neutral // 32).astype(neutral.dtype)             # sim_nikola's covered lens
+    r = lock.score(covered)
+    assert not r.face_found and "contrast" in r.message and not r.scores.any()
+    moved_camera = np.roll(neutral, box[2] // 3, axis=1)
+    r = lock.score(moved_camera)
+    assert not r.face_found and "no longer shows the face" in r.message
+    assert not lock.score(rng.integers(0, 256, neutral.shape).astype(np.uint8)).face_found
+    # A fresh look at neutral after the head moved: locked again, and the shift told.
+    shifted = [np.roll(f, 12, axis=1) for f in neutral_frames]
+    with lock.detecting():
+        box2, moved = lock.relock([backend.score(f) for f in shifted], shifted)
+    assert moved >= 6 and box2 != box and lock.score(np.roll(neutral, 12, axis=1)).face_found
+    lock.release()
+    assert not lock.locked and lock.score(covered).message != r.message

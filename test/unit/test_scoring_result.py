@@ -34,6 +34,11 @@ def test_average_of_no_faces_is_zeros():
     assert not m.face_found and m.face_box is None
     assert m.scores.shape == (7,) and not m.scores.any()
     assert "no face" in m.message
+    assert m.message == "no face in any of 2 frames"
+    # A frame that says why (a locked box's check) keeps its reason in the average.
+    why = no_face_result("b", "v", "the locked face box has 0.03 of the neutral face's contrast")
+    m = average_results([why, no_face_result("b", "v"), why])
+    assert m.message == "no face in any of 3 frames (the locked face box has 0.03 of the neutral face's contrast)"
 
 
 def test_average_rejects_empty_and_mixed_backends():

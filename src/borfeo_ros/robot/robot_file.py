@@ -89,10 +89,19 @@ class RobotModel:
     source: Optional[str] = None
     sha256: Optional[str] = None
     expression_file: Optional[str] = None   # the robot's named poses (absolute path)
+    # The axes that move the whole head (None: the file does not say).
+    head_axes: Optional[Tuple[int, ...]] = None
 
     @property
     def n_axes(self):
         return len(self.axes)
+
+    @property
+    def head_fixed(self):
+        """The head stays where it is during a run: the robot file names its
+        head axes and all are fixed (a head without axes counts too). A file
+        that does not say is not assumed to have a still head."""
+        return self.head_axes is not None and set(self.head_axes) <= set(self.fixed)
 
     def axis(self, axis_id):
         return self.axes[axis_id - 1]
@@ -273,6 +282,11 @@ def robot_from_dict(data, source=None, sha256=None):
         limits.append(LinearLimit(limit_axes, _int(raw["max"], key + ".max")))
 
     fixed = tuple(_axis_ref(a, "fixed", ids) for a in data.get("fixed", []) or [])
+    head_axes = None
+    if "head_axes" in data:
+        if not isinstance(data["head_axes"], (list, tuple)):
+            _fail("head_axes", "expected a list of axes (empty: the head cannot move)")
+        head_axes = tuple(_axis_ref(a, "head_axes", ids) for a in data["head_axes"])
 
     # Required: a move is never faster than this, whatever duration a caller asks for.
     if data.get("speed_limits") is None:
@@ -299,7 +313,7 @@ def robot_from_dict(data, source=None, sha256=None):
         name=str(data["name"]), axes=axes, mirrors=mirrors, antagonists=antagonists,
         linear_limits=limits, fixed=fixed, speed_limits=speed_limits, spaces=spaces,
         search_bounds=search_bounds, controller=_parse_controller(data.get("controller") or {}),
-        arrival_tolerance=tolerance,
+        arrival_tolerance=tolerance, head_axes=head_axes,
         description=str(data.get("description", "")), source=source, sha256=sha256)
 
     # The neutral pose is where the face rests and returns to: it must be safe.

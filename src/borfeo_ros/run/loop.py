@@ -258,8 +258,11 @@ class OptimizationRun:
         arrived = self._wait_neutral()
         if arrived is None:
             return False
+        # A scorer with a locked face box checks the lock anew here (ScorerClient.face_at_neutral).
+        look = getattr(self.score, "face_at_neutral", None)
         try:
-            return self.score(self._settle(arrived)).face_found
+            not_before = self._settle(arrived)
+            return look(not_before) if look is not None else self.score(not_before).face_found
         except ScorerUnavailable:
             return False
 

@@ -63,7 +63,10 @@ def average_results(results: Iterable[EmotionResult]) -> EmotionResult:
     backend, version = results[0].backend, results[0].version
     with_face = [r for r in results if r.face_found]
     if not with_face:
-        return no_face_result(backend, version, "no face in any of %d frames" % len(results))
+        # Why, when a frame said more than "no face found" (a locked box's check).
+        why = sorted({r.message for r in results if r.message and r.message != "no face found"})
+        return no_face_result(backend, version, "no face in any of %d frames%s"
+                              % (len(results), " (%s)" % "; ".join(why) if why else ""))
     scores = np.mean([np.asarray(r.scores, dtype=np.float64) for r in with_face], axis=0)
     return EmotionResult(
         scores=scores,
