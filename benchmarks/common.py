@@ -182,7 +182,9 @@ def parse_variant(spec):
 
 
 def make_borfeo(space, **kwargs):
-    """ExpressionOptimizer(space, **kwargs); `borfeo:key=value` variants pass
-    their settings here (e.g. gp_restarts=2, the default before 2026-12-13)."""
+    """The optimizer as optimize.launch sets it up (RunConfig's defaults), with
+    `kwargs` on top: `borfeo:key=value` variants pass their settings here
+    (e.g. gp_prior=none,gp_prior_until=0: the default before 2026-12-15)."""
+    from borfeo_ros.run.config import RunConfig
     from borfeo_ros.run.optimizer import ExpressionOptimizer
-    return ExpressionOptimizer(space, **kwargs)
+    return ExpressionOptimizer(space, **dict(RunConfig().optimizer_options(), **kwargs))

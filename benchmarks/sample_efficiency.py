@@ -8,10 +8,11 @@ noise from a per-evaluation seed) -> the mini-Xception scorer -> the target
 emotion's probability. Each method pays for each of its own evaluations.
 
 Methods (--methods, comma separated):
-  borfeo        ExpressionOptimizer defaults (skopt GP, LCB kappa 1.96, 10 LHS
-                initial points), no seed expression: the fair comparison.
-  borfeo_proto  the same, and trial 1 is the emotion's prototype (as borfeo's
-                optimizer_node does by default, ~seed_with_prototype).
+  borfeo        the optimizer as optimize.launch sets it up (RunConfig's
+                defaults: GP-UCB kappa 1.96, 10 LHS initial points, the GP
+                settings, the confirm phase), no seed expression.
+  borfeo_proto  the same, and trial 1 is the emotion's prototype: what
+                optimize.launch runs (~seed_with_prototype, default on).
   random        uniform integers in the same box.
   bayesopt      the published loop: bayes_opt.BayesianOptimization, GP-UCB
                 (its default kappa 2.576), 10 random + 90 suggested points over
@@ -20,7 +21,7 @@ Methods (--methods, comma separated):
                 space.to_values; the GP is told the continuous point it proposed.
   optuna_tpe    Optuna's TPESampler (10 startup trials), integer distributions.
   optuna_gp     Optuna's GPSampler (10 startup trials), integer distributions.
-  borfeo:k=v,.. ExpressionOptimizer with other arguments, e.g. borfeo:kappa=1.0
+  borfeo:k=v,.. the same with other ExpressionOptimizer arguments, e.g. borfeo:kappa=1.0
                 or borfeo:n_initial=20,initial_point_generator=sobol; also
                 gp_restarts=N (restarts of skopt's GP hyperparameter fit),
                 gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI,
@@ -154,7 +155,11 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
     seeds = []
     if prototype:
         seeds = [space.from_values(_LIB.get("prototype_" + trace.emotion))]   # as run_loop does
-    kw = dict(kwargs)
+    # The confirm phase as optimize.launch runs it (the optimizer's own
+    # settings come the same way, in make_borfeo), the variant's on top.
+    from borfeo_ros.run.config import RunConfig
+    kw = dict(confirm_top=RunConfig().confirm_top)
+    kw.update(kwargs)
     kw.setdefault("seed", trace.rep)
     confirm_top = int(kw.pop("confirm_top", 0))
     n_prior = int(kw.pop("prior_trials", 0))

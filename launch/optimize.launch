@@ -27,6 +27,10 @@
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
   <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
+  <arg name="gp_prior" default="dim_scaled" doc="dim_scaled: the GP fitted by MAP with length-scale and noise priors for the first gp_prior_until trials (docs/benchmarks.md); none: maximum likelihood throughout (the paper's)"/>
+  <arg name="confirm_top" default="3" doc="the last trials of the budget re-film this many best candidates by the model's mean; the best re-filmed is the run's best (0: the best single observed trial)"/>
+  <arg name="prior_runs" default="none" doc="warm start: earlier run directories (comma separated) or auto (every run of this emotion, robot file and space under runs_root) told to the model first; none: a cold start"/>
+  <arg name="face_lock" default="auto" doc="lock the face box found at neutral for the run (no face lost to the detector at extreme poses; every frame checked against neutral): on | off | auto (on when the robot file's head axes are all fixed)"/>
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
@@ -85,6 +89,10 @@
     <param name="n_frames" value="$(arg n_frames)"/>
     <param name="kappa" value="$(arg kappa)"/>
     <param name="gp_restarts" value="$(arg gp_restarts)"/>
+    <param name="gp_prior" value="$(arg gp_prior)"/>
+    <param name="confirm_top" value="$(arg confirm_top)"/>
+    <param name="prior_runs" value="$(eval '' if arg('prior_runs') in ('none', '') else arg('prior_runs'))"/>
+    <param name="face_lock" value="$(arg face_lock)"/>
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="human_objective" value="$(arg human_objective)"/>
     <param name="human_weight" value="$(arg human_weight)"/>

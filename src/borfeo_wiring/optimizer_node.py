@@ -32,6 +32,7 @@ from borfeo_ros.robot.expressions import ExpressionError
 from borfeo_ros.files import write_shared_file
 from borfeo_ros.run.objective import MODEL_OBJECTIVES
 from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.run.prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
 from borfeo_ros.run.ratings_collector import MODES as RATED_OBJECTIVES, RatedScorer
 from borfeo_ros.run.config import RunConfig, RunConfigError, nonempty
 from borfeo_ros.run.loop import (OptimizationRun, RobotUnavailable, RunAborted, RunCancelled, RunSettings,
@@ -97,6 +98,7 @@ class Plan:
     model: Any = None          # objective human_model: the loaded model
     run_dir: str = ""          # resume: the run to continue
     stored: Any = None         # resume: its run.yaml
+    prior: Any = None          # ~prior_runs: the earlier runs' trials (PriorTrials)
 
 
 class OptimizerNode:
@@ -114,6 +116,7 @@ class OptimizerNode:
         self.trials_pub = rospy.Publisher("borfeo/trials", Trial, queue_size=100)
         self.ratings = RatingService()
         self.server = None
+        self.face_box = None       # the box the scorer holds for the run in progress, if locked
 
     # ---- before anything moves -------------------------------------------------
     def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0):
@@ -131,7 +134,28 @@ class OptimizerNode:
                 raise RunConfigError("extend_to lengthens a resumed run; a new run takes n_trials")
             run_dir, stored, cfg = "", None, asked
         warnings = cfg.validate()
-        return Plan(cfg, warnings, self._human_model(cfg), run_dir, stored)
+        return Plan(cfg, warnings, self._human_model(cfg), run_dir, stored,
+                    self._prior_trials(cfg, run_dir, stored))
+
+    def _prior_trials(self, cfg, run_dir, stored=None):
+        """~prior_runs: the earlier runs' trials, refused when a named run does not match this one.
+        A resumed run takes the runs it was started with (auto would find newer ones)."""
+        if not cfg.prior_runs:
+            return PriorTrials()
+        settings = {"space": cfg.space, "antagonists": cfg.antagonists, "objective": cfg.objective}
+        told = ((stored or {}).get("prior_trials") or {}).get("runs")
+        if run_dir and told is not None:
+            dirs, strict = [r["dir"] for r in told if r.get("used")], False
+        elif cfg.prior_runs == "auto":
+            dirs, strict = find_prior_runs(self.runs_root, cfg.emotion, self.robot.sha256, settings,
+                                           exclude=[run_dir]), False
+        else:
+            dirs, strict = split_dirs(cfg.prior_runs), True
+        space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
+        try:
+            return load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict)
+        except ValueError as e:
+            raise RunConfigError("~prior_runs: %s" % e) from None
 
     def _resume_dir(self, path):
         run_dir = os.path.realpath(os.path.expanduser(path))
@@ -170,6 +194,13 @@ class OptimizerNode:
         if not score.face_found:
             raise ScorerUnavailable("pre-flight: the scorer finds no face at neutral (%s): check that the camera "
                                     "frames the whole face" % (score.message or "no face"))
+        self.face_box = None
+        if self._locks_face(cfg):
+            self.face_box, _ = self.scorer.lock_face(arrival.stamp + cfg.settle)
+            rospy.loginfo("pre-flight: face box locked at %s for the run (the head does not move)", self.face_box)
+
+    def _locks_face(self, cfg):
+        return cfg.face_lock == "on" or (cfg.face_lock == "auto" and self.robot.head_fixed)
 
     # ---- a run ------------------------------------------------------------------
     def execute(self, plan, should_stop, feedback=lambda msg: None):
@@ -182,6 +213,7 @@ class OptimizerNode:
             self.preflight(cfg)
             return self._run(plan, should_stop, feedback)
         finally:
+            self.scorer.release_face_lock()
             self.bridge.release_face()
 
     def _seeds(self, cfg, library):
@@ -211,7 +243,10 @@ class OptimizerNode:
                              "speed_limit": min(self.robot.speed_limits.values())},
                       scorer={"backend": rospy.get_param("/borfeo/scorer/backend", "unknown"),
                               "version": rospy.get_param("/borfeo/scorer/version", "unknown")},
-                      versions=package_versions(), started=time.strftime("%Y-%m-%dT%H:%M:%S%z"))
+                      versions=package_versions(), started=time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+                      face_box_locked=self.face_box)
+        if plan.prior is not None and plan.prior.runs:
+            stored["prior_trials"] = plan.prior.record()
         if plan.model is not None:
             from borfeo_ros.analysis.human_model import run_record
             stored["human_model_record"] = run_record(plan.model)
@@ -225,8 +260,11 @@ class OptimizerNode:
         library = load_library(self.robot, os.path.dirname(log.run_dir))
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
         seeds = self._seeds(cfg, library)
-        optimizer = ExpressionOptimizer(space, cfg.n_initial, cfg.kappa, cfg.initial_point_generator,
-                                        cfg.seed, n_seeds=len(seeds), gp_restarts=cfg.gp_restarts)
+        optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
+        if plan.prior is not None and len(plan.prior):
+            optimizer.warm_start(plan.prior.xs, plan.prior.ys, plan.prior.hidden)
+            rospy.loginfo("warm start: %d trials of %d earlier runs told to the model first",
+                          len(plan.prior), sum(1 for r in plan.prior.runs if r.get("used")))
         rated = cfg.objective in RATED_OBJECTIVES
         settings = RunSettings(emotion=cfg.emotion, n_trials=cfg.n_trials,
                                objective=cfg.human_objective if rated else cfg.objective,
@@ -235,7 +273,8 @@ class OptimizerNode:
                                robot_retry_wait=cfg.robot_retry_wait,
                                max_consecutive_failures=cfg.max_consecutive_failures,
                                max_consecutive_hidden_faces=cfg.max_consecutive_hidden_faces,
-                               on_robot_fault=cfg.on_robot_fault, objective_model=plan.model)
+                               on_robot_fault=cfg.on_robot_fault, objective_model=plan.model,
+                               confirm_top=cfg.confirm_trials)
 
         def on_trial(record, state):
             msg = trial_msg(record, state, cfg.n_trials)
@@ -269,7 +308,8 @@ class OptimizerNode:
 
     def _finish(self, loop, log, library, cfg, elapsed, outcome, message):
         trials = loop.state.trials
-        record = best_record(trials, cfg.emotion, cfg.top_k, cfg.min_distance)
+        chosen = loop.confirmed_best() if cfg.confirm_trials else None
+        record = best_record(trials, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
         scorer = "%s %s" % (rospy.get_param("/borfeo/scorer/backend", "?"),
                             rospy.get_param("/borfeo/scorer/version", "?"))
         result = OptimizeResult(success=(outcome == "done" and record is not None), run_dir=log.run_dir,

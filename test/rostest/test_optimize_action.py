@@ -18,7 +18,7 @@ import yaml
 from actionlib_msgs.msg import GoalStatus
 from std_msgs.msg import UInt8MultiArray
 
-from borfeo.msg import OptimizeAction, OptimizeGoal, Trial
+from borfeo.msg import EmotionScores, OptimizeAction, OptimizeGoal, Trial
 from borfeo_ros.robot.robot_file import load_robot
 from rostest_utils import Latest
 
@@ -41,6 +41,7 @@ class OptimizeRuns(unittest.TestCase):
         assert cls.client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
         cls.trials = Latest("/borfeo/trials", Trial)
         cls.robot = Latest("/sim_nikola/last_command", UInt8MultiArray)
+        cls.scores = Latest("/borfeo/scores", EmotionScores)
 
     def run_goal(self, timeout=300, **goal):
         self.client.send_goal(OptimizeGoal(**goal))
@@ -76,8 +77,21 @@ class OptimizeRuns(unittest.TestCase):
         self.assertAlmostEqual(best["objective"], result.best_objective, places=5)
         self.assertEqual(best["values"], list(bytearray(result.best_values)))
         initial_best = max(t["objective"] for t in trials if t["phase"] == "initial")
-        self.assertGreater(result.best_objective, initial_best,
+        self.assertGreater(max(t["objective"] for t in trials if t["phase"] == "model"), initial_best,
                            "the model phase never beat the initial points")
+        # The last 3 trials re-filmed the best candidates; best.yaml keeps the
+        # best re-filmed one, valued at its re-filmed mean, and says so.
+        self.assertEqual([t["phase"] for t in trials[-3:]], ["confirm"] * 3)
+        self.assertEqual(best["rule"]["rule"], "confirmed")
+        refilmed = [t["objective"] for t in trials[-3:] if t["values"] == best["values"]]
+        self.assertAlmostEqual(best["rule"]["refilmed_mean"], sum(refilmed) / len(refilmed), places=6)
+        # Nikola's head is fixed: the face box found at neutral was locked for the run,
+        # and every score of the run used it.
+        box = run["face_box_locked"]
+        self.assertEqual(len(box), 4)
+        boxes = [list(m.face_box) for _, m in self.scores.history]
+        self.assertGreaterEqual(len(boxes), 21)                  # pre-flight + 20 trials
+        self.assertEqual(boxes[-20:], [box] * 20)
         self.assertTrue(os.path.exists(os.path.join(run_dir, "summary.md")))
         # The best is now in the expression library.
         with open(os.path.join(self.root, "expressions.yaml")) as f:
@@ -125,7 +139,11 @@ class OptimizeRuns(unittest.TestCase):
         after = trials_of(run_dir)
         self.assertEqual([t["index"] for t in after], list(range(8)))
         self.assertEqual(after[:len(before)], before)
-        self.assertEqual(len({tuple(t["params"]) for t in after}), len(after))
+        searched = [tuple(t["params"]) for t in after if t["phase"] != "confirm"]
+        self.assertEqual(len(set(searched)), len(searched))
+        # The confirm phase (the last 3 of 8) re-films poses of the search, nothing new.
+        self.assertEqual([t["phase"] for t in after[-3:]], ["confirm"] * 3)
+        self.assertTrue(all(tuple(t["params"]) in searched for t in after[-3:]))
         # extend_to lengthens it, on purpose, and run.yaml says so.
         state, result = self.run_goal(resume_dir=run_dir, extend_to=10)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
@@ -221,6 +239,32 @@ class OptimizeRuns(unittest.TestCase):
         bad = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=oneshot", "_emotion:=joy",
                               "_runs_root:=" + self.root], timeout=60)
         self.assertEqual(bad.returncode, 2)
+
+    def test_9_a_warm_start_tells_earlier_runs_first_and_refuses_a_run_that_does_not_match(self):
+        earlier = sorted(glob.glob(os.path.join(self.root, "sadness_*")), key=os.path.getmtime)[0]   # test_1's
+        n_ok = sum(t["status"] == "ok" for t in trials_of(earlier))
+        before = set(glob.glob(os.path.join(self.root, "*_*")))
+        fear = sorted(glob.glob(os.path.join(self.root, "fear_*")))[0]
+        # Another emotion's run, named: refused before anything moves, no run directory.
+        bad = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
+                              "_prior_runs:=" + fear, "_runs_root:=" + self.root], timeout=60,
+                             stderr=subprocess.PIPE, stdout=subprocess.PIPE)
+        self.assertEqual(bad.returncode, 2)
+        self.assertIn(b"emotion 'fear', not 'sadness'", bad.stdout + bad.stderr)
+        self.assertEqual(set(glob.glob(os.path.join(self.root, "*_*"))), before)
+        proc = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
+                               "_n_trials:=3", "_n_initial:=2", "_settle:=0.1", "_n_frames:=2", "_report:=false",
+                               "_save:=never", "_prior_runs:=" + earlier, "_runs_root:=" + self.root], timeout=300)
+        self.assertEqual(proc.returncode, 0)
+        run_dir = max(glob.glob(os.path.join(self.root, "sadness_*")), key=os.path.getmtime)
+        with open(os.path.join(run_dir, "run.yaml")) as f:
+            run = yaml.safe_load(f)
+        self.assertEqual(run["prior_runs"], earlier)
+        self.assertEqual(run["prior_trials"]["runs"][0]["dir"], earlier)
+        self.assertEqual(run["prior_trials"]["trials"], n_ok)
+        # With the earlier trials told, the model guides from the first new trial
+        # (the prototype seed aside): neither of the 2 space-filling trials is spent.
+        self.assertNotIn("initial", [t["phase"] for t in trials_of(run_dir)])
 
 
 if __name__ == "__main__":

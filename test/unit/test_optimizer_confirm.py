@@ -110,5 +110,14 @@ def test_the_run_loop_spends_its_last_trials_re_filming_the_model_s_best(tmp_pat
     record, rule = run.confirmed_best()
     assert record["phase"] == "confirm" and rule["rule"] == "confirmed" and rule["confirm_top"] == 3
     assert rule["refilmed_mean"] == max(t["objective"] for t in trials[-3:])
+    # best.yaml: the confirmed pose, valued at its re-filmed mean, and the rule that chose it.
+    from borfeo_ros.run.results import best_record
+    best = best_record(trials, "sadness", top_k=3, min_distance=10.0, chosen=(record, rule))
+    assert best["values"] == record["values"] and best["objective"] == rule["refilmed_mean"]
+    assert best["rule"]["rule"] == "confirmed" and best["top_k"][0]["objective"] == rule["refilmed_mean"]
+    assert all(t["index"] != record["index"] for t in best["top_k"][1:])
+    observed = best_record(trials, "sadness", top_k=3, min_distance=10.0)
+    assert observed["rule"] == {"rule": "observed"}
+    assert observed["objective"] == max(t["objective"] for t in trials if t["status"] == "ok")
     with pytest.raises(ValueError):
         RunSettings(emotion="sadness", n_trials=3, confirm_top=3)

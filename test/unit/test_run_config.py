@@ -68,6 +68,32 @@ def test_a_run_yaml_from_before_a_setting_existed_takes_the_default():
     assert cfg.n_trials == 40 and cfg.save == "better"
 
 
+def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
+    """Settings added later take the value the old run had, not today's default:
+    a resumed run must not change its optimizer, objective or best rule."""
+    old = RunConfig.from_stored({"emotion": "fear", "n_trials": 40})
+    assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock) == ("none", 0, 0, "off")
+    new = RunConfig()
+    assert (new.gp_prior, new.confirm_top, new.face_lock) != ("none", 0, "off")
+    cfg = RunConfig().resumed(old, asked=RunConfig(emotion="fear"))
+    assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock) == ("none", 0, "off")
+    with pytest.raises(RunConfigError, match="confirm_top: the run has 0, this launch asks 5"):
+        RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
+
+
+def test_a_budget_too_short_for_a_confirm_phase_has_none_and_says_so():
+    assert RunConfig(emotion="fear", n_trials=30, n_initial=10, confirm_top=3).confirm_trials == 3
+    short = RunConfig(emotion="fear", n_trials=3, n_initial=1, confirm_top=3)
+    assert short.confirm_trials == 0
+    assert any("no confirm phase" in w for w in short.validate())
+    with pytest.raises(RunConfigError, match="confirm_top must be 0 or more"):
+        RunConfig(emotion="fear", confirm_top=-1).validate()
+    with pytest.raises(RunConfigError, match="face_lock must be one of auto, on, off"):
+        RunConfig(emotion="fear", face_lock="always").validate()
+    with pytest.raises(RunConfigError, match="gp_prior must be one of"):
+        RunConfig(emotion="fear", gp_prior="strong").validate()
+
+
 @pytest.mark.parametrize("content, problem", [
     ("{{{ not yaml", "not readable YAML"),
     ("", "expected a mapping"),

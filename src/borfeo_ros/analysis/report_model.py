@@ -60,6 +60,7 @@ def rebuild_optimizer(run, robot_file=None):
     acquisition is optimized by sampling (its next point is not needed).
     Raises ReportError with a readable reason when it cannot be rebuilt.
     """
+    from borfeo_ros.run.config import RunConfig, RunConfigError
     from borfeo_ros.run.optimizer import ExpressionOptimizer
     from borfeo_ros.robot.robot_file import RobotFileError, load_robot
     from borfeo_ros.robot.space import ParameterSpace
@@ -98,9 +99,15 @@ def rebuild_optimizer(run, robot_file=None):
         raise ReportError("fewer than 2 successful trials: nothing to model")
     kappa = run.meta.get("kappa", 1.96)
     seed = run.meta.get("seed", 0)
+    try:   # the run's own GP (a run.yaml from before the GP settings: maximum likelihood)
+        cfg = RunConfig.from_stored(run.meta)
+        gp = dict(gp_prior=cfg.gp_prior, gp_noise_loc=cfg.gp_noise_loc, gp_prior_until=cfg.gp_prior_until)
+    except RunConfigError as e:
+        notes.append("the run's GP settings are unreadable (%s): a maximum-likelihood GP is shown" % e)
+        gp = {}
     opt = ExpressionOptimizer(space, n_initial=0, kappa=float(kappa) if finite_number(kappa) else 1.96,
                               initial_point_generator="random", seed=int(seed) if finite_number(seed) else 0,
-                              acq_optimizer="sampling")
+                              acq_optimizer="sampling", **gp)
     try:
         opt.tell_many(xs, ys)
     except ValueError as e:

@@ -17,16 +17,31 @@ from typing import Optional
 from ..emotions import EMOTIONS
 
 
+# The optimizer's defaults (docs/benchmarks.md, "Issue 16", says why these).
+GP_PRIOR_DEFAULT = "dim_scaled"
+GP_NOISE_LOC_DEFAULT = -1.0
+GP_PRIOR_UNTIL_DEFAULT = 40
+CONFIRM_TOP_DEFAULT = 3
+
+
 class RunConfigError(ValueError):
     """A setting is invalid, or a resume disagrees with the stored run."""
 
 
-def _setting(default, doc, kept=False):
-    return field(default=default, metadata={"doc": doc, "kept": kept})
+def _setting(default, doc, kept=False, **before):
+    """A field of RunConfig. ``before=X``: for a kept setting added after runs
+    were made, the value that reproduces what a run.yaml without it did (a
+    resumed old run keeps its behaviour, not today's default)."""
+    meta = {"doc": doc, "kept": kept}
+    if "before" in before:
+        meta["before"] = before["before"]
+    return field(default=default, metadata=meta)
 
 
 OBJECTIVE_NAMES = ("target", "normalized", "margin", "human", "blend", "human_model")
 SAVE_RULES = ("better", "always", "never")
+FACE_LOCK_RULES = ("auto", "on", "off")
+GP_PRIORS = ("none", "dim_scaled")
 
 
 @dataclass
@@ -42,6 +57,22 @@ class RunConfig:
     kappa: float = _setting(1.96, "GP-UCB exploration weight", kept=True)
     gp_restarts: int = _setting(0, "extra starts of the GP kernel fit", kept=True)
     initial_point_generator: str = _setting("lhs", "how the initial points are drawn (skopt's names)", kept=True)
+    gp_prior: str = _setting(GP_PRIOR_DEFAULT, "none (maximum likelihood) | dim_scaled (MAP with length-scale and "
+                                               "noise priors, Hvarfner et al. 2024)", kept=True, before="none")
+    gp_noise_loc: float = _setting(GP_NOISE_LOC_DEFAULT, "gp_prior dim_scaled: centre of the log-normal prior on "
+                                                         "the noise variance (standardized targets)", kept=True)
+    gp_prior_until: int = _setting(GP_PRIOR_UNTIL_DEFAULT, "gp_prior dim_scaled: from this many observations on, "
+                                                           "maximum likelihood (0: the prior throughout)",
+                                   kept=True, before=0)
+    confirm_top: int = _setting(CONFIRM_TOP_DEFAULT, "the last trials of the budget re-film this many best "
+                                                     "candidates by posterior mean; the best re-filmed is the "
+                                                     "run's best (0: the best observed trial)",
+                                kept=True, before=0)
+    prior_runs: str = _setting("", "warm start: run directories (comma separated) or auto (every run of this "
+                                   "emotion, robot and space under the runs root) told to the model first",
+                               kept=True)
+    face_lock: str = _setting("auto", "lock the face box found at neutral for the run: on | off | auto (on when "
+                                      "the robot file says the head does not move)", kept=True, before="off")
     objective: str = _setting("target", "target | normalized | margin | human | blend | human_model", kept=True)
     human_objective: str = _setting("target", "objective human/blend: target | normalized | margin of the "
                                               "ratings", kept=True)
@@ -85,7 +116,7 @@ class RunConfig:
         for name in ("n_trials", "n_frames", "min_raters"):
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
-        for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k"):
+        for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -100,16 +131,38 @@ class RunConfig:
             problems.append("objective must be one of %s, got %r" % (", ".join(OBJECTIVE_NAMES), self.objective))
         if self.save not in SAVE_RULES:
             problems.append("save must be one of %s, got %r" % (", ".join(SAVE_RULES), self.save))
+        if self.face_lock not in FACE_LOCK_RULES:
+            problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
+        if self.gp_prior not in GP_PRIORS:
+            problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
+        if self.confirm_top < 0:
+            problems.append("confirm_top must be 0 or more, got %r" % (self.confirm_top,))
         if self.on_robot_fault not in ("abort", "pause"):
             problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
         if not 0.0 <= self.human_weight <= 1.0:
             problems.append("human_weight must be within 0..1, got %r" % (self.human_weight,))
         if problems:
             raise RunConfigError("; ".join(problems))
+        if self.confirm_top and not self.confirm_trials and self.n_initial < self.n_trials:
+            warnings.append("confirm_top %d: no confirm phase, %d trials leave none for the model after the %d "
+                            "initial ones" % (self.confirm_top, self.n_trials, self.n_initial))
         if self.n_initial >= self.n_trials:
             warnings.append("n_initial %d >= n_trials %d: every trial is a space-filling one, the model is "
                             "never used (a random search)" % (self.n_initial, self.n_trials))
         return warnings
+
+    def optimizer_options(self):
+        """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
+        return dict(n_initial=self.n_initial, kappa=self.kappa, initial_point_generator=self.initial_point_generator,
+                    gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
+                    gp_prior_until=self.gp_prior_until)
+
+    @property
+    def confirm_trials(self):
+        """The confirm phase's length: confirm_top, or 0 when the budget would
+        leave no model-guided trial before it (a short test run)."""
+        k = max(0, self.confirm_top)
+        return k if self.n_trials - k > self.n_initial else 0
 
     # ---- building -------------------------------------------------------------
     @classmethod
@@ -126,7 +179,9 @@ class RunConfig:
         if not isinstance(stored, dict):
             raise RunConfigError("run.yaml: expected a mapping of settings, got %s" % type(stored).__name__)
         known = {f.name: f for f in dataclasses.fields(cls)}
-        return cls(**{name: _coerce(f, stored[name]) for name, f in known.items() if name in stored})
+        values = {name: f.metadata["before"] for name, f in known.items() if "before" in f.metadata}
+        values.update({name: _coerce(f, stored[name]) for name, f in known.items() if name in stored})
+        return cls(**values)
 
     def to_dict(self):
         return dataclasses.asdict(self)

@@ -23,7 +23,7 @@ class ExpressionOptimizer:
     def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
                  seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
-                 gp_noise_loc=-4.0, local_starts=0):
+                 gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -59,6 +59,16 @@ class ExpressionOptimizer:
         # clones this estimator at every fit, so the setting holds throughout.
         if gp_prior == "none":
             self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
+        # The prior steadies a fit to few points; with many, it holds the
+        # length scales long and the search stops refining: from this many
+        # observations on, skopt's own GP (maximum likelihood) takes over (0: never).
+        self.gp_prior_until = int(gp_prior_until)
+        if self.gp_prior_until < 0:
+            raise ValueError("gp_prior_until must be >= 0, got %r" % (gp_prior_until,))
+        self._seed, self._gp_restarts = seed, int(gp_restarts)
+        # Maximum-likelihood fits start from the previous fit's kernel instead of
+        # skopt's initial one (one L-BFGS start either way): cheaper with many points.
+        self.gp_warm_start = bool(gp_warm_start)
         self.local_starts = int(local_starts)
         if self.local_starts < 0:
             raise ValueError("local_starts must be >= 0, got %r" % (local_starts,))
@@ -164,15 +174,33 @@ class ExpressionOptimizer:
         for p in hidden:
             self.mark_face_hidden(p)
 
+    @property
+    def map_phase(self):
+        """True while the GP is the MAP one (gp_prior dim_scaled, before gp_prior_until)."""
+        return hasattr(self._opt.base_estimator_, "theta0")
+
     def _tell_skopt(self, pts, ys):
+        if self.map_phase and self.gp_prior_until and len(self._opt.yi) + len(pts) >= self.gp_prior_until:
+            self._opt.base_estimator_ = self._skopt_gp()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._opt.tell(pts, [-y for y in ys])
         model = self.model
-        if model is not None and getattr(model, "theta_map_", None) is not None:
-            # skopt clones the base estimator for every fit: start the next
-            # fit from this one's hyperparameters.
+        if model is None:
+            return
+        # skopt clones the base estimator for every fit: start the next fit
+        # from this one's hyperparameters.
+        if getattr(model, "theta_map_", None) is not None:
             self._opt.base_estimator_.set_params(theta0=model.theta_map_)
+        elif self.gp_warm_start and hasattr(model, "kernel_") and hasattr(model.kernel_, "k1"):
+            self._opt.base_estimator_.set_params(kernel=model.kernel_.k1)   # without the noise term
+
+    def _skopt_gp(self):
+        """skopt's default GP for this space (what gp_prior none uses), one fit start."""
+        from skopt.utils import cook_estimator
+        est = cook_estimator("GP", space=self._opt.space, random_state=self._seed, noise="gaussian")
+        est.set_params(n_restarts_optimizer=self._gp_restarts)
+        return est
 
     @property
     def model(self):

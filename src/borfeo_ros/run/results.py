@@ -4,25 +4,45 @@ The top set follows the paper's human study, which used the five best
 expressions that are not near-copies of one another: greedily, by
 objective, keeping a trial only if its 35 actuator values are at least
 `min_distance` (Euclidean, actuator units) from every one kept before.
+With a confirm phase (confirm.py) the best is the pose it kept, valued at
+its re-filmed mean; best.yaml and the library say which rule chose it.
 """
 
 import collections
 
+import numpy as np
+
 from ..emotions import EMOTIONS
+from .confirm import RULE_OBSERVED, best_rule_record
 from .trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial, select_dissimilar
 
 
-def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DISTANCE):
-    """best.yaml's content, or None when no trial succeeded."""
-    top = select_dissimilar(trials, top_k, min_distance)
+def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DISTANCE, chosen=None):
+    """best.yaml's content, or None when no trial succeeded.
+
+    ``chosen``: (trial, rule record) of the confirm phase (OptimizationRun.confirmed_best):
+    that pose is the best, valued at its re-filmed mean; the rest of the top set
+    are the best trials far enough from it and from one another. Without it the
+    best is the best observed trial."""
+    if chosen is None:
+        top = select_dissimilar(trials, top_k, min_distance)
+        rule = best_rule_record(RULE_OBSERVED)
+    else:
+        first, rule = chosen
+        v = np.asarray(first["values"], dtype=float)
+        rest = [t for t in select_dissimilar(trials, len(trials), min_distance)
+                if np.linalg.norm(np.asarray(t["values"], dtype=float) - v) >= min_distance]
+        top = [first] + rest[:max(0, top_k - 1)]
     if not top:
         return None
     best = top[0]
+    objective = float(rule["refilmed_mean"]) if "refilmed_mean" in rule else best["objective"]
     record = {
         "emotion": emotion, "index": best["index"], "values": best["values"],
-        "objective": best["objective"], "scores": best["scores"], "image": best.get("image"),
-        "top_k": [{"index": t["index"], "values": t["values"], "objective": t["objective"],
-                   "image": t.get("image")} for t in top],
+        "objective": objective, "scores": best["scores"], "image": best.get("image"),
+        "rule": rule, "observed_objective": best["objective"],
+        "top_k": [{"index": t["index"], "values": t["values"], "objective": objective if i == 0 else t["objective"],
+                   "image": t.get("image")} for i, t in enumerate(top)],
         "min_distance": float(min_distance),
     }
     proto = prototype_trial(trials)
@@ -77,7 +97,8 @@ def save_to_library(library, record, run_dir, scorer, objective="target", name="
     poses = {}
     for n, t in zip(names, record["top_k"]):
         poses[n] = (t["values"], {"objective": float(t["objective"]), "objective_kind": objective,
-                                  "emotion": emotion, "run_dir": run_dir, "trial": int(t["index"]), "scorer": scorer})
+                                  "emotion": emotion, "run_dir": run_dir, "trial": int(t["index"]), "scorer": scorer,
+                                  "rule": (record.get("rule") or {}).get("rule", RULE_OBSERVED)})
     library.save_group(poses, remove=[n for n in stale if n not in poses], replaced_by=run_dir)
     return names
 
