@@ -116,6 +116,9 @@ def test_the_run_loop_spends_its_last_trials_re_filming_the_model_s_best(tmp_pat
     assert best["values"] == record["values"] and best["objective"] == rule["refilmed_mean"]
     assert best["rule"]["rule"] == "confirmed" and best["top_k"][0]["objective"] == rule["refilmed_mean"]
     assert all(t["index"] != record["index"] for t in best["top_k"][1:])
+    from borfeo_ros.run.results import summary_text
+    assert "(confirmed: re-filmed mean over 1 trial, of the 3 best candidates" in summary_text(
+        trials, best, "sadness", 1.0, "minixception")
     observed = best_record(trials, "sadness", top_k=3, min_distance=10.0)
     assert observed["rule"] == {"rule": "observed"}
     assert observed["objective"] == max(t["objective"] for t in trials if t["status"] == "ok")

@@ -29,11 +29,12 @@ def real_run(tmp_path_factory):
     log = RunLog.open_new(root, "fear", config)
     rig = InProcessRig(robot, FaceRenderer(robot, noise=2.0).render, make_backend("minixception"))
     lib = ExpressionLibrary(robot, EXPRESSIONS)
-    run = OptimizationRun(RunSettings(emotion="fear", n_trials=9, settle=0.0), space,
+    # With a confirm phase, as optimize.launch runs (its last 2 trials re-film the best candidates).
+    run = OptimizationRun(RunSettings(emotion="fear", n_trials=9, settle=0.0, confirm_top=2), space,
                           ExpressionOptimizer(space, n_initial=4, seed=4, n_seeds=1), rig, rig.score, log,
                           robot.neutral, seeds=[("prototype", lib.get("prototype_fear"))])
     state = run.run()
-    log.write_best(best_record(state.trials, "fear", top_k=3, min_distance=60))
+    log.write_best(best_record(state.trials, "fear", top_k=3, min_distance=60, chosen=run.confirmed_best()))
     return log.run_dir
 
 
@@ -46,4 +47,5 @@ def test_report_of_a_real_run(real_run, tmp_path):
     images = [ref for tag, key, ref in p.refs if tag == "img"]
     assert len(images) >= 4            # convergence, scores, gallery, model
     assert "prototype" in text and "fear" in text
+    assert "chosen by the confirm phase" in text
     check_refs(res.index)

@@ -18,6 +18,7 @@ PHASE_STYLE = {                # colour, marker, label
     "seed": ("#ff7f0e", "*", "seed"),
     "initial": ("#7f7f7f", "o", "initial (space-filling)"),
     "model": ("#1f77b4", "o", "model (GP-UCB)"),
+    "confirm": ("#9467bd", "D", "confirm (re-filmed best candidates)"),
 }
 FAILED_STYLE = ("#d62728", "x")
 

@@ -181,6 +181,14 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
                 "prototype (the seed trial labelled prototype; none if the run had no such seed).</p>"
                 % (k, min_distance, "from best.yaml" if run.best and run.best.get("top_k") else
                    "chosen with select_dissimilar"))
+    rule = (run.best or {}).get("rule") or {}
+    if rule.get("rule") == "confirmed":
+        body.append("<p>The best was chosen by the confirm phase: of the %d best candidates by the model's "
+                    "posterior mean, each filmed again, the one with the best re-filmed mean (%s over %d "
+                    "trials; its best single frame: %s).</p>"
+                    % (int(rule.get("confirm_top", 0)), _e(_fmt(float(rule.get("refilmed_mean", 0.0)))),
+                       int(rule.get("refilmed_trials", 0)),
+                       _e(_fmt(float(run.best.get("observed_objective") or 0.0)))))
     body.append(_gallery(run, entries))
 
     rated = rated_trials(run)

@@ -22,6 +22,7 @@ GP_PRIOR_DEFAULT = "dim_scaled"
 GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
+LOCAL_STARTS_DEFAULT = 3
 
 
 class RunConfigError(ValueError):
@@ -64,6 +65,9 @@ class RunConfig:
     gp_prior_until: int = _setting(GP_PRIOR_UNTIL_DEFAULT, "gp_prior dim_scaled: from this many observations on, "
                                                            "maximum likelihood (0: the prior throughout)",
                                    kept=True, before=0)
+    local_starts: int = _setting(LOCAL_STARTS_DEFAULT, "the acquisition is also searched by L-BFGS from this many "
+                                                       "best points seen (local refinement; 0: skopt's search only)",
+                                 kept=True, before=0)
     confirm_top: int = _setting(CONFIRM_TOP_DEFAULT, "the last trials of the budget re-film this many best "
                                                      "candidates by posterior mean; the best re-filmed is the "
                                                      "run's best (0: the best observed trial)",
@@ -116,7 +120,8 @@ class RunConfig:
         for name in ("n_trials", "n_frames", "min_raters"):
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
-        for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until"):
+        for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
+                     "local_starts"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -155,7 +160,7 @@ class RunConfig:
         """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
         return dict(n_initial=self.n_initial, kappa=self.kappa, initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
-                    gp_prior_until=self.gp_prior_until)
+                    gp_prior_until=self.gp_prior_until, local_starts=self.local_starts)
 
     @property
     def confirm_trials(self):

@@ -117,7 +117,12 @@ def summary_text(trials, record, emotion, elapsed, scorer, feedback=True):
     if record is None:
         lines.append("- no trial succeeded: nothing to save")
         return "\n".join(lines) + "\n"
-    lines.append("- best: %.3f at trial %d" % (record["objective"], record["index"]))
+    rule = record.get("rule") or {}
+    lines.append("- best: %.3f at trial %d%s" % (record["objective"], record["index"], (
+        " (confirmed: re-filmed mean over %d trial%s, of the %d best candidates by posterior mean; "
+        "observed %.3f)" % (rule.get("refilmed_trials", 0), "" if rule.get("refilmed_trials") == 1 else "s",
+                            rule.get("confirm_top", 0), record["observed_objective"])
+        if rule.get("rule") == "confirmed" else "")))
     if "prototype" in record:
         lines.append("- prototype (same scorer): %.3f at trial %d"
                      % (record["prototype"]["objective"], record["prototype"]["index"]))
