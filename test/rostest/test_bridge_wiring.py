@@ -51,6 +51,10 @@ class BridgeWiring(unittest.TestCase):
         cls.set_expression = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)
         assert wait_for_subscribers(cls.cmd)
         assert cls.count.wait_for(lambda m: True, 10) is not None
+        # The bridge refuses moves until the controller's feedback arrives; on a
+        # loaded machine the simulated controller may start after the bridge.
+        assert cls.state.wait_for(lambda m: m.feedback_rate > 0 and not m.feedback_problem, 30) is not None, \
+            "the bridge never heard the controller's feedback"
 
     def send(self, values, duration=0.0):
         self.cmd.publish(ActuatorCommand(values=bytes(values), duration=duration, source="test"))

@@ -120,16 +120,26 @@ class OptimizeFaults(unittest.TestCase):
         restart is (killed, answering again, the pose it restarted at): steps
         sent while it was down reached nobody; the first one after it answers
         again must start near its restart pose."""
-        with self.rc.lock:   # the bridge's steps only, not another publisher's
-            sent = [(t, pose_of(m)) for t, m in self.rc.history
-                    if t >= since and m._connection_header["callerid"] == "/robot_bridge"]
+        # The bridge's steps, and where another publisher put the face in between: a
+        # step may go on from the bridge's previous one, or (a new move starts from the
+        # measured pose) from the outsider's pose; it must be near one of them.
+        with self.rc.lock:
+            sent = [(t, pose_of(m), m._connection_header["callerid"] == "/robot_bridge")
+                    for t, m in self.rc.history if t >= since]
         down = [(killed, back) for killed, back, _ in restarts]
-        sent = [(t, p) for t, p in sent if not any(killed <= t <= back for killed, back in down)]
-        for (t0, a), (t1, b) in zip(sent, sent[1:]):
-            restarted = [pose for _, back, pose in restarts if t0 < back <= t1]
-            start = restarted[-1] if restarted else a
-            step = max(abs(x - y) for x, y in zip(start, b))
-            self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
+        sent = [(t, p, ours) for t, p, ours in sent if not any(killed <= t <= back for killed, back in down)]
+        previous, outside = None, []
+        for t1, b, ours in sent:
+            if not ours:
+                outside.append(b)
+                continue
+            if previous is not None:
+                t0, a = previous
+                restarted = [pose for _, back, pose in restarts if t0 < back <= t1]
+                starts = [restarted[-1]] if restarted else [a] + outside
+                step = min(max(abs(x - y) for x, y in zip(start, b)) for start in starts)
+                self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
+            previous, outside = (t1, b), []
 
     # ---- running into a fault --------------------------------------------------
     def start_run(self, seed, trials_before_fault, n_trials=40):
