@@ -29,13 +29,16 @@ class RunConfigError(ValueError):
     """A setting is invalid, or a resume disagrees with the stored run."""
 
 
-def _setting(default, doc, kept=False, **before):
-    """A field of RunConfig. ``before=X``: for a kept setting added after runs
+_NOT_GIVEN = object()
+
+
+def _setting(default, doc, kept=False, before=_NOT_GIVEN):
+    """A field of RunConfig. ``before``: for a kept setting added after runs
     were made, the value that reproduces what a run.yaml without it did (a
     resumed old run keeps its behaviour, not today's default)."""
     meta = {"doc": doc, "kept": kept}
-    if "before" in before:
-        meta["before"] = before["before"]
+    if before is not _NOT_GIVEN:
+        meta["before"] = before
     return field(default=default, metadata=meta)
 
 
@@ -121,7 +124,7 @@ class RunConfig:
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
-                     "local_starts"):
+                     "local_starts", "confirm_top"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -140,8 +143,6 @@ class RunConfig:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
-        if self.confirm_top < 0:
-            problems.append("confirm_top must be 0 or more, got %r" % (self.confirm_top,))
         if self.on_robot_fault not in ("abort", "pause"):
             problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
         if not 0.0 <= self.human_weight <= 1.0:

@@ -12,10 +12,10 @@ import numpy as np
 from skopt import Optimizer
 from skopt.space import Integer
 
+from .config import GP_PRIORS
 from .gp_prior import make_map_gp
 
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
-GP_PRIORS = ("none", "dim_scaled")
 ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's)
 
 
