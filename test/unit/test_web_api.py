@@ -154,18 +154,25 @@ def test_images_come_only_from_the_run_directory(console, tmp_path):
     assert call(server, "/api/state")[1]["best"][0]["image"] == "/api/trials/0/image"
 
 
-def read_events(server, n_events, timeout=10):
-    """The first `n_events` server-sent events, as (name, data)."""
+def read_events(server, n_events=None, until=None, timeout=10):
+    """Server-sent events as (name, data): the first `n_events`, or up to the one `until` accepts."""
     events = []
     with urllib.request.urlopen(server.local_url("/api/events"), timeout=timeout) as r:
         name = None
-        while len(events) < n_events:
+        while n_events is None or len(events) < n_events:
             line = r.readline().decode().rstrip("\n")
             if line.startswith("event: "):
                 name = line[len("event: "):]
             elif line.startswith("data: "):
                 events.append((name, json.loads(line[len("data: "):])))
+                if until is not None and until(events):
+                    break
     return events
+
+
+def _live_after_trials(events):
+    names = [n for n, _ in events]
+    return "trials" in names and names[-1] == "live"
 
 
 def test_the_stream_starts_with_a_snapshot_then_sends_only_new_trials(console):
@@ -173,7 +180,8 @@ def test_the_stream_starts_with_a_snapshot_then_sends_only_new_trials(console):
     state.run_started("sadness", 5, "action")
     state.add_trial(trial(0, 0.3))
     got = []
-    reader = threading.Thread(target=lambda: got.extend(read_events(server, 3)), daemon=True)
+    reader = threading.Thread(target=lambda: got.extend(read_events(server, until=_live_after_trials)),
+                              daemon=True)
     reader.start()
     deadline = time.monotonic() + 5
     while not server.app[HUB].clients and time.monotonic() < deadline:
@@ -183,8 +191,11 @@ def test_the_stream_starts_with_a_snapshot_then_sends_only_new_trials(console):
     reader.join(10)
     names = [n for n, _ in got]
     assert names[0] == "snapshot" and [t["index"] for t in got[0][1]["trials"]] == [0]
-    assert names[1:] == ["trials", "live"] and [t["index"] for t in got[1][1]] == [1]
-    assert got[2][1]["best"][0]["index"] == 1
+    # A change made before this browser connected may still wake it once, with a `live`
+    # event only; trial 0 is never sent twice, and trial 1 comes once, before its `live`.
+    sent_later = [t["index"] for n, data in got[1:] if n == "trials" for t in data]
+    assert sent_later == [1] and set(names[1:]) == {"trials", "live"}
+    assert names[-2:] == ["trials", "live"] and got[-1][1]["best"][0]["index"] == 1
     # a browser that (re)connects now gets everything again
     again = read_events(server, 1)[0]
     assert again[0] == "snapshot" and [t["index"] for t in again[1]["trials"]] == [0, 1]
