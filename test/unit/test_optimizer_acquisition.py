@@ -1,10 +1,10 @@
-"""Acquisition options of ExpressionOptimizer: EI, and local refinement from
+"""Acquisition options of ExpressionOptimizer: EI, the kappa schedule, and local refinement from
 the best points seen (local_starts)."""
 import numpy as np
 import pytest
 from skopt.acquisition import gaussian_acquisition_1D
 
-from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.run.optimizer import ExpressionOptimizer, KappaSchedule
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
 from helpers import NIKOLA
@@ -57,3 +57,31 @@ def test_expected_improvement_is_an_option():
     assert phase == "model" and SPACE.repaired(x) == x
     with pytest.raises(ValueError):
         ExpressionOptimizer(SPACE, acq_func="PI")
+
+
+def test_kappa_schedule_holds_then_falls_linearly_then_stays():
+    s = KappaSchedule(2.0, final=0.5, decay_from=40, decay_to=90)
+    assert [s.at(n) for n in (1, 40)] == [2.0, 2.0]
+    assert s.at(65) == pytest.approx(1.25) and s.at(90) == s.at(150) == 0.5
+    assert KappaSchedule(1.96).at(500) == 1.96          # no final: constant
+    for bad in (dict(final=0.5, decay_from=50, decay_to=40), dict(final=-1.0, decay_to=10)):
+        with pytest.raises(ValueError):
+            KappaSchedule(2.0, **bad)
+
+
+def test_the_kappa_of_the_schedule_is_the_one_the_next_proposal_uses():
+    opt = ExpressionOptimizer(SPACE, n_initial=4, seed=1, kappa=3.0, kappa_final=0.0,
+                              kappa_decay_from=5, kappa_decay_to=9)
+    kappas = []
+    for n in range(1, 12):
+        x, _ = opt.ask()
+        opt.tell(x, float(np.sin(n)))
+        kappas.append(opt.skopt_optimizer.acq_func_kwargs["kappa"])
+    assert kappas[:5] == [3.0] * 5 and kappas[6] == pytest.approx(1.5) and kappas[8:] == [0.0] * 3
+    # kappa 0 late: the proposal is where the posterior mean is highest, not where it is uncertain
+    sk = opt.skopt_optimizer
+    x = sk.ask()
+    mean_at = lambda p: -float(opt.model.predict(sk.space.transform([p]))[0])  # noqa: E731
+    rng = np.random.default_rng(0)
+    others = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(200)]
+    assert mean_at(x) >= max(mean_at(p) for p in others)

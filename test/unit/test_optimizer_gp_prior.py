@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from borfeo_ros.run.gp_prior import (MapFit, MapGaussianProcess, NOISE_LOC, length_scale_prior, log_prior,
-                                 make_map_gp)
+from borfeo_ros.run.gp_prior import (MapFit, MapGaussianProcess, MaxLikelihoodFit, NOISE_LOC, length_scale_prior,
+                                     log_prior, make_map_gp)
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
@@ -159,3 +159,35 @@ def test_from_gp_prior_until_on_skopts_own_gp_takes_over_warm_started():
     assert not cold.map_phase and np.allclose(cold.skopt_optimizer.base_estimator_.kernel.k2.length_scale, 1.0)
     with pytest.raises(ValueError):
         ExpressionOptimizer(space, gp_prior_until=-1)
+
+
+def test_the_looser_maximum_likelihood_fit_ends_at_sklearns_optimum_in_fewer_evaluations():
+    from sklearn.base import clone
+    from skopt.utils import cook_estimator
+    from skopt.space import Space
+    X, y = _data(n=120)
+    gp = cook_estimator("GP", space=Space([(0.0, 1.0)] * X.shape[1]), random_state=0, noise="gaussian")
+    gp.set_params(n_restarts_optimizer=0)
+    calls = {"sklearn": 0, "loose": 0}
+
+    def counted(fit, name):
+        def run(obj_func, theta, bounds):
+            def f(t, eval_gradient=True):
+                calls[name] += 1
+                return obj_func(t, eval_gradient)
+            return fit(f, theta, bounds)
+        return run
+
+    def sklearn_default(f, theta, bounds):
+        from scipy.optimize import minimize
+        res = minimize(f, theta, method="L-BFGS-B", jac=True, bounds=bounds)
+        return res.x, res.fun
+
+    tight = clone(gp).set_params(optimizer=counted(sklearn_default, "sklearn")).fit(X, y)
+    loose = clone(gp).set_params(optimizer=counted(MaxLikelihoodFit(1e-6), "loose")).fit(X, y)
+    assert calls["loose"] < calls["sklearn"]
+    assert loose.log_marginal_likelihood_value_ == pytest.approx(tight.log_marginal_likelihood_value_, rel=1e-4)
+    assert np.allclose(loose.predict(X[:10]), tight.predict(X[:10]), atol=0.02)
+    # what the optimizer fits with skopt's GP
+    opt = ExpressionOptimizer(ParameterSpace(load_robot(NIKOLA), "symmetric", "signed"), gp_prior="none")
+    assert isinstance(opt.skopt_optimizer.base_estimator_.optimizer, MaxLikelihoodFit)

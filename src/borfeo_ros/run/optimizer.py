@@ -13,17 +13,47 @@ from skopt import Optimizer
 from skopt.space import Integer
 
 from .config import GP_PRIORS
-from .gp_prior import make_map_gp
+from .gp_prior import MaxLikelihoodFit, make_map_gp
 
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
 ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's)
+
+
+class KappaSchedule:
+    """GP-UCB's kappa by the number of observations: `kappa` up to `decay_from`,
+    then linearly down to `final` at `decay_to`, and `final` after it.
+
+    Early, a wide kappa explores; late, the variance it rewards is highest in
+    the box's corners, where a long run would otherwise spend its last trials.
+    Keyed on observations, not on the budget, so a resumed or extended run
+    proposes with the kappa it would have had. `final` None: constant kappa.
+    """
+
+    def __init__(self, kappa, final=None, decay_from=0, decay_to=0):
+        self.kappa = float(kappa)
+        self.final = self.kappa if final is None else float(final)
+        self.decay_from, self.decay_to = int(decay_from), int(decay_to)
+        if self.kappa < 0 or self.final < 0:
+            raise ValueError("kappa and kappa_final must be >= 0, got %r and %r" % (kappa, final))
+        if self.final != self.kappa and not 0 <= self.decay_from < self.decay_to:
+            raise ValueError("a kappa schedule needs 0 <= kappa_decay_from < kappa_decay_to, got %r and %r"
+                             % (decay_from, decay_to))
+
+    def at(self, n_observations):
+        if self.final == self.kappa or n_observations <= self.decay_from:
+            return self.kappa
+        if n_observations >= self.decay_to:
+            return self.final
+        f = (n_observations - self.decay_from) / float(self.decay_to - self.decay_from)
+        return self.kappa + f * (self.final - self.kappa)
 
 
 class ExpressionOptimizer:
     def __init__(self, space, n_initial=10, kappa=1.96, initial_point_generator="lhs",
                  seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
-                 gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False):
+                 gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
+                 kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -34,6 +64,7 @@ class ExpressionOptimizer:
         if acq_func not in ACQ_FUNCS:
             raise ValueError("acq_func must be one of %s, got %r" % (", ".join(ACQ_FUNCS), acq_func))
         acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
+        self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to)
         self.space = space
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
                            in zip(space.dimensions, space.bounds)]
@@ -57,15 +88,16 @@ class ExpressionOptimizer:
         # observations tell() drops from ~0.5 s to ~0.15 s, with no measurable
         # loss on the sample-efficiency benchmark (docs/benchmarks.md). skopt
         # clones this estimator at every fit, so the setting holds throughout.
+        self._gp_restarts, self._gp_fit_ftol = int(gp_restarts), gp_fit_ftol
         if gp_prior == "none":
-            self._opt.base_estimator_.set_params(n_restarts_optimizer=int(gp_restarts))
+            self._set_ml_fit(self._opt.base_estimator_)
         # The prior steadies a fit to few points; with many, it holds the
         # length scales long and the search stops refining: from this many
         # observations on, skopt's own GP (maximum likelihood) takes over (0: never).
         self.gp_prior_until = int(gp_prior_until)
         if self.gp_prior_until < 0:
             raise ValueError("gp_prior_until must be >= 0, got %r" % (gp_prior_until,))
-        self._seed, self._gp_restarts = seed, int(gp_restarts)
+        self._seed = seed
         # Maximum-likelihood fits start from the previous fit's kernel instead of
         # skopt's initial one (one L-BFGS start either way): cheaper with many points.
         self.gp_warm_start = bool(gp_warm_start)
@@ -180,8 +212,12 @@ class ExpressionOptimizer:
         return hasattr(self._opt.base_estimator_, "theta0")
 
     def _tell_skopt(self, pts, ys):
-        if self.map_phase and self.gp_prior_until and len(self._opt.yi) + len(pts) >= self.gp_prior_until:
+        n_after = len(self._opt.yi) + len(pts)
+        if self.map_phase and self.gp_prior_until and n_after >= self.gp_prior_until:
             self._opt.base_estimator_ = self._skopt_gp()
+        if "kappa" in self._opt.acq_func_kwargs:
+            # skopt computes the next proposal inside tell(), with the kappa set now
+            self._opt.acq_func_kwargs["kappa"] = self.kappa_schedule.at(n_after)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._opt.tell(pts, [-y for y in ys])
@@ -199,7 +235,14 @@ class ExpressionOptimizer:
         """skopt's default GP for this space (what gp_prior none uses), one fit start."""
         from skopt.utils import cook_estimator
         est = cook_estimator("GP", space=self._opt.space, random_state=self._seed, noise="gaussian")
+        return self._set_ml_fit(est)
+
+    def _set_ml_fit(self, est):
+        """skopt's GP fits its kernel from this many starts, with this tolerance
+        (None: sklearn's own L-BFGS-B and its tolerance)."""
         est.set_params(n_restarts_optimizer=self._gp_restarts)
+        if self._gp_fit_ftol is not None:
+            est.set_params(optimizer=MaxLikelihoodFit(self._gp_fit_ftol))
         return est
 
     @property
