@@ -69,14 +69,15 @@ def test_the_trial_record_holds_the_ratings_and_the_objective_is_the_mapped_rati
 
 
 def test_a_timed_out_trial_fails_untold_and_a_resumed_human_run_goes_on(tmp_path):
-    run, log, rater = human_run(tmp_path, 5, skip={2}, timeout=0.3)
+    # the rating window must be wide enough for the scripted rater on a loaded CI machine
+    run, log, rater = human_run(tmp_path, 5, skip={2}, timeout=1.0)
     try:
         run.run()
     finally:
         rater.stop.set()
     trials = read_trials(log.run_dir)[0]
     assert [t["status"] for t in trials] == ["ok", "ok", "failed", "ok", "ok"]
-    assert "0 of 1 raters rated trial 2 within 0.3 s" in trials[2]["failure"]
+    assert "0 of 1 raters rated trial 2 within 1 s" in trials[2]["failure"]
     assert trials[2]["objective"] is None and "ratings" not in trials[2]
     assert run.optimizer.n_told == 4
 
