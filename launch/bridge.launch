@@ -1,7 +1,7 @@
 <launch>
   <!-- robot_bridge alone: the safety gate in front of the robot's controller. -->
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
-  <arg name="move_duration" default="0.8" doc="s per move between poses"/>
+  <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
 
   <node pkg="borfeo" type="robot_bridge" name="robot_bridge" output="screen" required="true">

@@ -32,7 +32,7 @@
   <arg name="prior_runs" default="none" doc="warm start: earlier run directories (comma separated) or auto (every run of this emotion, robot file and space under runs_root) told to the model first; none: a cold start"/>
   <arg name="face_lock" default="auto" doc="lock the face box found at neutral for the run (no face lost to the detector at extreme poses; every frame checked against neutral): on | off | auto (on when the robot file's head axes are all fixed)"/>
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
-  <arg name="move_duration" default="0.8" doc="s per move between poses (the published setup: 0.5-1 s)"/>
+  <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="camera_device" default="0" doc="real robot only: V4L2 device index or path"/>
   <arg name="camera_info_url" default="none" doc="real robot only: the camera's calibration (file:///abs/path.yaml, package://pkg/path.yaml); none: a fixed pinhole model"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>

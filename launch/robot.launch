@@ -8,7 +8,7 @@
   <arg name="camera_info_url" default="none" doc="the camera's calibration, camera_info_manager style (file:///abs/path.yaml, package://pkg/path.yaml, ${NAME} = camera_name); none: a fixed pinhole model (fx = image width)"/>
   <arg name="camera_name" default="camera" doc="the camera's name (${NAME} in camera_info_url)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
-  <arg name="move_duration" default="0.8" doc="s per move between poses"/>
+  <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>

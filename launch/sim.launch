@@ -4,7 +4,7 @@
   <arg name="camera" default="true" doc="film the simulated face on camera/image_raw"/>
   <arg name="camera_rate" default="30" doc="frames/s of the simulated camera"/>
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
-  <arg name="move_duration" default="0.8" doc="s per move between poses"/>
+  <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="tau" default="0.08" doc="actuator lag time constant, s"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>

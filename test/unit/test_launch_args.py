@@ -59,3 +59,14 @@ def test_an_undocumented_or_empty_argument_is_reported(tmp_path):
         "empty: " + required,
         "empty_constant: " + required,
     ]
+
+
+def test_move_duration_defaults_to_the_robot_files_in_every_launch_file():
+    """0 lets robot_bridge take controller.move_duration from the robot file (one home)."""
+    found = {}
+    for path in LAUNCH_FILES:
+        args = get_args([path])
+        if "move_duration" in args:
+            found[os.path.basename(path)] = args["move_duration"][1]
+    assert {"optimize.launch", "sim.launch", "robot.launch", "bridge.launch"} <= set(found)
+    assert set(found.values()) == {"0"}, found

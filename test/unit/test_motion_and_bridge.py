@@ -155,6 +155,21 @@ def test_a_duration_that_is_not_finite_positive_and_bounded_is_refused(duration,
     assert not r.ok and problem in r.message and not core.moving
 
 
+@pytest.mark.parametrize("default_duration", [None, 0, 0.0])
+def test_a_command_without_a_duration_takes_the_robot_files(default_duration):
+    """The launch files pass move_duration 0 unless asked: the robot file is its one home."""
+    core = nikola_core(default_duration=default_duration)
+    Clock(core)
+    r = core.request(pose_with(x32=60), 0.0, 0.0, "test")
+    assert r.ok and "over %.2f s" % ROBOT.controller.move_duration in r.message
+
+
+def test_a_bridge_default_duration_overrides_the_robot_files():
+    core = nikola_core(default_duration=1.6)
+    Clock(core)
+    assert "over 1.60 s" in core.request(pose_with(x32=60), 0.0, 0.0, "test").message
+
+
 def test_a_too_short_duration_is_stretched_and_says_so():
     core = nikola_core()
     clock = Clock(core)
