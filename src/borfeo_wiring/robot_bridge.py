@@ -48,15 +48,22 @@ class RobotBridge:
         self.robot = load_robot_param()
         ctl = self.robot.controller
         msg_type, self.encode = OUTPUTS[ctl.protocol]
-        self.core = BridgeCore(
-            self.robot, load_library(self.robot),
-            default_duration=rospy.get_param("~move_duration", 0.0),
-            idle_timeout=rospy.get_param("~idle_timeout", 0.0),
-            feedback_timeout=rospy.get_param("~feedback_timeout", 0.0),
-            lease_ttl=rospy.get_param("~lease_ttl", 5.0),
-            now=time.monotonic(), log_warn=rospy.logwarn)
+        state_rate = rospy.get_param("~state_rate", 10.0)
+        try:
+            self.core = BridgeCore(
+                self.robot, load_library(self.robot),
+                default_duration=rospy.get_param("~move_duration", 0.0),
+                idle_timeout=rospy.get_param("~idle_timeout", 0.0),
+                feedback_timeout=rospy.get_param("~feedback_timeout", 0.0),
+                lease_ttl=rospy.get_param("~lease_ttl", 5.0),
+                now=time.monotonic(), log_warn=rospy.logwarn)
+            if not isinstance(state_rate, (int, float)) or not 0 < state_rate < float("inf"):
+                raise ValueError("state_rate must be a number of Hz above 0, not %r" % (state_rate,))
+        except ValueError as e:
+            rospy.logfatal("robot_bridge: ~%s" % e)
+            raise SystemExit(2)
         self.neutral_on_shutdown = rospy.get_param("~neutral_on_shutdown", True)
-        self.state_period = 1.0 / float(rospy.get_param("~state_rate", 10.0))
+        self.state_period = 1.0 / float(state_rate)
         self.lock = threading.Lock()
         self.stopping = threading.Event()
         self.worker = None         # the thread that sends steps and states (run)

@@ -47,9 +47,9 @@ class Recording:
 
 def main():
     rospy.init_node("run_recorder")
-    topics = [str(t) for t in rospy.get_param("~topics")]
+    topics = [str(t) for t in rospy.get_param("~topics", [])]
     if not topics:
-        rospy.logfatal("run_recorder: ~topics is empty")
+        rospy.logfatal("run_recorder: ~topics is empty or not set (the topics to record, a list)")
         raise SystemExit(2)
     root = runs_root()
     emotion = str(rospy.get_param("~emotion", ""))

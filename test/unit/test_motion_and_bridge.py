@@ -1,5 +1,6 @@
 """Moves that cannot hurt the robot, and the safety gate's logic, on an injected clock."""
 import math
+import re
 
 import pytest
 from hypothesis import given, settings, strategies as st
@@ -168,6 +169,17 @@ def test_a_bridge_default_duration_overrides_the_robot_files():
     core = nikola_core(default_duration=1.6)
     Clock(core)
     assert "over 1.60 s" in core.request(pose_with(x32=60), 0.0, 0.0, "test").message
+
+
+@pytest.mark.parametrize("setting, value, problem", [
+    ("default_duration", -0.5, "move_duration must be a finite number of seconds, 0 or more"),
+    ("feedback_timeout", float("nan"), "feedback_timeout must be"),
+    ("idle_timeout", "soon", "idle_timeout must be a finite number of seconds, 0 or more (0: never)"),
+    ("lease_ttl", 0, "lease_ttl must be a finite number of seconds, more than 0"),
+])
+def test_a_bad_bridge_setting_is_refused_at_start(setting, value, problem):
+    with pytest.raises(ValueError, match=re.escape(problem)):
+        nikola_core(**{setting: value})
 
 
 def test_a_too_short_duration_is_stretched_and_says_so():

@@ -67,10 +67,27 @@ class MoveResult:
     reason: str = ""               # one of REFUSALS when refused
 
 
+def _seconds_ok(value, zero_ok):
+    if value is None:
+        return True
+    try:
+        seconds = float(value)
+    except (TypeError, ValueError):
+        return False
+    return math.isfinite(seconds) and (seconds >= 0 if zero_ok else seconds > 0)
+
+
 class BridgeCore:
     def __init__(self, robot, library=None, default_duration=None, idle_timeout=0.0, now=0.0,
                  log_warn=None, feedback_timeout=None, lease_ttl=5.0):
         ctl = robot.controller
+        # the node's settings are checked here, at start: a bad one is an error, not a late surprise
+        for name, value, zero in (("move_duration", default_duration, "the robot file's"),
+                                  ("feedback_timeout", feedback_timeout, "the robot file's"),
+                                  ("idle_timeout", idle_timeout, "never"), ("lease_ttl", lease_ttl, None)):
+            if not _seconds_ok(value, zero is not None):
+                raise ValueError("%s must be a finite number of seconds, %s, not %r" % (
+                    name, "0 or more (0: %s)" % zero if zero else "more than 0", value))
         self.robot = robot
         self.library = library
         self.spec = ctl
