@@ -12,7 +12,6 @@ import numpy as np
 from skopt import Optimizer
 from skopt.space import Integer
 
-from .basin_hop import BasinHop
 from .config import GP_PRIORS
 from .gp_prior import MaxLikelihoodFit, make_map_gp
 
@@ -54,8 +53,7 @@ class ExpressionOptimizer:
                  seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
                  gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
-                 kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6,
-                 hop_after=0, hop_radius=0.5, hop_trials=5, hop_kappa=None):
+                 kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -106,8 +104,6 @@ class ExpressionOptimizer:
         self.local_starts = int(local_starts)
         if self.local_starts < 0:
             raise ValueError("local_starts must be >= 0, got %r" % (local_starts,))
-        self._hop = BasinHop(hop_after, hop_radius, hop_trials)
-        self._hop_kappa = hop_kappa
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
@@ -138,9 +134,7 @@ class ExpressionOptimizer:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")   # skopt warns on repeated points
             x = [int(v) for v in self._opt.ask()]
-            if self._hop.active and self.model is not None:
-                x = self._hop_point()
-            elif self.local_starts and self.model is not None:
+            if self.local_starts and self.model is not None:
                 x = self._refine(x)
         point = tuple(self.space.repaired(x))
         if self._unseen(point):
@@ -179,28 +173,6 @@ class ExpressionOptimizer:
                 best, best_acq = np.clip(xr, bounds[:, 0], bounds[:, 1]), float(np.ravel(acq)[0])
         return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
 
-    def _hop_point(self):
-        from scipy.optimize import fmin_l_bfgs_b
-        from skopt.acquisition import _gaussian_acquisition, gaussian_acquisition_1D
-        sk, model = self._opt, self.model
-        y_opt = float(np.min(sk.yi))
-        kwargs = dict(sk.acq_func_kwargs)
-        if self._hop_kappa is not None:
-            kwargs["kappa"] = float(self._hop_kappa)
-        args = (model, y_opt, sk.acq_func, kwargs)
-        bounds = np.array(sk.space.transformed_bounds, dtype=float)
-        incumbent = sk.space.transform([sk.Xi[int(np.argmin(sk.yi))]])[0]
-
-        def refine(x0):
-            xr, _, _ = fmin_l_bfgs_b(gaussian_acquisition_1D, x0, args=args, bounds=bounds,
-                                     approx_grad=False, maxiter=20)
-            return np.clip(xr, bounds[:, 0], bounds[:, 1])
-
-        best = self._hop.propose(lambda X: _gaussian_acquisition(
-            X, model, y_opt, acq_func=sk.acq_func, acq_func_kwargs=kwargs), incumbent, self._rng,
-                                 refine=refine)
-        return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
-
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
 
@@ -216,7 +188,6 @@ class ExpressionOptimizer:
         ys = [float(y) for y in objectives]
         for p, y in zip(pts, ys):
             self._seen[tuple(p)] = y
-            self._hop.observed(y, guided=len(self._seen) > self.n_initial_points)
         if self._hidden_pending:
             worst = min(self._seen.values())
             pts += [list(p) for p in self._hidden_pending]
