@@ -30,6 +30,7 @@ from std_srvs.srv import Trigger
 
 from borfeo.msg import ActuatorCommand, OptimizeAction, OptimizeGoal, Trial
 from borfeo.srv import SetExpression
+from borfeo_ros.robot import nikola_protocol
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer
@@ -43,6 +44,9 @@ TOLERANCE = max(ROBOT.arrival_tolerance.values())
 # render of the same pose: ~1.6 (sensor noise and lighting jitter); a
 # prototype against neutral: 4-8.
 SAME_FACE = 2.6
+# A new move starts from the latest measured pose the bridge had: the test hears
+# that feedback at about the same time, give or take this (s).
+FEEDBACK_LAG = 0.25
 
 
 def trials_of(run_dir):
@@ -67,6 +71,14 @@ def pose_of(msg):
     return [int(v) for v in json.loads(msg.data)["Vals"].split(",")]
 
 
+def measured_pose(msg):
+    """The positions in a feedback message; None for an error report or garbage."""
+    try:
+        return nikola_protocol.parse_return(msg.data, len(ROBOT.axes)).values
+    except nikola_protocol.ProtocolError:
+        return None
+
+
 def clear_fault(timeout=15.0):
     """Clear the bridge's fault once its cause is gone (another publisher takes a poll to vanish)."""
     clear = rospy.ServiceProxy("/borfeo/clear_fault", Trigger)
@@ -84,6 +96,7 @@ class OptimizeFaults(unittest.TestCase):
         assert cls.client.wait_for_server(rospy.Duration(60))
         cls.trials = Latest("/borfeo/trials", Trial)
         cls.rc = Latest("/rc/command", String)
+        cls.feedback = Latest("/rc/return", String)
         cls.renderer = FaceRenderer(ROBOT, noise=0.0, lighting_jitter=0.0)
         cls.faults_tried = []
 
@@ -116,7 +129,8 @@ class OptimizeFaults(unittest.TestCase):
 
     def assert_no_jumps(self, since, restarts=()):
         """No step on rc/command beyond the speed limit (plus the arrival
-        tolerance, as a move starts from the measured pose). A controller
+        tolerance, as a move starts from the measured pose: a step may also go
+        on from where the face was measured since the previous one). A controller
         restart is (killed, answering again, the pose it restarted at): steps
         sent while it was down reached nobody; the first one after it answers
         again must start near its restart pose."""
@@ -126,6 +140,9 @@ class OptimizeFaults(unittest.TestCase):
         with self.rc.lock:
             sent = [(t, pose_of(m), m._connection_header["callerid"] == "/robot_bridge")
                     for t, m in self.rc.history if t >= since]
+        with self.feedback.lock:
+            measured = [(t, measured_pose(m)) for t, m in self.feedback.history if t >= since - FEEDBACK_LAG]
+        measured = [(t, p) for t, p in measured if p]
         down = [(killed, back) for killed, back, _ in restarts]
         sent = [(t, p, ours) for t, p, ours in sent if not any(killed <= t <= back for killed, back in down)]
         previous, outside = None, []
@@ -136,7 +153,8 @@ class OptimizeFaults(unittest.TestCase):
             if previous is not None:
                 t0, a = previous
                 restarted = [pose for _, back, pose in restarts if t0 < back <= t1]
-                starts = [restarted[-1]] if restarted else [a] + outside
+                starts = [restarted[-1]] if restarted else [a] + outside + [
+                    p for t, p in measured if t0 - FEEDBACK_LAG <= t <= t1]
                 step = min(max(abs(x - y) for x, y in zip(start, b)) for start in starts)
                 self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
             previous, outside = (t1, b), []
@@ -232,7 +250,9 @@ class OptimizeFaults(unittest.TestCase):
         happiness = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)
 
         def meddle():
-            while not stop_flag.is_set():
+            # Until the run's second to last trial is done: after its last one the run lets
+            # go of the face, and a command then is rightly taken.
+            while not stop_flag.is_set() and not (self.trials.msg is not None and self.trials.msg.index >= 8 - 2):
                 answers.append(happiness(name="happiness"))
                 pub.publish(ActuatorCommand(values=bytes(ROBOT.neutral), source="meddler"))
                 time.sleep(0.15)
@@ -264,6 +284,7 @@ class OptimizeFaults(unittest.TestCase):
         self.assert_undisturbed(trials, 20)
 
     def test_7_a_direct_publisher_on_the_controller_topic(self):
+        self.addCleanup(clear_fault)   # even when an assertion fails: the next test needs a clear robot
         hijacker = {}
 
         def hijack(scorer):
@@ -276,7 +297,6 @@ class OptimizeFaults(unittest.TestCase):
                                        undo=lambda: stop(hijacker["proc"]))
         self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate")
         self.assertIn("/hijacker", result.message)
-        clear_fault()
 
     def test_8_controller_restart_mid_run(self):
         """Kill and respawn the controller: the face restarts at neutral; no trial is scored there."""
