@@ -48,10 +48,11 @@ class RobotBridge:
         self.robot = load_robot_param()
         ctl = self.robot.controller
         msg_type, self.encode = OUTPUTS[ctl.protocol]
+        library = load_library(self.robot)
         state_rate = rospy.get_param("~state_rate", 10.0)
         try:
             self.core = BridgeCore(
-                self.robot, load_library(self.robot),
+                self.robot, library,
                 default_duration=rospy.get_param("~move_duration", 0.0),
                 idle_timeout=rospy.get_param("~idle_timeout", 0.0),
                 feedback_timeout=rospy.get_param("~feedback_timeout", 0.0),
@@ -59,7 +60,7 @@ class RobotBridge:
                 now=time.monotonic(), log_warn=rospy.logwarn)
             if not isinstance(state_rate, (int, float)) or not 0 < state_rate < float("inf"):
                 raise ValueError("state_rate must be a number of Hz above 0, not %r" % (state_rate,))
-        except ValueError as e:
+        except ValueError as e:     # BridgeCore's and the rate's messages start with the parameter's name
             rospy.logfatal("robot_bridge: ~%s" % e)
             raise SystemExit(2)
         self.neutral_on_shutdown = rospy.get_param("~neutral_on_shutdown", True)

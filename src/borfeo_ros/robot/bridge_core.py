@@ -67,14 +67,10 @@ class MoveResult:
     reason: str = ""               # one of REFUSALS when refused
 
 
-def _seconds_ok(value, zero_ok):
-    if value is None:
-        return True
-    try:
-        seconds = float(value)
-    except (TypeError, ValueError):
-        return False
-    return math.isfinite(seconds) and (seconds >= 0 if zero_ok else seconds > 0)
+def _is_seconds(value, zero_ok=True):
+    """A finite number (not a bool), 0 or more, or more than 0 when not `zero_ok`."""
+    return (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+            and (value >= 0 if zero_ok else value > 0))
 
 
 class BridgeCore:
@@ -85,7 +81,7 @@ class BridgeCore:
         for name, value, zero in (("move_duration", default_duration, "the robot file's"),
                                   ("feedback_timeout", feedback_timeout, "the robot file's"),
                                   ("idle_timeout", idle_timeout, "never"), ("lease_ttl", lease_ttl, None)):
-            if not _seconds_ok(value, zero is not None):
+            if value is not None and not _is_seconds(value, zero_ok=zero is not None):
                 raise ValueError("%s must be a finite number of seconds, %s, not %r" % (
                     name, "0 or more (0: %s)" % zero if zero else "more than 0", value))
         self.robot = robot
@@ -161,8 +157,7 @@ class BridgeCore:
         return MoveResult(True, message, [int(v) for v in values], self.move_id)
 
     def _duration_problem(self, duration):
-        if duration is None or isinstance(duration, bool) or not isinstance(duration, (int, float)) \
-                or not math.isfinite(duration) or duration < 0:
+        if not _is_seconds(duration):
             return "duration must be a finite number of seconds, 0 or more (0: the robot's default), " \
                    "got %r" % (duration,)
         if duration > self.spec.max_move_duration:
