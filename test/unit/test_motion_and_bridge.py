@@ -176,6 +176,7 @@ def test_a_bridge_default_duration_overrides_the_robot_files():
     ("feedback_timeout", float("nan"), "feedback_timeout must be"),
     ("idle_timeout", "soon", "idle_timeout must be a finite number of seconds, 0 or more (0: never)"),
     ("lease_ttl", 0, "lease_ttl must be a finite number of seconds, more than 0"),
+    ("default_duration", 31.0, "move_duration 31.0 s is longer than the robot's max_move_duration 30.0 s"),
 ])
 def test_a_bad_bridge_setting_is_refused_at_start(setting, value, problem):
     with pytest.raises(ValueError, match=re.escape(problem)):

@@ -84,6 +84,10 @@ class BridgeCore:
             if value is not None and not _is_seconds(value, zero_ok=zero is not None):
                 raise ValueError("%s must be a finite number of seconds, %s, not %r" % (
                     name, "0 or more (0: %s)" % zero if zero else "more than 0", value))
+        if default_duration and default_duration > ctl.max_move_duration:
+            # the same bound a command's duration and the robot file's own move_duration have
+            raise ValueError("move_duration %.1f s is longer than the robot's max_move_duration %.1f s"
+                             % (default_duration, ctl.max_move_duration))
         self.robot = robot
         self.library = library
         self.spec = ctl
