@@ -245,25 +245,28 @@ class OptimizeFaults(unittest.TestCase):
 
     def test_5_outside_commands_during_a_run_are_refused(self):
         """set_expression and valid /borfeo/command from other nodes while a run holds the face."""
-        answers, stop_flag = [], threading.Event()
+        answers, stop_flag, n_trials = [], threading.Event(), 8
         pub = rospy.Publisher("/borfeo/command", ActuatorCommand, queue_size=5)
         happiness = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)
 
         def meddle():
             # Until the run's second to last trial is done: after its last one the run lets
             # go of the face, and a command then is rightly taken.
-            while not stop_flag.is_set() and not (self.trials.msg is not None and self.trials.msg.index >= 8 - 2):
+            def last_trial_begun():
+                return self.trials.msg is not None and self.trials.msg.index >= n_trials - 2
+
+            while not stop_flag.is_set() and not last_trial_begun():
                 answers.append(happiness(name="happiness"))
                 pub.publish(ActuatorCommand(values=bytes(ROBOT.neutral), source="meddler"))
                 time.sleep(0.15)
 
         thread = threading.Thread(target=meddle)
         result, trials = self.run_with("outside commands during settle", 7, 1, lambda s: thread.start(),
-                                       undo=lambda: (stop_flag.set(), thread.join()), n_trials=8,
+                                       undo=lambda: (stop_flag.set(), thread.join()), n_trials=n_trials,
                                        expect=(GoalStatus.SUCCEEDED,))
         self.assertGreater(len(answers), 10)
         self.assertTrue(all(not a.success and a.refused == "lease" and "in use by" in a.message for a in answers))
-        self.assert_undisturbed(trials, 8)
+        self.assert_undisturbed(trials, n_trials)
 
     def test_6_a_second_optimizer_is_refused(self):
         second = {}
