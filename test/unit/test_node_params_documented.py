@@ -150,9 +150,13 @@ def scan_module(text):
     return {"found": found, "dynamic": dynamic, "unknown": unknown, "exports": exports, "imports": imports}
 
 
-def node_uses(modules, node):
-    """{kind: {name: where}} for one node module: its own names and its imported helpers'."""
-    scans = {name: scan_module(text) for name, text in modules.items()}
+def scan_modules(modules):
+    return {name: scan_module(text) for name, text in modules.items()}
+
+
+def node_uses(scans, node):
+    """{kind: {name: where}} for one node module (`scans`: scan_modules' result): its own
+    names and its imported helpers'."""
     uses = {kind: {p: "%s.py:%d" % (node, line) for p, line in scans[node]["found"][kind].items()}
             for kind in KINDS}
     for module, name in scans[node]["imports"]:
@@ -161,7 +165,7 @@ def node_uses(modules, node):
             for p, (fn, line) in (exported or {}).get(kind, {}).items():
                 via = "" if fn == name else " via %s()" % name
                 uses[kind].setdefault(p, "%s.py:%d, %s()%s" % (module, line, fn, via))
-    return uses, scans[node]
+    return uses
 
 
 # ---- the page ---------------------------------------------------------------------------
@@ -204,10 +208,11 @@ def doc_sections(text):
 def check(modules, nodes, doc_text, known_dynamic=KNOWN_DYNAMIC):
     """Every disagreement between the node modules (`modules`: {module name: source}) and the page."""
     sections, problems = doc_sections(doc_text)
+    scans = scan_modules(modules)
     for section in sorted(set(sections) - set(nodes)):
         problems.append("docs/nodes.md: ## %s is not a node (nodes: %s)" % (section, ", ".join(sorted(nodes))))
     for module in sorted(modules):
-        scan = scan_module(modules[module])
+        scan = scans[module]
         for line, name in scan["unknown"]:
             problems.append("%s.py:%d: %r is used in a way this test does not read (a parameter? a topic?)"
                             % (module, line, name))
@@ -216,7 +221,7 @@ def check(modules, nodes, doc_text, known_dynamic=KNOWN_DYNAMIC):
                 problems.append("%s.py:%d: a parameter name built at run time (%s): document what it reads "
                                 "and add it to KNOWN_DYNAMIC" % (module, line, source))
     for node in sorted(nodes):
-        uses, _ = node_uses(modules, node)
+        uses = node_uses(scans, node)
         if node not in sections:
             problems.append("docs/nodes.md: no ## %s section" % node)
         documented = sections.get(node, {k: [] for k in KINDS})
@@ -259,7 +264,7 @@ def test_every_node_parameter_is_documented_and_every_documented_one_is_used():
 def test_the_names_built_at_run_time_are_still_there():
     """A KNOWN_DYNAMIC entry the code no longer has would excuse a future one unseen."""
     modules, _, _ = repository()
-    found = {(module, source) for module in modules for _, source in scan_module(modules[module])["dynamic"]}
+    found = {(module, source) for module, scan in scan_modules(modules).items() for _, source in scan["dynamic"]}
     assert set(KNOWN_DYNAMIC) - found == set()
 
 
@@ -267,14 +272,15 @@ def test_the_scan_sees_helpers_aliases_writes_and_topics():
     """What the real nodes use through each path the scan follows (a scan finding nothing
     would otherwise only show as the page's rows being reported as unused)."""
     modules, _, _ = repository()
-    bridge, _ = node_uses(modules, "robot_bridge")
+    scans = scan_modules(modules)
+    bridge = node_uses(scans, "robot_bridge")
     assert {"~robot_file", "~expression_file", "~runs_root", "~lease_ttl"} <= set(bridge["read"])
-    camera, _ = node_uses(modules, "camera_node")
+    camera = node_uses(scans, "camera_node")
     assert {"~exposure", "~white_balance", "~focus", "~zoom", "~source"} <= set(camera["read"])
-    sim, _ = node_uses(modules, "sim_nikola")
+    sim = node_uses(scans, "sim_nikola")
     assert {"~face_file", "~lens_cap", "~freeze"} <= set(sim["read"])         # p passed into VirtualCamera
     assert set(sim["topic"]) == {"~last_command", "~command_count", "~refused_count"}
-    web, _ = node_uses(modules, "web_node")
+    web = node_uses(scans, "web_node")
     assert set(web["written"]) == {"~bound_port"}
     assert "~runs_root" in web["read"] and "~robot_file" not in web["read"]
 
