@@ -10,7 +10,8 @@ emotion's probability. Each method pays for each of its own evaluations.
 Methods (--methods, comma separated):
   borfeo        the optimizer as optimize.launch sets it up (RunConfig's
                 defaults: GP-UCB kappa 1.96, 10 LHS initial points, the GP
-                settings, the confirm phase), no seed expression.
+                settings, the logit warp of the objective, the confirm phase), no
+                seed expression.
   borfeo_proto  the same, and trial 1 is the emotion's prototype: what
                 optimize.launch runs (~seed_with_prototype, default on).
   random        uniform integers in the same box.
@@ -25,6 +26,7 @@ Methods (--methods, comma separated):
                 or borfeo:n_initial=20,initial_point_generator=sobol; also
                 gp_restarts=N (restarts of skopt's GP hyperparameter fit),
                 gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI,
+                objective_warp=none (the GP of the raw score: the default before 2026-12-15's fourth pass),
                 and two that are not optimizer arguments: confirm_top=K (a run
                 with budget c spends its last K trials re-filming the K best
                 candidates by posterior mean; re-scored @c is the one kept) and
@@ -608,6 +610,8 @@ def main(argv=None):
     p.add_argument("--emotions", default="sadness,happiness,surprise,fear")
     p.add_argument("--seeds", type=int, default=10, help="runs per method and emotion (seeds 0..N-1); "
                    "with --report-only, only seeds below N are reported")
+    p.add_argument("--first-seed", type=int, default=0, help="the first seed run and reported (seeds "
+                   "K..N-1): more seeds for methods whose first ones are in another file")
     p.add_argument("--trials", type=int, default=100)
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS),
                    help="comma separated; also %s; borfeo:kappa=1.0 style variants" % ", ".join(KNOWN))
@@ -653,7 +657,7 @@ def main(argv=None):
             os.remove(jsonl)
         done = {(r["emotion"], r["method"], r["seed"], r["n_trials"]) for r in load_jsonl(jsonl)}
         # Interleaved, so a cut-short run still has every method at the first seeds.
-        jobs = [(e, m, s, args.trials, args.rescore) for s in range(args.seeds) for e in emotions
+        jobs = [(e, m, s, args.trials, args.rescore) for s in range(args.first_seed, args.seeds) for e in emotions
                 for m in methods if (e, m, s, args.trials) not in done]
         print("%d runs to do (%d already in %s); camera %s; %d worker(s)"
               % (len(jobs), len(done), jsonl, camera, args.workers), flush=True)
@@ -682,11 +686,11 @@ def main(argv=None):
                         keep(fu.result(), k)
         print("done in %.0f s" % (time.time() - t0), flush=True)
 
-    results = [r for r in load_jsonl(jsonl) if r["seed"] < args.seeds]
+    results = [r for r in load_jsonl(jsonl) if args.first_seed <= r["seed"] < args.seeds]
     if not args.report_only:
         wanted = set(method_list(args.methods))
         results = [r for r in results if r["n_trials"] == args.trials and r["method"] in wanted
-                   and r["emotion"] in args.emotions.split(",") and r["seed"] < args.seeds]
+                   and r["emotion"] in args.emotions.split(",")]
     if not results:
         print("no results")
         return 1
