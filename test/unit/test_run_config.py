@@ -19,6 +19,7 @@ DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "pa
     (dict(save="sometimes"), "save must be one of"),
     (dict(human_weight=2.0), "human_weight must be within 0..1"),
     (dict(on_robot_fault="ignore"), "on_robot_fault must be abort or pause"),
+    (dict(objective_warp="log"), "objective_warp must be one of none, logit"),
 ])
 def test_a_bad_setting_is_refused_with_its_name(changes, problem):
     with pytest.raises(RunConfigError, match=problem):
@@ -72,13 +73,25 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
     """Settings added later take the value the old run had, not today's default:
     a resumed run must not change its optimizer, objective or best rule."""
     old = RunConfig.from_stored({"emotion": "fear", "n_trials": 40})
-    assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock) == ("none", 0, 0, "off")
+    assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock, old.objective_warp) == \
+        ("none", 0, 0, "off", "none")
     new = RunConfig()
-    assert (new.gp_prior, new.confirm_top, new.face_lock) != ("none", 0, "off")
+    assert (new.gp_prior, new.confirm_top, new.face_lock, new.objective_warp) != ("none", 0, "off", "none")
     cfg = RunConfig().resumed(old, asked=RunConfig(emotion="fear"))
-    assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock) == ("none", 0, "off")
+    assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock, cfg.objective_warp) == ("none", 0, "off", "none")
     with pytest.raises(RunConfigError, match="confirm_top: the run has 0, this launch asks 5"):
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
+
+
+@pytest.mark.parametrize("changes, warp_range", [
+    (dict(), (0.0, 1.0)),
+    (dict(objective="margin"), (-1.0, 1.0)),
+    (dict(objective="blend", human_objective="margin", rate_all_emotions=True), (-1.0, 1.0)),
+    (dict(objective="human"), (0.0, 1.0)),
+])
+def test_the_optimizer_warps_the_objective_on_its_own_range(changes, warp_range):
+    options = RunConfig(emotion="fear").with_changes(**changes).optimizer_options()
+    assert options["objective_warp"] == "logit" and options["objective_range"] == warp_range
 
 
 def test_a_budget_too_short_for_a_confirm_phase_has_none_and_says_so():

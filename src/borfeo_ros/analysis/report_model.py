@@ -101,7 +101,9 @@ def rebuild_optimizer(run, robot_file=None):
     seed = run.meta.get("seed", 0)
     try:   # the run's own GP (a run.yaml from before the GP settings: maximum likelihood)
         cfg = RunConfig.from_stored(run.meta)
-        gp = dict(gp_prior=cfg.gp_prior, gp_noise_loc=cfg.gp_noise_loc, gp_prior_until=cfg.gp_prior_until)
+        options = cfg.optimizer_options()
+        gp = {k: options[k] for k in ("gp_prior", "gp_noise_loc", "gp_prior_until", "objective_warp",
+                                      "objective_range")}
     except RunConfigError as e:
         notes.append("the run's GP settings are unreadable (%s): a maximum-likelihood GP is shown" % e)
         gp = {}
@@ -115,14 +117,14 @@ def rebuild_optimizer(run, robot_file=None):
     return opt, space, notes
 
 
-class _NegatedModel:
-    """skopt minimizes -objective; the plots show the objective itself."""
+class _ObjectiveModel:
+    """skopt minimizes -warp(objective); the plots show the objective itself."""
 
-    def __init__(self, model):
-        self.model = model
+    def __init__(self, model, warp):
+        self.model, self.warp = model, warp
 
     def predict(self, X, **kwargs):
-        return -np.asarray(self.model.predict(X, **kwargs))
+        return np.asarray(self.warp.inverse(-np.asarray(self.model.predict(X, **kwargs))))
 
 
 def _dimension_label(d):
@@ -144,7 +146,7 @@ def plot_partial_dependence(opt, space, n_points=DEFAULT_PD_POINTS, n_samples=DE
     if res is None or not res.models:
         raise ReportError("the optimizer has no fitted model")
     res = type(res)(dict(res))
-    res.models = [_NegatedModel(res.models[-1])]
+    res.models = [_ObjectiveModel(res.models[-1], opt.warp)]
     labels = [_dimension_label(d) for d in space.dimensions]
     n = len(labels)
     fig = Figure(figsize=(size * n + 0.8, size * n + 0.6))

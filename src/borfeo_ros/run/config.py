@@ -15,6 +15,8 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ..emotions import EMOTIONS
+from .objective import objective_range
+from .objective_warp import WARPS
 
 
 # The optimizer's defaults (docs/benchmarks.md, "Issue 16", says why these).
@@ -23,6 +25,7 @@ GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
 LOCAL_STARTS_DEFAULT = 3
+OBJECTIVE_WARP_DEFAULT = "logit"
 
 
 class RunConfigError(ValueError):
@@ -71,6 +74,9 @@ class RunConfig:
     local_starts: int = _setting(LOCAL_STARTS_DEFAULT, "the acquisition is also searched by L-BFGS from this many "
                                                        "best points seen (local refinement; 0: skopt's search only)",
                                  kept=True, before=0)
+    objective_warp: str = _setting(OBJECTIVE_WARP_DEFAULT, "the scale the GP models the objective on: logit "
+                                   "(of its 0..1 or -1..1 range; docs/benchmarks.md) | none (the objective "
+                                   "itself, the paper's)", kept=True, before="none")
     confirm_top: int = _setting(CONFIRM_TOP_DEFAULT, "the last trials of the budget re-film this many best "
                                                      "candidates by posterior mean; the best re-filmed is the "
                                                      "run's best (0: the best observed trial)",
@@ -143,6 +149,8 @@ class RunConfig:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
+        if self.objective_warp not in WARPS:
+            problems.append("objective_warp must be one of %s, got %r" % (", ".join(WARPS), self.objective_warp))
         if self.on_robot_fault not in ("abort", "pause"):
             problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
         if not 0.0 <= self.human_weight <= 1.0:
@@ -161,7 +169,9 @@ class RunConfig:
         """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
         return dict(n_initial=self.n_initial, kappa=self.kappa, initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
-                    gp_prior_until=self.gp_prior_until, local_starts=self.local_starts)
+                    gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,
+                    objective_warp=self.objective_warp,
+                    objective_range=objective_range(self.objective, self.human_objective))
 
     @property
     def confirm_trials(self):

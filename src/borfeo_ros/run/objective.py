@@ -35,6 +35,13 @@ def objective_value(scores, emotion, kind="target", model=None):
     raise ValueError("objective must be one of %s, got %r" % (", ".join(OBJECTIVES), kind))
 
 
+def objective_range(kind="target", human_objective="target"):
+    """(low, high) of an objective: every score, rating and model prediction is
+    on 0..1, a margin on -1..1 (`human`/`blend` rate by `human_objective`)."""
+    rated_by = human_objective if kind in ("human", "blend") else kind
+    return (-1.0, 1.0) if rated_by == "margin" else (0.0, 1.0)
+
+
 # Objectives that need a model of people's ratings (`~human_model:=FILE`,
 # borfeo_ros.analysis.human_model.load_human_model), not only the scores.
 MODEL_OBJECTIVES = ("human_model",)

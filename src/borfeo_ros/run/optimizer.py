@@ -14,6 +14,7 @@ from skopt.space import Integer
 
 from .config import GP_PRIORS
 from .gp_prior import MaxLikelihoodFit, make_map_gp
+from .objective_warp import ObjectiveWarp
 
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
 ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's)
@@ -53,7 +54,8 @@ class ExpressionOptimizer:
                  seed=0, n_seeds=0, acq_optimizer="auto", n_restarts_optimizer=2, gp_restarts=0,
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
                  gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
-                 kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6):
+                 kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6,
+                 objective_warp="none", objective_range=(0.0, 1.0)):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -64,6 +66,8 @@ class ExpressionOptimizer:
         if acq_func not in ACQ_FUNCS:
             raise ValueError("acq_func must be one of %s, got %r" % (", ".join(ACQ_FUNCS), acq_func))
         acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
+        # The GP is told warp(objective) (objective_warp.py); everything else keeps the objective.
+        self.warp = ObjectiveWarp(objective_warp, *objective_range)
         self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to)
         self.space = space
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
@@ -220,7 +224,7 @@ class ExpressionOptimizer:
             self._opt.acq_func_kwargs["kappa"] = self.kappa_schedule.at(n_after)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            self._opt.tell(pts, [-y for y in ys])
+            self._opt.tell(pts, [-self.warp(y) for y in ys])
         model = self.model
         if model is None:
             return
@@ -251,13 +255,14 @@ class ExpressionOptimizer:
         return self._opt.models[-1] if self._opt.models else None
 
     def posterior_mean(self, points):
-        """The model's mean objective at each point (integers, already repaired);
-        None before the model exists."""
+        """The model's mean objective at each point (integers, already repaired),
+        in the objective's units (the mean of a warped model mapped back: its
+        median); None before the model exists."""
         model = self.model
         if model is None:
             return None
         X = self._opt.space.transform([[int(v) for v in p] for p in points])
-        return [-float(m) for m in model.predict(X)]
+        return [float(self.warp.inverse(-float(m))) for m in model.predict(X)]
 
     def mark_failed(self, x):
         """A point whose evaluation failed for a reason outside the face (scorer
