@@ -10,6 +10,7 @@ import warnings
 
 import numpy as np
 from skopt import Optimizer
+from skopt.learning.gaussian_process.kernels import WhiteKernel
 from skopt.space import Integer
 
 from .config import GP_PRIORS
@@ -55,7 +56,7 @@ class ExpressionOptimizer:
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
                  gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
                  kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6,
-                 objective_warp="none", objective_range=(0.0, 1.0)):
+                 objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -102,6 +103,12 @@ class ExpressionOptimizer:
         if self.gp_prior_until < 0:
             raise ValueError("gp_prior_until must be >= 0, got %r" % (gp_prior_until,))
         self._seed = seed
+        self.gp_refit_from, self.gp_refit_growth = int(gp_refit_from), float(gp_refit_growth)
+        if self.gp_refit_from < 0 or not self.gp_refit_growth >= 0:
+            raise ValueError("gp_refit_from and gp_refit_growth must be >= 0, got %r and %r"
+                             % (gp_refit_from, gp_refit_growth))
+        self._refit_at = 0          # observations at the last fit of the kernel's hyperparameters
+        self._before_hold = None    # (kernel, optimizer) of the fit, while a held kernel stands in
         # Maximum-likelihood fits start from the previous fit's kernel instead of
         # skopt's initial one (one L-BFGS start either way): cheaper with many points.
         self.gp_warm_start = bool(gp_warm_start)
@@ -222,6 +229,7 @@ class ExpressionOptimizer:
         if "kappa" in self._opt.acq_func_kwargs:
             # skopt computes the next proposal inside tell(), with the kappa set now
             self._opt.acq_func_kwargs["kappa"] = self.kappa_schedule.at(n_after)
+        self._hold_or_refit(n_after)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             self._opt.tell(pts, [-self.warp(y) for y in ys])
@@ -232,8 +240,39 @@ class ExpressionOptimizer:
         # from this one's hyperparameters.
         if getattr(model, "theta_map_", None) is not None:
             self._opt.base_estimator_.set_params(theta0=model.theta_map_)
-        elif self.gp_warm_start and hasattr(model, "kernel_") and hasattr(model.kernel_, "k1"):
+        elif self.gp_warm_start and not self.kernel_held and hasattr(model.kernel_, "k1"):
             self._opt.base_estimator_.set_params(kernel=model.kernel_.k1)   # without the noise term
+
+    def _hold_or_refit(self, n_after):
+        """Beyond gp_refit_from observations (maximum-likelihood phase) the kernel's
+        hyperparameters are refit only once the data grew by gp_refit_growth since
+        their last fit; in between, that fit's kernel (noise included) is kept and
+        only the posterior takes the new points. A fit costs ~n^3 per likelihood
+        step while its estimate barely moves from one trial to the next: at 200
+        observations this is every 10th trial. Up to gp_refit_from (the paper's
+        budget is 100 trials) every tell refits."""
+        est, model = self._opt.base_estimator_, self.model
+        hold = (not self.map_phase and self.gp_refit_from and n_after > self.gp_refit_from
+                and n_after < self._refit_at * (1.0 + self.gp_refit_growth)
+                and model is not None and getattr(model, "noise_", None) is not None
+                and hasattr(model.kernel_, "k1"))
+        if hold:
+            if self._before_hold is None:
+                self._before_hold = (est.kernel, est.optimizer)
+            est.set_params(kernel=model.kernel_.k1 + WhiteKernel(noise_level=model.noise_,
+                                                                 noise_level_bounds="fixed"),
+                           optimizer=None)
+            return
+        if self._before_hold is not None:
+            kernel, optimizer = self._before_hold
+            est.set_params(kernel=kernel, optimizer=optimizer)
+            self._before_hold = None
+        self._refit_at = n_after
+
+    @property
+    def kernel_held(self):
+        """True when the last tell kept the previous fit's hyperparameters."""
+        return self._before_hold is not None
 
     def _skopt_gp(self):
         """skopt's default GP for this space (what gp_prior none uses), one fit start."""
