@@ -19,7 +19,7 @@ DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "pa
     (dict(save="sometimes"), "save must be one of"),
     (dict(human_weight=2.0), "human_weight must be within 0..1"),
     (dict(on_robot_fault="ignore"), "on_robot_fault must be abort or pause"),
-    (dict(objective_warp="log"), "objective_warp must be one of none, logit"),
+    (dict(objective_warp="log"), "objective_warp must be one of auto, none, logit"),
 ])
 def test_a_bad_setting_is_refused_with_its_name(changes, problem):
     with pytest.raises(RunConfigError, match=problem):
@@ -83,15 +83,19 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
 
 
-@pytest.mark.parametrize("changes, warp_range", [
-    (dict(), (0.0, 1.0)),
-    (dict(objective="margin"), (-1.0, 1.0)),
-    (dict(objective="blend", human_objective="margin", rate_all_emotions=True), (-1.0, 1.0)),
-    (dict(objective="human"), (0.0, 1.0)),
+@pytest.mark.parametrize("changes, warp, warp_range", [
+    (dict(), "logit", (0.0, 1.0)),
+    (dict(objective="margin"), "logit", (-1.0, 1.0)),
+    (dict(objective="human"), "none", (0.0, 1.0)),
+    (dict(objective="human_model"), "none", (0.0, 1.0)),
+    (dict(objective="human", objective_warp="logit"), "logit", (0.0, 1.0)),
+    (dict(objective="blend", human_objective="margin", rate_all_emotions=True, objective_warp="logit"),
+     "logit", (-1.0, 1.0)),
+    (dict(objective_warp="none"), "none", (0.0, 1.0)),
 ])
-def test_the_optimizer_warps_the_objective_on_its_own_range(changes, warp_range):
+def test_the_scorers_objectives_are_warped_on_their_own_range_and_ratings_are_not(changes, warp, warp_range):
     options = RunConfig(emotion="fear").with_changes(**changes).optimizer_options()
-    assert options["objective_warp"] == "logit" and options["objective_range"] == warp_range
+    assert options["objective_warp"] == warp and options["objective_range"] == warp_range
 
 
 def test_a_budget_too_short_for_a_confirm_phase_has_none_and_says_so():

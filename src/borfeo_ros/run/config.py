@@ -25,7 +25,10 @@ GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
 LOCAL_STARTS_DEFAULT = 3
-OBJECTIVE_WARP_DEFAULT = "logit"
+OBJECTIVE_WARP_DEFAULT = "auto"
+# Objectives the warp's measurement covers (the scorer's probabilities); people's
+# ratings are a rating scale, not a probability, and were not measured warped.
+SCORER_OBJECTIVES = ("target", "normalized", "margin")
 
 
 class RunConfigError(ValueError):
@@ -76,7 +79,8 @@ class RunConfig:
                                  kept=True, before=0)
     objective_warp: str = _setting(OBJECTIVE_WARP_DEFAULT, "the scale the GP models the objective on: logit "
                                    "(of its 0..1 or -1..1 range; docs/benchmarks.md) | none (the objective "
-                                   "itself, the paper's)", kept=True, before="none")
+                                   "itself, the paper's) | auto (logit for the scorer's objectives, none for "
+                                   "people's ratings)", kept=True, before="none")
     confirm_top: int = _setting(CONFIRM_TOP_DEFAULT, "the last trials of the budget re-film this many best "
                                                      "candidates by posterior mean; the best re-filmed is the "
                                                      "run's best (0: the best observed trial)",
@@ -149,8 +153,8 @@ class RunConfig:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
-        if self.objective_warp not in WARPS:
-            problems.append("objective_warp must be one of %s, got %r" % (", ".join(WARPS), self.objective_warp))
+        if self.objective_warp not in ("auto",) + WARPS:
+            problems.append("objective_warp must be one of auto, %s, got %r" % (", ".join(WARPS), self.objective_warp))
         if self.on_robot_fault not in ("abort", "pause"):
             problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
         if not 0.0 <= self.human_weight <= 1.0:
@@ -170,8 +174,15 @@ class RunConfig:
         return dict(n_initial=self.n_initial, kappa=self.kappa, initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
                     gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,
-                    objective_warp=self.objective_warp,
+                    objective_warp=self.warp_used,
                     objective_range=objective_range(self.objective, self.human_objective))
+
+    @property
+    def warp_used(self):
+        """objective_warp with auto resolved: logit for the scorer's objectives, none for ratings."""
+        if self.objective_warp != "auto":
+            return self.objective_warp
+        return "logit" if self.objective in SCORER_OBJECTIVES else "none"
 
     @property
     def confirm_trials(self):
