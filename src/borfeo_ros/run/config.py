@@ -24,7 +24,7 @@ GP_PRIOR_DEFAULT = "dim_scaled"
 GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
-LOCAL_STARTS_DEFAULT = 3
+LOCAL_STARTS_DEFAULT = 0
 OBJECTIVE_WARP_DEFAULT = "auto"
 # Objectives the warp's measurement covers (the scorer's probabilities); people's
 # ratings are a rating scale, not a probability, and were not measured warped.
