@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ..emotions import EMOTIONS
-from .objective import objective_range
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, objective_range
 from .objective_warp import WARPS
 
 
@@ -26,9 +26,6 @@ GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
 LOCAL_STARTS_DEFAULT = 0
 OBJECTIVE_WARP_DEFAULT = "auto"
-# Objectives the warp's measurement covers (the scorer's probabilities); people's
-# ratings are a rating scale, not a probability, and were not measured warped.
-SCORER_OBJECTIVES = ("target", "normalized", "margin")
 
 
 class RunConfigError(ValueError):
@@ -48,7 +45,7 @@ def _setting(default, doc, kept=False, before=_NOT_GIVEN):
     return field(default=default, metadata=meta)
 
 
-OBJECTIVE_NAMES = ("target", "normalized", "margin", "human", "blend", "human_model")
+OBJECTIVE_NAMES = OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
 SAVE_RULES = ("better", "always", "never")
 FACE_LOCK_RULES = ("auto", "on", "off")
 GP_PRIORS = ("none", "dim_scaled")
@@ -179,10 +176,12 @@ class RunConfig:
 
     @property
     def warp_used(self):
-        """objective_warp with auto resolved: logit for the scorer's objectives, none for ratings."""
+        """objective_warp with auto resolved: logit for the scorer's objectives (what
+        the warp was measured on), none for people's ratings (a rating scale's end
+        is not a probability near 0) and models of them."""
         if self.objective_warp != "auto":
             return self.objective_warp
-        return "logit" if self.objective in SCORER_OBJECTIVES else "none"
+        return "logit" if self.objective in OBJECTIVES else "none"
 
     @property
     def confirm_trials(self):

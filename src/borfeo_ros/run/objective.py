@@ -12,6 +12,9 @@ import numpy as np
 from ..emotions import EMOTIONS, emotion_index
 
 OBJECTIVES = ("target", "normalized", "margin")
+# Objectives scored by people's ratings (ratings_collector), by one of OBJECTIVES
+# over the rated emotions (`human_objective`).
+RATED_OBJECTIVES = ("human", "blend")
 
 
 def objective_value(scores, emotion, kind="target", model=None):
@@ -38,7 +41,7 @@ def objective_value(scores, emotion, kind="target", model=None):
 def objective_range(kind="target", human_objective="target"):
     """(low, high) of an objective: every score, rating and model prediction is
     on 0..1, a margin on -1..1 (`human`/`blend` rate by `human_objective`)."""
-    rated_by = human_objective if kind in ("human", "blend") else kind
+    rated_by = human_objective if kind in RATED_OBJECTIVES else kind
     return (-1.0, 1.0) if rated_by == "margin" else (0.0, 1.0)
 
 

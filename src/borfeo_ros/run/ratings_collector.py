@@ -40,13 +40,13 @@ from typing import Callable, Dict, List, Optional, Sequence
 import numpy as np
 
 from ..emotions import EMOTIONS, emotion_index
-from .objective import OBJECTIVES
+from .objective import OBJECTIVES, RATED_OBJECTIVES
 from .loop import RunCancelled, Score, ScorerUnavailable
 from .trial_log import utc_now
 
 RATING_MIN = 1
 RATING_MAX = 7
-MODES = ("human", "blend")
+MODES = RATED_OBJECTIVES
 RATER_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,39}$")
 
 
