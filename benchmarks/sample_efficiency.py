@@ -561,7 +561,9 @@ def plot(report, folder):
                 v = md["rescored"].get(str(cp))
                 if v:
                     xs.append(i + (j - (len(ms) - 1) / 2.0) * width)
-                    med.append(v[0]); lo.append(v[0] - v[1]); hi.append(v[2] - v[0])
+                    med.append(v[0])
+                    lo.append(v[0] - v[1])
+                    hi.append(v[2] - v[0])
             bx.errorbar(xs, med, yerr=[lo, hi], fmt="o", color=COLORS.get(m) or "C%d" % (j % 10), capsize=3, label=m)
         bx.legend(fontsize=7, loc="best")
         bx.set_xticks(range(len(cps)))

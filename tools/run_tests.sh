@@ -40,13 +40,13 @@ mkdir -p "$RESULTS/borfeo"
 "$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
   --junitxml="$RESULTS/borfeo/pytest-noetic.xml" || fail "Noetic checks"
 
-# The Python linter (ruff.toml): src/, test/, tools/, and nodes/ and scripts/
+# The Python linter (ruff.toml): src/, test/, tools/, benchmarks/, and nodes/ and scripts/
 # by name (no .py extension). Its verdict reaches the summary as a JUnit file.
 echo "== ruff"
 mkdir -p "$RESULTS/borfeo"
-(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check src test tools nodes/* scripts/*) || fail "ruff"
+(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check src test tools benchmarks nodes/* scripts/*) || fail "ruff"
 (cd "$REPO" && "$BORFEO_VENV/bin/ruff" check --exit-zero --output-format=junit -o "$RESULTS/borfeo/ruff.xml" \
-  src test tools nodes/* scripts/*)
+  src test tools benchmarks nodes/* scripts/*)
 
 echo "== catkin_test_results"
 summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
