@@ -26,6 +26,8 @@
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
+  <arg name="kappa_exploit" default="0.5" doc="GP-UCB's kappa for every other proposal after kappa_exploit_from observations: a refining step between exploring ones (docs/benchmarks.md)"/>
+  <arg name="kappa_exploit_from" default="30" doc="observations after which every other proposal takes kappa_exploit (0: kappa throughout, the paper's)"/>
   <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
   <arg name="gp_prior" default="dim_scaled" doc="dim_scaled: the GP fitted by MAP with length-scale and noise priors for the first gp_prior_until trials (docs/benchmarks.md); none: maximum likelihood throughout (the paper's)"/>
   <arg name="objective_warp" default="auto" doc="logit: the GP models the logit of the objective on its 0..1 (margin: -1..1) range, so faces that all score near 0 still differ (docs/benchmarks.md); none: the objective itself (the paper's); auto: logit for the scorer's objectives, none for people's ratings"/>
@@ -89,6 +91,8 @@
     <param name="settle" value="$(arg settle)"/>
     <param name="n_frames" value="$(arg n_frames)"/>
     <param name="kappa" value="$(arg kappa)"/>
+    <param name="kappa_exploit" value="$(arg kappa_exploit)"/>
+    <param name="kappa_exploit_from" value="$(arg kappa_exploit_from)"/>
     <param name="gp_restarts" value="$(arg gp_restarts)"/>
     <param name="gp_prior" value="$(arg gp_prior)"/>
     <param name="objective_warp" value="$(arg objective_warp)"/>

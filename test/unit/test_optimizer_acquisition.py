@@ -69,6 +69,31 @@ def test_kappa_schedule_holds_then_falls_linearly_then_stays():
             KappaSchedule(2.0, **bad)
 
 
+def test_from_kappa_exploit_from_on_every_other_kappa_is_the_exploiting_one():
+    s = KappaSchedule(1.96, exploit=0.5, exploit_from=30)
+    assert [s.at(n) for n in (1, 29, 30, 31, 32, 33, 34, 99, 100)] == \
+        [1.96, 1.96, 1.96, 1.96, 0.5, 1.96, 0.5, 1.96, 0.5]
+    assert KappaSchedule(1.96, exploit=0.5, exploit_from=0).at(40) == 1.96     # 0: never
+    # with a decay as well, the steps between the exploiting ones follow the decay
+    both = KappaSchedule(2.0, final=1.0, decay_from=10, decay_to=20, exploit=0.0, exploit_from=10)
+    assert (both.at(15), both.at(16), both.at(30)) == (pytest.approx(1.5), 0.0, 0.0)
+    assert both.at(31) == 1.0
+    for bad in (dict(exploit=-0.1, exploit_from=5), dict(exploit=0.5, exploit_from=-1)):
+        with pytest.raises(ValueError):
+            KappaSchedule(1.96, **bad)
+
+
+def test_the_exploiting_kappa_reaches_the_proposals_in_turn():
+    opt = ExpressionOptimizer(SPACE, n_initial=4, seed=1, kappa=3.0, kappa_exploit=0.25, kappa_exploit_from=6)
+    kappas = []
+    for n in range(1, 12):
+        x, _ = opt.ask()
+        opt.tell(x, float(np.sin(n)))
+        kappas.append(opt.skopt_optimizer.acq_func_kwargs["kappa"])
+    # kappas[i] is the one set after i + 1 observations, for the next proposal
+    assert kappas == [3.0] * 7 + [0.25, 3.0, 0.25, 3.0]
+
+
 def test_the_kappa_of_the_schedule_is_the_one_the_next_proposal_uses():
     opt = ExpressionOptimizer(SPACE, n_initial=4, seed=1, kappa=3.0, kappa_final=0.0,
                               kappa_decay_from=5, kappa_decay_to=9)

@@ -20,6 +20,9 @@ DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "pa
     (dict(human_weight=2.0), "human_weight must be within 0..1"),
     (dict(on_robot_fault="ignore"), "on_robot_fault must be abort or pause"),
     (dict(objective_warp="log"), "objective_warp must be one of auto, none, logit"),
+    (dict(kappa_exploit=-0.5), "kappa_exploit must be 0 or more"),
+    (dict(kappa_exploit_from=-1), "kappa_exploit_from must be 0 or more"),
+    (dict(kappa=-1.0), "kappa must be 0 or more"),
 ])
 def test_a_bad_setting_is_refused_with_its_name(changes, problem):
     with pytest.raises(RunConfigError, match=problem):
@@ -73,12 +76,15 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
     """Settings added later take the value the old run had, not today's default:
     a resumed run must not change its optimizer, objective or best rule."""
     old = RunConfig.from_stored({"emotion": "fear", "n_trials": 40})
-    assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock, old.objective_warp) == \
-        ("none", 0, 0, "off", "none")
+    assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock, old.objective_warp,
+            old.kappa_exploit_from) == ("none", 0, 0, "off", "none", 0)
     new = RunConfig()
-    assert (new.gp_prior, new.confirm_top, new.face_lock, new.objective_warp) != ("none", 0, "off", "none")
+    assert (new.gp_prior, new.confirm_top, new.face_lock, new.objective_warp, new.kappa_exploit_from) != \
+        ("none", 0, "off", "none", 0)
     cfg = RunConfig().resumed(old, asked=RunConfig(emotion="fear"))
-    assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock, cfg.objective_warp) == ("none", 0, "off", "none")
+    assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock, cfg.objective_warp, cfg.kappa_exploit_from) == \
+        ("none", 0, "off", "none", 0)
+    assert cfg.optimizer_options()["kappa_exploit_from"] == 0     # the old run keeps one kappa
     with pytest.raises(RunConfigError, match="confirm_top: the run has 0, this launch asks 5"):
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
 

@@ -26,6 +26,8 @@ GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
 LOCAL_STARTS_DEFAULT = 0
 OBJECTIVE_WARP_DEFAULT = "auto"
+KAPPA_EXPLOIT_DEFAULT = 0.5
+KAPPA_EXPLOIT_FROM_DEFAULT = 30
 
 
 class RunConfigError(ValueError):
@@ -62,6 +64,12 @@ class RunConfig:
     antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
                                           "zeroed (dominant)", kept=True)
     kappa: float = _setting(1.96, "GP-UCB exploration weight", kept=True)
+    kappa_exploit: float = _setting(KAPPA_EXPLOIT_DEFAULT, "GP-UCB's kappa for every other proposal from "
+                                    "kappa_exploit_from observations on (a refining step between exploring "
+                                    "ones)", kept=True)
+    kappa_exploit_from: int = _setting(KAPPA_EXPLOIT_FROM_DEFAULT, "observations after which every other "
+                                       "proposal takes kappa_exploit (0: kappa throughout, the paper's)",
+                                       kept=True, before=0)
     gp_restarts: int = _setting(0, "extra starts of the GP kernel fit", kept=True)
     initial_point_generator: str = _setting("lhs", "how the initial points are drawn (skopt's names)", kept=True)
     gp_prior: str = _setting(GP_PRIOR_DEFAULT, "none (maximum likelihood) | dim_scaled (MAP with length-scale and "
@@ -131,15 +139,15 @@ class RunConfig:
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
-                     "local_starts", "confirm_top"):
+                     "local_starts", "confirm_top", "kappa_exploit_from"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
             v = getattr(self, f.name)
             if isinstance(v, float) and not math.isfinite(v):
                 problems.append("%s must be a finite number, got %r" % (f.name, v))
-        for name in ("settle", "score_timeout", "move_timeout", "robot_retry_wait", "rating_timeout",
-                     "lease_ttl", "preflight_timeout", "min_distance"):
+        for name in ("kappa", "kappa_exploit", "settle", "score_timeout", "move_timeout", "robot_retry_wait",
+                     "rating_timeout", "lease_ttl", "preflight_timeout", "min_distance"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         if self.objective not in OBJECTIVE_NAMES:
@@ -168,7 +176,8 @@ class RunConfig:
 
     def optimizer_options(self):
         """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
-        return dict(n_initial=self.n_initial, kappa=self.kappa, initial_point_generator=self.initial_point_generator,
+        return dict(n_initial=self.n_initial, kappa=self.kappa, kappa_exploit=self.kappa_exploit,
+                    kappa_exploit_from=self.kappa_exploit_from, initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
                     gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,
                     objective_warp=self.warp_used,

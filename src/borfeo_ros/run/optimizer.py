@@ -29,19 +29,33 @@ class KappaSchedule:
     the box's corners, where a long run would otherwise spend its last trials.
     Keyed on observations, not on the budget, so a resumed or extended run
     proposes with the kappa it would have had. `final` None: constant kappa.
+
+    `exploit`, from `exploit_from` observations on (0: never): every other
+    proposal takes this smaller kappa, the ones between keep the schedule's.
+    One step refines the best region, the next still explores, so a run
+    neither stalls late nor stops looking for another basin
+    (docs/benchmarks.md, "fifth pass").
     """
 
-    def __init__(self, kappa, final=None, decay_from=0, decay_to=0):
+    def __init__(self, kappa, final=None, decay_from=0, decay_to=0, exploit=None, exploit_from=0):
         self.kappa = float(kappa)
         self.final = self.kappa if final is None else float(final)
         self.decay_from, self.decay_to = int(decay_from), int(decay_to)
-        if self.kappa < 0 or self.final < 0:
-            raise ValueError("kappa and kappa_final must be >= 0, got %r and %r" % (kappa, final))
+        self.exploit_from = int(exploit_from)
+        self.exploit = None if exploit is None or not self.exploit_from else float(exploit)
+        if self.kappa < 0 or self.final < 0 or (self.exploit or 0) < 0:
+            raise ValueError("kappa, kappa_final and kappa_exploit must be >= 0, got %r, %r and %r"
+                             % (kappa, final, exploit))
+        if self.exploit_from < 0:
+            raise ValueError("kappa_exploit_from must be >= 0, got %r" % (exploit_from,))
         if self.final != self.kappa and not 0 <= self.decay_from < self.decay_to:
             raise ValueError("a kappa schedule needs 0 <= kappa_decay_from < kappa_decay_to, got %r and %r"
                              % (decay_from, decay_to))
 
     def at(self, n_observations):
+        if (self.exploit is not None and n_observations > self.exploit_from
+                and (n_observations - self.exploit_from) % 2 == 0):
+            return self.exploit
         if self.final == self.kappa or n_observations <= self.decay_from:
             return self.kappa
         if n_observations >= self.decay_to:
@@ -56,7 +70,8 @@ class ExpressionOptimizer:
                  gp_prior="none", gp_kernel="matern52", acq_func="LCB", xi=0.01,
                  gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
                  kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6,
-                 objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05):
+                 objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05,
+                 kappa_exploit=None, kappa_exploit_from=0):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -69,7 +84,8 @@ class ExpressionOptimizer:
         acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
         # The GP is told warp(objective) (objective_warp.py); everything else keeps the objective.
         self.warp = ObjectiveWarp(objective_warp, *objective_range)
-        self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to)
+        self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to,
+                                            kappa_exploit, kappa_exploit_from)
         self.space = space
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
                            in zip(space.dimensions, space.bounds)]
