@@ -44,9 +44,11 @@ mkdir -p "$RESULTS/borfeo"
 # by name (no .py extension). Its verdict reaches the summary as a JUnit file.
 echo "== ruff"
 mkdir -p "$RESULTS/borfeo"
-(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check src test tools benchmarks nodes/* scripts/*) || fail "ruff"
-(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check --exit-zero --output-format=junit -o "$RESULTS/borfeo/ruff.xml" \
-  src test tools benchmarks nodes/* scripts/*)
+linted='src test tools benchmarks nodes/* scripts/*'   # expanded (globs too) inside $REPO
+# shellcheck disable=SC2086
+(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check $linted) || fail "ruff"
+# shellcheck disable=SC2086
+(cd "$REPO" && "$BORFEO_VENV/bin/ruff" check --exit-zero --output-format=junit -o "$RESULTS/borfeo/ruff.xml" $linted)
 
 echo "== catkin_test_results"
 summary="$(catkin_test_results --verbose "$RESULTS" 2>&1)"; rc=$?
