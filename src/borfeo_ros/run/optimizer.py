@@ -4,6 +4,8 @@ skopt minimizes, so the objective is told negated. The acquisition is LCB
 on the negated objective, i.e. UCB on the objective: mu + kappa * sigma.
 Points are the integers actually commanded (after the space's antagonist
 and limit repair), so the model learns from what the face really did.
+As an option (thompson_from), the exploring proposals are Thompson samples
+of the same GP instead (ExpressionOptimizer._thompson).
 """
 
 import warnings
@@ -52,9 +54,13 @@ class KappaSchedule:
             raise ValueError("a kappa schedule needs 0 <= kappa_decay_from < kappa_decay_to, got %r and %r"
                              % (decay_from, decay_to))
 
+    def exploiting(self, n_observations):
+        """True when the proposal after this many observations is an exploiting one."""
+        return (self.exploit is not None and n_observations > self.exploit_from
+                and (n_observations - self.exploit_from) % 2 == 0)
+
     def at(self, n_observations):
-        if (self.exploit is not None and n_observations > self.exploit_from
-                and (n_observations - self.exploit_from) % 2 == 0):
+        if self.exploiting(n_observations):
             return self.exploit
         if self.final == self.kappa or n_observations <= self.decay_from:
             return self.kappa
@@ -71,7 +77,9 @@ class ExpressionOptimizer:
                  gp_noise_loc=-4.0, local_starts=0, gp_prior_until=0, gp_warm_start=False,
                  kappa_final=None, kappa_decay_from=0, kappa_decay_to=0, gp_fit_ftol=1e-6,
                  objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05,
-                 kappa_exploit=None, kappa_exploit_from=0):
+                 kappa_exploit=None, kappa_exploit_from=0, thompson_from=0, thompson_every=1,
+                 thompson_candidates=1000, thompson_local=500, thompson_top=5, thompson_redraw=3,
+                 thompson_scale=1.0):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -131,6 +139,20 @@ class ExpressionOptimizer:
         self.local_starts = int(local_starts)
         if self.local_starts < 0:
             raise ValueError("local_starts must be >= 0, got %r" % (local_starts,))
+        # Thompson sampling on the exploring proposals (thompson_from observations
+        # on, every thompson_every-th; 0: never), see _thompson.
+        self.thompson_from, self.thompson_every = int(thompson_from), int(thompson_every)
+        self.thompson_candidates, self.thompson_local = int(thompson_candidates), int(thompson_local)
+        self.thompson_top, self.thompson_redraw = int(thompson_top), int(thompson_redraw)
+        # < 1: a tempered draw (its spread around the posterior mean scaled down), greedier
+        self.thompson_scale = float(thompson_scale)
+        if min(self.thompson_from, self.thompson_candidates, self.thompson_local) < 0 or \
+                min(self.thompson_every, self.thompson_top, self.thompson_redraw) < 1 or \
+                not self.thompson_scale >= 0:
+            raise ValueError("thompson_from, thompson_candidates, thompson_local and thompson_scale must be "
+                             ">= 0, and thompson_every, thompson_top and thompson_redraw >= 1")
+        if self.thompson_from and self.thompson_candidates + self.thompson_local < 1:
+            raise ValueError("Thompson sampling needs thompson_candidates + thompson_local >= 1")
         self._rng = np.random.default_rng(seed)
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
@@ -163,6 +185,8 @@ class ExpressionOptimizer:
             x = [int(v) for v in self._opt.ask()]
             if self.local_starts and self.model is not None:
                 x = self._refine(x)
+            if self.model is not None and self._thompson_at(len(self._opt.yi)):
+                x = self._thompson()
         point = tuple(self.space.repaired(x))
         if self._unseen(point):
             return list(point), phase
@@ -199,6 +223,61 @@ class ExpressionOptimizer:
             if float(np.ravel(acq)[0]) < best_acq:
                 best, best_acq = np.clip(xr, bounds[:, 0], bounds[:, 1]), float(np.ravel(acq)[0])
         return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
+
+    def _thompson_at(self, n):
+        """True when the proposal after n observations is drawn by Thompson sampling."""
+        return bool(self.thompson_from and n >= self.thompson_from
+                    and not self.kappa_schedule.exploiting(n)
+                    and (n - self.thompson_from) % self.thompson_every == 0)
+
+    def _candidates_around_best(self, n):
+        """n copies of the thompson_top best points seen, each with 1..thompson_redraw
+        of its coordinates drawn anew (uniformly in the box): the moves of one or
+        two actuators at once that a random candidate in 12 dimensions almost never is."""
+        sk = self._opt
+        lo, hi = np.array(self.space.bounds, dtype=int).T
+        d = len(lo)
+        top = np.argsort(sk.yi)[:self.thompson_top]
+        out = np.array(sk.Xi, dtype=int)[self._rng.choice(top, size=n)]
+        k = self._rng.integers(1, self.thompson_redraw + 1, size=n)
+        redraw = np.argsort(self._rng.random((n, d)), axis=1) < k[:, None]
+        fresh = self._rng.integers(lo, hi + 1, size=(n, d))
+        return np.where(redraw, fresh, out)
+
+    def _thompson(self):
+        """Thompson sampling: one joint draw of the posterior over
+        thompson_candidates random points and thompson_local copies of the best
+        points; the draw's best is proposed (ask repairs it).
+
+        GP-UCB's bonus is largest in the box's corners, so its exploring
+        proposals put nearly every axis on a bound. A draw is high wherever the
+        model finds a better face plausible, inside the box too: on sadness
+        that finds the better faces with the upper lip raiser mid-range
+        (docs/benchmarks.md, "sixth pass")."""
+        sk, model = self._opt, self.model
+        n = self.thompson_candidates
+        lo, hi = np.array(self.space.bounds, dtype=int).T
+        cands = np.vstack([self._rng.integers(lo, hi + 1, size=(n, len(lo))),
+                           self._candidates_around_best(self.thompson_local)])
+        X = sk.space.transform(cands.tolist())
+        mu, cov = model.predict(X, return_cov=True)
+        cov = 0.5 * (cov + cov.T)
+        scale = max(float(np.mean(np.diag(cov))), 1e-12)
+        # Far-apart candidates have near-zero covariances whose factorization
+        # runs into denormal numbers (a 1000-point Cholesky: 0.9 s instead of 0.02 s).
+        cov[np.abs(cov) < 1e-12 * scale] = 0.0
+        jitter = 1e-8 * scale
+        for _ in range(6):
+            try:
+                root = np.linalg.cholesky(cov + jitter * np.eye(len(cov)))
+                break
+            except np.linalg.LinAlgError:
+                jitter *= 10
+        else:   # not positive definite even with jitter: the slower eigendecomposition
+            w, v = np.linalg.eigh(cov)
+            root = v * np.sqrt(np.clip(w, 0.0, None))
+        f = mu + self.thompson_scale * (root @ self._rng.standard_normal(len(cov)))
+        return [int(c) for c in cands[int(np.argmin(f))]]
 
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
@@ -246,9 +325,16 @@ class ExpressionOptimizer:
             # skopt computes the next proposal inside tell(), with the kappa set now
             self._opt.acq_func_kwargs["kappa"] = self.kappa_schedule.at(n_after)
         self._hold_or_refit(n_after)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            self._opt.tell(pts, [-self.warp(y) for y in ys])
+        saved = (self._opt.n_points, self._opt.acq_optimizer)
+        if self._thompson_at(n_after):
+            # skopt's own acquisition search would be thrown away: make it trivial
+            self._opt.n_points, self._opt.acq_optimizer = 1, "sampling"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self._opt.tell(pts, [-self.warp(y) for y in ys])
+        finally:
+            self._opt.n_points, self._opt.acq_optimizer = saved
         model = self.model
         if model is None:
             return

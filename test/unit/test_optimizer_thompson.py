@@ -1,0 +1,90 @@
+"""Thompson sampling on the exploring proposals (ExpressionOptimizer thompson_*)."""
+import numpy as np
+import pytest
+
+from borfeo_ros.run.optimizer import ExpressionOptimizer
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
+from helpers import NIKOLA
+from test_optimizer_acquisition import fill
+
+SPACE = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
+SPAN = np.array([b[1] - b[0] for b in SPACE.bounds], dtype=float)
+
+
+def test_which_proposals_are_drawn_by_thompson_sampling():
+    opt = ExpressionOptimizer(SPACE, thompson_from=11, thompson_every=2, kappa_exploit=0.5, kappa_exploit_from=30)
+    drawn = [n for n in range(1, 40) if opt._thompson_at(n)]
+    # from 11 every other one; after 30 the exploiting proposals (32, 34, ...) keep GP-UCB
+    assert drawn == [11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31, 33, 35, 37, 39]
+    every = ExpressionOptimizer(SPACE, thompson_from=20)
+    assert [n for n in range(1, 40) if every._thompson_at(n)] == list(range(20, 40))
+    default = ExpressionOptimizer(SPACE)
+    assert not any(default._thompson_at(n) for n in range(200))   # off by default
+    for bad in (dict(thompson_from=-1), dict(thompson_every=0), dict(thompson_redraw=0), dict(thompson_scale=-1),
+                dict(thompson_from=5, thompson_candidates=0, thompson_local=0)):
+        with pytest.raises(ValueError):
+            ExpressionOptimizer(SPACE, **bad)
+
+
+def broad_bump(opt, n, seed=0):
+    """n told random points of a broad bump around the middle of the box."""
+    rng = np.random.default_rng(seed)
+    lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
+    centre = np.array(SPACE.repaired([int(v) for v in lo + 0.5 * SPAN]), dtype=float)
+    pts = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(n)]
+    opt.tell_many(pts, [float(np.exp(-3 * np.sum(((np.array(p) - centre) / SPAN) ** 2))) for p in pts])
+    return centre
+
+
+def test_a_thompson_proposal_is_a_draw_of_the_posterior_not_its_maximum():
+    opt = ExpressionOptimizer(SPACE, n_initial=5, seed=3, thompson_from=6, thompson_candidates=400,
+                              thompson_local=100)
+    centre = broad_bump(opt, 60, seed=3)
+    bump = lambda x: float(np.exp(-3 * np.sum(((np.array(x) - centre) / SPAN) ** 2)))  # noqa: E731
+    draws = [opt._thompson() for _ in range(12)]
+    for x in draws:
+        assert all(lo <= v <= hi for v, (lo, hi) in zip(x, SPACE.bounds))
+    # different draws propose different points...
+    assert len({tuple(x) for x in draws}) >= 6
+    # ...where the model puts the bump: far better than points drawn at random
+    rng = np.random.default_rng(0)
+    rand = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(200)]
+    assert np.median([bump(SPACE.repaired(x)) for x in draws]) > 2 * np.median([bump(x) for x in rand])
+
+
+def test_a_draw_with_thompson_scale_0_is_the_posterior_means_best_candidate():
+    opt = ExpressionOptimizer(SPACE, n_initial=5, seed=3, thompson_from=6, thompson_candidates=400,
+                              thompson_local=100, thompson_scale=0.0)
+    broad_bump(opt, 60, seed=3)
+    sk = opt.skopt_optimizer
+    mean_at = lambda p: -float(opt.model.predict(sk.space.transform([p]))[0])  # noqa: E731
+    x = opt._thompson()
+    rng = np.random.default_rng(1)
+    others = [[int(rng.integers(a, b + 1)) for a, b in SPACE.bounds] for _ in range(400)]
+    assert mean_at(x) >= max(mean_at(p) for p in others)
+    assert mean_at(x) >= max(mean_at(p) for p in opt._candidates_around_best(100))
+
+
+def test_copies_of_the_best_points_redraw_one_to_thompson_redraw_coordinates():
+    opt = ExpressionOptimizer(SPACE, n_initial=5, seed=4, thompson_from=6, thompson_top=1, thompson_redraw=2)
+    centre = np.array(fill(opt, 12), dtype=int)     # the best point seen
+    copies = opt._candidates_around_best(300)
+    changed = (copies != centre).sum(axis=1)
+    assert changed.max() <= 2 and (changed >= 1).mean() > 0.95    # a redraw may hit the same value
+    assert len(set(np.nonzero(copies != centre)[1])) == len(SPACE.bounds)   # every axis gets moved
+
+
+def test_a_run_with_thompson_sampling_asks_repaired_points_and_gets_skopts_search_back():
+    opt = ExpressionOptimizer(SPACE, n_initial=4, seed=1, thompson_from=6, thompson_every=2)
+    for n in range(1, 12):
+        x, phase = opt.ask()
+        assert SPACE.repaired(x) == x and phase == ("initial" if n <= 4 else "model")
+        opt.tell(x, float(np.exp(-np.sum(((np.array(x) - 40) / SPAN) ** 2))))
+        # skopt's acquisition search is cut to one point only for a tell whose next proposal is drawn
+        assert opt.skopt_optimizer.n_points == 2000
+    same = ExpressionOptimizer(SPACE, n_initial=4, seed=1, thompson_from=6, thompson_every=2)
+    for n in range(1, 12):
+        x, _ = same.ask()
+        same.tell(x, float(np.exp(-np.sum(((np.array(x) - 40) / SPAN) ** 2))))
+    assert same.skopt_optimizer.Xi == opt.skopt_optimizer.Xi        # seeded: the same run again
