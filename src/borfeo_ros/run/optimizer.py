@@ -232,8 +232,8 @@ class ExpressionOptimizer:
 
     def _candidates_around_best(self, n):
         """n copies of the thompson_top best points seen, each with 1..thompson_redraw
-        of its coordinates drawn anew (uniformly in the box): the moves of one or
-        two actuators at once that a random candidate in 12 dimensions almost never is."""
+        of its coordinates drawn anew (uniformly in the box): moves of one to a few
+        actuators at once, which random candidates in 12 dimensions almost never are."""
         sk = self._opt
         lo, hi = np.array(self.space.bounds, dtype=int).T
         d = len(lo)
