@@ -12,14 +12,17 @@ from helpers import NIKOLA
 SPACE = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
 
 
-def fill(opt, n, seed=0):
-    """n told points on a narrow bump around the first one (the best seen)."""
+def fill(opt, n, seed=0, width=20.0, at=0.63, centre_first=True):
+    """n told points on a bump (exp(-width * squared distance), box-scaled) around
+    the point `at` of the way across the box: its centre first (the best seen) and
+    random points, or random points only. Returns the centre."""
     rng = np.random.default_rng(seed)
     lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
     hi = np.array([b[1] for b in SPACE.bounds], dtype=float)
-    centre = SPACE.repaired([int(v) for v in lo + 0.63 * (hi - lo)])
-    pts = [centre] + [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(n - 1)]
-    ys = [float(np.exp(-20 * np.sum(((np.array(p, dtype=float) - centre) / (hi - lo)) ** 2))) for p in pts]
+    centre = SPACE.repaired([int(v) for v in lo + at * (hi - lo)])
+    pts = [centre] if centre_first else []
+    pts += [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(n - len(pts))]
+    ys = [float(np.exp(-width * np.sum(((np.array(p, dtype=float) - centre) / (hi - lo)) ** 2))) for p in pts]
     opt.tell_many(pts, ys)     # one fit
     return centre
 

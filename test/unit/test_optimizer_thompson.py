@@ -27,20 +27,10 @@ def test_which_proposals_are_drawn_by_thompson_sampling():
             ExpressionOptimizer(SPACE, **bad)
 
 
-def broad_bump(opt, n, seed=0):
-    """n told random points of a broad bump around the middle of the box."""
-    rng = np.random.default_rng(seed)
-    lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
-    centre = np.array(SPACE.repaired([int(v) for v in lo + 0.5 * SPAN]), dtype=float)
-    pts = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(n)]
-    opt.tell_many(pts, [float(np.exp(-3 * np.sum(((np.array(p) - centre) / SPAN) ** 2))) for p in pts])
-    return centre
-
-
 def test_a_thompson_proposal_is_a_draw_of_the_posterior_not_its_maximum():
     opt = ExpressionOptimizer(SPACE, n_initial=5, seed=3, thompson_from=6, thompson_candidates=400,
                               thompson_local=100)
-    centre = broad_bump(opt, 60, seed=3)
+    centre = fill(opt, 60, seed=3, width=3.0, at=0.5, centre_first=False)
     bump = lambda x: float(np.exp(-3 * np.sum(((np.array(x) - centre) / SPAN) ** 2)))  # noqa: E731
     draws = [opt._thompson() for _ in range(12)]
     for x in draws:
@@ -56,7 +46,7 @@ def test_a_thompson_proposal_is_a_draw_of_the_posterior_not_its_maximum():
 def test_a_draw_with_thompson_scale_0_is_the_posterior_means_best_candidate():
     opt = ExpressionOptimizer(SPACE, n_initial=5, seed=3, thompson_from=6, thompson_candidates=400,
                               thompson_local=100, thompson_scale=0.0)
-    broad_bump(opt, 60, seed=3)
+    fill(opt, 60, seed=3, width=3.0, at=0.5, centre_first=False)
     sk = opt.skopt_optimizer
     mean_at = lambda p: -float(opt.model.predict(sk.space.transform([p]))[0])  # noqa: E731
     x = opt._thompson()
