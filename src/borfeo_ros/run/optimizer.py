@@ -262,11 +262,11 @@ class ExpressionOptimizer:
         X = sk.space.transform(cands.tolist())
         mu, cov = model.predict(X, return_cov=True)
         cov = 0.5 * (cov + cov.T)
-        scale = max(float(np.mean(np.diag(cov))), 1e-12)
+        var = max(float(np.mean(np.diag(cov))), 1e-12)     # the candidates' mean variance
         # Far-apart candidates have near-zero covariances whose factorization
         # runs into denormal numbers (a 1000-point Cholesky: 0.9 s instead of 0.02 s).
-        cov[np.abs(cov) < 1e-12 * scale] = 0.0
-        jitter = 1e-8 * scale
+        cov[np.abs(cov) < 1e-12 * var] = 0.0
+        jitter = 1e-8 * var
         for _ in range(6):
             try:
                 root = np.linalg.cholesky(cov + jitter * np.eye(len(cov)))
