@@ -166,9 +166,11 @@ def test_a_pose_that_hides_the_face_is_told_as_bad_and_the_run_goes_on(tmp_path)
     assert all(t["failure_cause"] == "pose" and "found at neutral" in t["failure"] for t in hidden)
     assert all(t["values"][31] > 55 for t in hidden)
     assert run.optimizer.n_told == 30          # hidden poses are told too (as the worst value)
-    # Told, the model moves away: most model-guided trials show the face.
+    # Told, the model moves away: after its first few model-guided trials
+    # (which may still probe the region) the face stays in view.
     model = [t for t in trials if t["phase"] == "model"]
-    assert sum(t["status"] == "ok" for t in model) > 0.7 * len(model)
+    assert sum(t["status"] == "ok" for t in model) > 0.5 * len(model)
+    assert sum(t["status"] == "ok" for t in model[-10:]) >= 9
 
 
 @pytest.mark.slow
