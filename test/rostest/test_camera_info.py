@@ -43,12 +43,16 @@ class CameraInfoTopic(unittest.TestCase):
     def test_the_info_carries_the_stamp_of_its_frame(self):
         info = self.first(self.info["calibrated"])
         self.assertGreater(info.header.stamp.to_sec(), 0)
-        deadline = time.monotonic() + 5
-        stamps = []
-        while time.monotonic() < deadline and info.header.stamp not in stamps:
-            stamps = [m.header.stamp for _, m in list(self.image["calibrated"].history)]
+        # The two subscriptions connect at different moments and deliver on separate
+        # connections, so look for any info whose frame also arrived (in either order).
+        deadline = time.monotonic() + 10
+        shared = set()
+        while time.monotonic() < deadline and not shared:
+            images = {m.header.stamp for _, m in list(self.image["calibrated"].history)}
+            infos = {m.header.stamp for _, m in list(self.info["calibrated"].history)}
+            shared = images & infos
             time.sleep(0.05)
-        self.assertIn(info.header.stamp, stamps)
+        self.assertTrue(shared, "no camera_info carries the stamp of a frame that arrived")
 
     def test_without_a_url_the_fixed_pinhole_model_is_kept(self):
         info = self.first(self.info["uncalibrated"])
