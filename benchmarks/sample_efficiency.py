@@ -48,6 +48,7 @@ import json
 import os
 import sys
 import time
+import warnings
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402  (inserts <repo>/src into sys.path)
@@ -327,6 +328,28 @@ def curves(runs):
     return np.array([best_so_far(r["objectives"])[:n] for r in runs])
 
 
+def trials_to(curve, threshold):
+    """The trial (from 1) at which a best-so-far curve first reaches threshold, None if it never does."""
+    hit = np.flatnonzero(np.asarray(curve) >= threshold)
+    return int(hit[0] + 1) if hit.size else None
+
+
+def trials_to_interval(C, threshold, n_boot=2000, seed=0):
+    """5th and 95th percentiles of the median curve's trials to threshold over
+    bootstrap resamples of the runs (rows of C): how much that single figure
+    moves with the seeds, as the IQRs show for the values. A resample whose
+    median curve never gets there counts as one trial past the budget, and a
+    percentile that lands there is None (not reached)."""
+    C = np.asarray(C, dtype=float)
+    rng = np.random.default_rng(seed)
+    n_runs, n = C.shape
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)   # columns of failed first trials: all NaN
+        t = [trials_to(np.nanmedian(C[rng.integers(0, n_runs, n_runs)], axis=0), threshold) or n + 1
+             for _ in range(n_boot)]
+    return tuple(None if v > n else int(v) for v in np.percentile(t, [5, 95], method="nearest"))
+
+
 def q3(a):
     a = np.asarray(a, dtype=float)
     a = a[~np.isnan(a)]
@@ -374,13 +397,10 @@ def analyse(results):
         er["reference"], er["threshold"], er["checkpoints"], er["n_trials"] = ref, thr, cps, n_trials
         for m in present:
             md = er["methods"][m]
-            mc = np.array(md["median_curve"])
-            hit = np.flatnonzero(mc >= thr)
-            md["median_curve_reaches"] = int(hit[0] + 1) if hit.size else None
-            per_run = []
-            for c in curves(runs_of(results, e, m)):
-                h = np.flatnonzero(c >= thr)
-                per_run.append(int(h[0] + 1) if h.size else None)
+            md["median_curve_reaches"] = trials_to(md["median_curve"], thr)
+            C = curves(runs_of(results, e, m))
+            md["median_curve_reaches_90"] = trials_to_interval(C, thr)
+            per_run = [trials_to(c, thr) for c in C]
             md["runs_reaching"] = sum(p is not None for p in per_run)
             srt = sorted(p if p is not None else np.inf for p in per_run)
             med = float(np.median(srt))
@@ -423,15 +443,21 @@ def print_report(report, out=sys.stdout):
         w("trials to reach 95%% of the best median final value (%.3f -> %.3f):\n"
           % (er["reference"], er["threshold"]))
         for m, md in er["methods"].items():
-            w("  %-26s median curve: %-6s  per run: median %-6s (%d/%d runs reach)   "
+            w("  %-26s median curve: %-6s %-12s per run: median %-6s (%d/%d runs reach)   "
               "model p50 %.3f s/trial, eval p50 %.3f s, run %.0f s%s\n"
-              % (m, md["median_curve_reaches"] or ">%d" % er["n_trials"],
+              % (m, md["median_curve_reaches"] or ">%d" % er["n_trials"], reaches_90(md, er["n_trials"]),
                  "%.0f" % md["median_trials_to_95"] if md["median_trials_to_95"] else ">%d" % er["n_trials"],
                  md["runs_reaching"], md["n_runs"], md["model_s_p50"], md["eval_s_p50"], md["wall_s_median"],
                  ", %d no-face frames" % md["no_face"] if md["no_face"] else ""))
         for t in er["targets"]:
             w("  %s  %-9s %-40s %.3f vs %.3f\n" % ("PASS" if t["pass"] else "MISS", t["kind"], t["check"],
                                                  t["mine"], t["theirs"]))
+
+
+def reaches_90(md, n_trials):
+    """The bootstrap interval of the median curve's trials to 95%, as printed: [lo-hi]."""
+    lo, hi = md.get("median_curve_reaches_90") or (None, None)
+    return "[%s-%s]" % tuple(">%d" % n_trials if v is None else "%d" % v for v in (lo, hi))
 
 
 def markdown(report):
@@ -442,14 +468,15 @@ def markdown(report):
         L.append("#### %s\n" % e)
         L.append("| method | runs | " + " | ".join("best @%d" % c for c in cps) + " | "
                  + " | ".join("re-scored @%d" % c for c in cps)
-                 + " | trials to %.3f | runs reaching |" % er["threshold"])
+                 + " | trials to %.3f [bootstrap 5-95%%] | runs reaching |" % er["threshold"])
         L.append("|" + " --- |" * (2 + 2 * len(cps) + 2))
         for m, md in er["methods"].items():
             obs = [fmt(md["observed"][str(c)]) for c in cps]
             res = [fmt(md["rescored"][str(c)]) if md["rescored"].get(str(c)) else "-" for c in cps]
-            L.append("| %s | %d | %s | %s | %s | %d/%d |" % (
+            L.append("| %s | %d | %s | %s | %s %s | %d/%d |" % (
                 m, md["n_runs"], " | ".join(obs), " | ".join(res),
-                md["median_curve_reaches"] or ">%d" % er["n_trials"], md["runs_reaching"], md["n_runs"]))
+                md["median_curve_reaches"] or ">%d" % er["n_trials"], reaches_90(md, er["n_trials"]),
+                md["runs_reaching"], md["n_runs"]))
         L.append("")
         for t in er["targets"]:
             L.append("- **%s** (%s) %s: %.3f vs %.3f" % ("PASS" if t["pass"] else "MISS", t["kind"], t["check"],
