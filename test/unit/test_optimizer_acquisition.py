@@ -113,3 +113,23 @@ def test_the_kappa_of_the_schedule_is_the_one_the_next_proposal_uses():
     rng = np.random.default_rng(0)
     others = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(200)]
     assert mean_at(x) >= max(mean_at(p) for p in others)
+
+
+def test_the_acquisition_candidates_count_changes_the_model_proposals_only():
+    # Another count of random candidates is another random stream for the
+    # acquisition search: the space-filling points stay, the model's proposals move.
+    def first(n_points, n):
+        opt = ExpressionOptimizer(SPACE, n_initial=5, seed=2, acq_points=n_points)
+        asked = []
+        for _ in range(n):
+            x, phase = opt.ask()
+            asked.append((tuple(x), phase))
+            opt.tell(x, float(np.sum(x)) / 1e4)
+        return asked
+    a, b = first(2000, 8), first(1999, 8)
+    assert [p for _, p in a] == ["initial"] * 5 + ["model"] * 3
+    assert a[:5] == b[:5]
+    assert a[5:] != b[5:]
+    assert ExpressionOptimizer(SPACE, acq_points=500).skopt_optimizer.n_points == 500
+    with pytest.raises(ValueError, match="acq_points"):
+        ExpressionOptimizer(SPACE, acq_points=0)

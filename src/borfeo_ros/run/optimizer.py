@@ -79,7 +79,7 @@ class ExpressionOptimizer:
                  objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05,
                  kappa_exploit=None, kappa_exploit_from=0, thompson_from=0, thompson_every=1,
                  thompson_candidates=1000, thompson_local=500, thompson_top=5, thompson_redraw=3,
-                 thompson_scale=1.0):
+                 thompson_scale=1.0, acq_points=2000):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -95,6 +95,11 @@ class ExpressionOptimizer:
         self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to,
                                             kappa_exploit, kappa_exploit_from)
         self.space = space
+        # Random candidates of skopt's acquisition search (its L-BFGS starts from
+        # the best of them). Another count is another random stream with the same
+        # settings: how docs/benchmarks.md ("ninth pass") measures that noise.
+        if int(acq_points) < 1:
+            raise ValueError("acq_points must be >= 1, got %r" % (acq_points,))
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi)
                            in zip(space.dimensions, space.bounds)]
         # Seeds are told first and count against skopt's initial points, so
@@ -110,7 +115,7 @@ class ExpressionOptimizer:
         self._opt = Optimizer(
             self.dimensions, base_estimator=estimator, acq_func=acq_func,
             acq_func_kwargs=acq_kwargs, acq_optimizer=acq_optimizer,
-            acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": 2000},
+            acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": int(acq_points)},
             n_initial_points=self.n_initial_points,
             initial_point_generator=initial_point_generator, random_state=seed)
         # One start for the GP's kernel fit instead of skopt's three: at 100
