@@ -15,7 +15,8 @@ setup:
 demo: setup
 	@bash tools/demo.sh "$(EMOTION)" "$(TRIALS)"
 
-test: setup
+test:
+	@BORFEO_WITH_PYFEAT=1 bash tools/setup.sh
 	@bash tools/run_tests.sh
 
 lint: setup

@@ -48,6 +48,18 @@ if [ ! -x "$VENV/bin/python3" ] || ! grep -q "include-system-site-packages = tru
   "$PY" -m venv --system-site-packages "$VENV"
 fi
 
+# `make test` also needs the py-feat venv (tools/setup_pyfeat.sh, run again by
+# run_tests.sh, which then finds it ready). Its pip install is independent of
+# the main venv's: run both at once here, while no timing-sensitive test runs
+# (about 2.5 minutes off the test command on a fresh clone).
+PYFEAT_PID=""
+if [ "${BORFEO_WITH_PYFEAT:-0}" = 1 ] && [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
+  PYFEAT_LOG="$(mktemp "${TMPDIR:-/tmp}/borfeo-setup-pyfeat.XXXXXX")"
+  echo "setup: py-feat venv alongside (tools/setup_pyfeat.sh, log $PYFEAT_LOG)"
+  bash "$REPO/tools/setup_pyfeat.sh" > "$PYFEAT_LOG" 2>&1 &
+  PYFEAT_PID=$!
+fi
+
 step "Python dependencies (requirements*.txt)"
 REQ_HASH="$(cat "$REPO/requirements.txt" "$REPO/requirements-nodeps.txt" | sha256sum | cut -d' ' -f1)"
 if [ "$(cat "$VENV/.borfeo-requirements" 2>/dev/null)" != "$REQ_HASH" ]; then
@@ -81,6 +93,13 @@ if [ "$(cat "$WS/.borfeo-build" 2>/dev/null)" != "$BUILD_HASH" ] || [ ! -f "$WS/
   (cd "$WS" && catkin_make -DPYTHON_EXECUTABLE="$VENV/bin/python3" -DCATKIN_ENABLE_TESTING=ON > "$WS/build.log" 2>&1) \
     || { tail -40 "$WS/build.log" >&2; exit 1; }
   echo "$BUILD_HASH" > "$WS/.borfeo-build"
+fi
+if [ -n "$PYFEAT_PID" ]; then
+  step "py-feat venv (alongside)"
+  # Its failure is reported by run_tests.sh, which runs the same script again.
+  wait "$PYFEAT_PID" || echo "setup: the py-feat venv failed (run_tests.sh reports it); its log:"
+  sed 's/^/  /' "$PYFEAT_LOG"
+  rm -f "$PYFEAT_LOG"
 fi
 STEP=""
 echo "setup: ready (workspace $WS, venv $VENV)"
