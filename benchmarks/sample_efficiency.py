@@ -370,6 +370,7 @@ def analyse(results):
     report = {"emotions": {}, "methods": methods}
     for e in emotions:
         er = {"methods": {}}
+        curves_of = {}    # method -> its runs' best-so-far curves
         present = [m for m in methods if runs_of(results, e, m)]
         n_trials = min(r["n_trials"] for r in results if r["emotion"] == e)
         cps = [c for c in CHECKPOINTS if c <= n_trials] or [n_trials]
@@ -377,7 +378,7 @@ def analyse(results):
             cps.append(n_trials)
         for m in present:
             runs = runs_of(results, e, m)
-            C = curves(runs)
+            C = curves_of[m] = curves(runs)
             md = {"n_runs": len(runs), "observed": {}, "rescored": {},
                   "median_curve": np.nanmedian(C, axis=0).tolist(),
                   "q25_curve": np.nanpercentile(C, 25, axis=0).tolist(),
@@ -398,7 +399,7 @@ def analyse(results):
         for m in present:
             md = er["methods"][m]
             md["median_curve_reaches"] = trials_to(md["median_curve"], thr)
-            C = curves(runs_of(results, e, m))
+            C = curves_of[m]
             md["median_curve_reaches_90"] = trials_to_interval(C, thr)
             per_run = [trials_to(c, thr) for c in C]
             md["runs_reaching"] = sum(p is not None for p in per_run)
@@ -539,9 +540,8 @@ def peer_targets(report, peers, mine_prefix=("borfeo", "borfeo_proto")):
         finals = [v["observed"]["100"][0] for v in peers.get(e, {}).values() if "100" in v["observed"]]
         ref = max([er["reference"]] + finals)
         for m, md in er["methods"].items():
-            hit = np.flatnonzero(np.array(md["median_curve"]) >= 0.95 * ref)
             rows.append({"emotion": e, "method": m, "threshold": 0.95 * ref, "n_trials": er["n_trials"],
-                         "trials_to_95": int(hit[0] + 1) if hit.size else None})
+                         "trials_to_95": trials_to(md["median_curve"], 0.95 * ref)})
     return rows
 
 
