@@ -56,8 +56,11 @@ PYFEAT_PID=""
 if [ "${BORFEO_WITH_PYFEAT:-0}" = 1 ] && [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
   PYFEAT_LOG="$(mktemp "${TMPDIR:-/tmp}/borfeo-setup-pyfeat.XXXXXX")"
   echo "setup: py-feat venv alongside (tools/setup_pyfeat.sh, log $PYFEAT_LOG)"
-  bash "$REPO/tools/setup_pyfeat.sh" > "$PYFEAT_LOG" 2>&1 &
+  # Its own process group, so that a set-up that fails or is interrupted before
+  # the wait below stops it, pip and all, instead of leaving it running.
+  setsid bash "$REPO/tools/setup_pyfeat.sh" > "$PYFEAT_LOG" 2>&1 &
   PYFEAT_PID=$!
+  SETUP_CLEANUP='kill -- -"$PYFEAT_PID" 2>/dev/null || true; rm -f "$PYFEAT_LOG"'
 fi
 
 step "Python dependencies (requirements*.txt)"
@@ -100,6 +103,7 @@ if [ -n "$PYFEAT_PID" ]; then
   wait "$PYFEAT_PID" || echo "setup: the py-feat venv failed (run_tests.sh reports it); its log:"
   sed 's/^/  /' "$PYFEAT_LOG"
   rm -f "$PYFEAT_LOG"
+  SETUP_CLEANUP=""
 fi
 STEP=""
 echo "setup: ready (workspace $WS, venv $VENV)"
