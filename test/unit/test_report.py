@@ -213,3 +213,14 @@ def test_cli_default_out_dir_and_roslaunch_args(runs_root, tmp_path):
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     check_refs(os.path.join(out, "surprise_20261213-040000.html"))
+
+
+def test_the_summary_names_the_runs_acquisition(runs_root):
+    from borfeo_ros.analysis.report_html import _summary_rows
+    _, dirs = runs_root
+    s = R.summary(R.read_run(dirs["happy"]))     # a run.yaml without the setting: the paper's GP-UCB
+    assert s["acquisition"] == "ucb"
+    assert dict(_summary_rows(s))["optimizer"].startswith("GP-UCB (skopt LCB), kappa")
+    s["acquisition"] = "logei"
+    row = dict(_summary_rows(s))["optimizer"]
+    assert row.startswith("log expected improvement (LogEI)") and "kappa" not in row

@@ -23,6 +23,8 @@ DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "pa
     (dict(kappa_exploit=-0.5), "kappa_exploit must be 0 or more"),
     (dict(kappa_exploit_from=-1), "kappa_exploit_from must be 0 or more"),
     (dict(kappa=-1.0), "kappa must be 0 or more"),
+    (dict(acquisition="LogEI"), "acquisition must be one of ucb, logei"),
+    (dict(acq_search="lbfgs"), "acq_search must be one of local, skopt"),
 ])
 def test_a_bad_setting_is_refused_with_its_name(changes, problem):
     with pytest.raises(RunConfigError, match=problem):
@@ -87,6 +89,16 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
     assert cfg.optimizer_options()["kappa_exploit_from"] == 0     # the old run keeps one kappa
     with pytest.raises(RunConfigError, match="confirm_top: the run has 0, this launch asks 5"):
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
+
+
+def test_the_acquisition_reaches_the_optimizer_and_a_run_keeps_its_own():
+    assert RunConfig().optimizer_options()["acq_func"] == "LCB"          # GP-UCB, the paper's
+    assert RunConfig(acquisition="logei").optimizer_options()["acq_func"] == "LogEI"
+    assert RunConfig.from_stored({"emotion": "fear"}).acquisition == "ucb"
+    stored = RunConfig(emotion="fear", acquisition="logei")
+    assert RunConfig().resumed(stored, asked=RunConfig(emotion="fear")).acquisition == "logei"
+    with pytest.raises(RunConfigError, match="acquisition: the run has 'ucb', this launch asks 'logei'"):
+        RunConfig().resumed(RunConfig(emotion="fear"), asked=RunConfig(emotion="fear", acquisition="logei"))
 
 
 @pytest.mark.parametrize("changes, warp, warp_range", [

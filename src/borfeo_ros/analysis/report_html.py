@@ -143,8 +143,9 @@ def _summary_rows(s):
         ("objective", s["objective"]),
         ("robot", robot),
         ("space", "%s, antagonists %s" % (s["space"] or "\u2013", s["antagonists"] or "\u2013")),
-        ("optimizer", "GP-UCB (skopt LCB), kappa %s, %s initial points, seed %s"
-         % (s["kappa"], s["n_initial"], s["seed"])),
+        ("optimizer", "%s, %s initial points, seed %s"
+         % ("log expected improvement (LogEI)" if s.get("acquisition") == "logei"
+            else "GP-UCB (skopt LCB), kappa %s" % s["kappa"], s["n_initial"], s["seed"])),
     ]
 
 

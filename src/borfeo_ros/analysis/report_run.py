@@ -159,4 +159,5 @@ def summary(run):
         robot=robot.get("name"), robot_sha256=robot.get("sha256"),
         space=run.meta.get("space"), antagonists=run.meta.get("antagonists"),
         objective=run.meta.get("objective", "target"), seed=run.meta.get("seed"),
-        n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"))
+        n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"),
+        acquisition=run.meta.get("acquisition", "ucb"))

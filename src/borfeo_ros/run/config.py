@@ -51,6 +51,10 @@ OBJECTIVE_NAMES = OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
 SAVE_RULES = ("better", "always", "never")
 FACE_LOCK_RULES = ("auto", "on", "off")
 GP_PRIORS = ("none", "dim_scaled")
+# A run's acquisition -> ExpressionOptimizer's acq_func (ucb: the paper's GP-UCB).
+ACQUISITIONS = {"ucb": "LCB", "logei": "LogEI"}
+ACQ_SEARCHES = ("local", "skopt")
+ACQ_SEARCH_DEFAULT = "skopt"
 
 
 @dataclass
@@ -63,6 +67,14 @@ class RunConfig:
     space: str = _setting("symmetric", "parameter space of the robot file (symmetric: the paper's)", kept=True)
     antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
                                           "zeroed (dominant)", kept=True)
+    acquisition: str = _setting("ucb", "ucb (GP-UCB, the paper's; kappa and kappa_exploit) | logei (log "
+                                       "expected improvement, Ament et al. 2023, the kappas unused; "
+                                       "docs/benchmarks.md, tenth pass)", kept=True, before="ucb")
+    acq_search: str = _setting(ACQ_SEARCH_DEFAULT, "how GP-UCB's next point is searched: local (random "
+                               "candidates, copies of the best points seen and points on the bounds, then "
+                               "L-BFGS from the best of them and from the best point seen; docs/benchmarks.md, "
+                               "tenth pass) | skopt (skopt's own: random candidates and L-BFGS from them); "
+                               "logei always searches locally", kept=True, before="skopt")
     kappa: float = _setting(1.96, "GP-UCB exploration weight", kept=True)
     kappa_exploit: float = _setting(KAPPA_EXPLOIT_DEFAULT, "GP-UCB's kappa for every other proposal from "
                                     "kappa_exploit_from observations on (a refining step between exploring "
@@ -156,6 +168,10 @@ class RunConfig:
             problems.append("save must be one of %s, got %r" % (", ".join(SAVE_RULES), self.save))
         if self.face_lock not in FACE_LOCK_RULES:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
+        if self.acquisition not in ACQUISITIONS:
+            problems.append("acquisition must be one of %s, got %r" % (", ".join(ACQUISITIONS), self.acquisition))
+        if self.acq_search not in ACQ_SEARCHES:
+            problems.append("acq_search must be one of %s, got %r" % (", ".join(ACQ_SEARCHES), self.acq_search))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
         if self.objective_warp not in ("auto",) + WARPS:
@@ -176,7 +192,8 @@ class RunConfig:
 
     def optimizer_options(self):
         """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
-        return dict(n_initial=self.n_initial, kappa=self.kappa, kappa_exploit=self.kappa_exploit,
+        return dict(n_initial=self.n_initial, acq_func=ACQUISITIONS[self.acquisition], acq_search=self.acq_search,
+                    kappa=self.kappa, kappa_exploit=self.kappa_exploit,
                     kappa_exploit_from=self.kappa_exploit_from, initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
                     gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,

@@ -4,8 +4,10 @@ skopt minimizes, so the objective is told negated. The acquisition is LCB
 on the negated objective, i.e. UCB on the objective: mu + kappa * sigma.
 Points are the integers actually commanded (after the space's antagonist
 and limit repair), so the model learns from what the face really did.
-As an option (thompson_from), the exploring proposals are Thompson samples
-of the same GP instead (ExpressionOptimizer._thompson).
+As options, the exploring proposals are Thompson samples of the same GP
+instead (thompson_from, ExpressionOptimizer._thompson), and the acquisition
+is log expected improvement (acq_func LogEI), searched by this module
+(_search) as Optuna's GP sampler searches its own.
 """
 
 import warnings
@@ -17,10 +19,13 @@ from skopt.space import Integer
 
 from .config import GP_PRIORS
 from .gp_prior import MaxLikelihoodFit, make_map_gp
+from .acquisition import lcb, lcb_and_grad, log_ei, neg_log_ei_and_grad
 from .objective_warp import ObjectiveWarp
 
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
-ACQ_FUNCS = ("LCB", "EI")   # LCB on the negated objective = GP-UCB (the paper's)
+# LCB on the negated objective = GP-UCB (the paper's); LogEI is searched by
+# this module (_search), skopt's EI by skopt, LCB by either (acq_search).
+ACQ_FUNCS = ("LCB", "EI", "LogEI")
 
 
 class KappaSchedule:
@@ -79,7 +84,8 @@ class ExpressionOptimizer:
                  objective_warp="none", objective_range=(0.0, 1.0), gp_refit_from=100, gp_refit_growth=0.05,
                  kappa_exploit=None, kappa_exploit_from=0, thompson_from=0, thompson_every=1,
                  thompson_candidates=1000, thompson_local=500, thompson_top=5, thompson_redraw=3,
-                 thompson_scale=1.0, acq_points=2000):
+                 thompson_scale=1.0, acq_points=2000, acq_bound_points=2000,
+                 acq_search="skopt"):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -90,6 +96,15 @@ class ExpressionOptimizer:
         if acq_func not in ACQ_FUNCS:
             raise ValueError("acq_func must be one of %s, got %r" % (", ".join(ACQ_FUNCS), acq_func))
         acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
+        self.acq_func, self.xi = acq_func, float(xi)
+        if acq_search not in ("skopt", "local"):
+            raise ValueError("acq_search must be skopt or local, got %r" % (acq_search,))
+        self.acq_search = acq_search
+        # LogEI's search: this many more candidates with each coordinate on one of its bounds
+        # with probability 0.5 (random candidates in 12 dimensions almost never are)
+        self.acq_bound_points = int(acq_bound_points)
+        if self.acq_bound_points < 0:
+            raise ValueError("acq_bound_points must be >= 0, got %r" % (acq_bound_points,))
         # The GP is told warp(objective) (objective_warp.py); everything else keeps the objective.
         self.warp = ObjectiveWarp(objective_warp, *objective_range)
         self.kappa_schedule = KappaSchedule(kappa, kappa_final, kappa_decay_from, kappa_decay_to,
@@ -113,7 +128,7 @@ class ExpressionOptimizer:
         else:
             estimator = "GP"
         self._opt = Optimizer(
-            self.dimensions, base_estimator=estimator, acq_func=acq_func,
+            self.dimensions, base_estimator=estimator, acq_func="EI" if acq_func == "LogEI" else acq_func,
             acq_func_kwargs=acq_kwargs, acq_optimizer=acq_optimizer,
             acq_optimizer_kwargs={"n_restarts_optimizer": n_restarts_optimizer, "n_points": int(acq_points)},
             n_initial_points=self.n_initial_points,
@@ -192,6 +207,8 @@ class ExpressionOptimizer:
                 x = self._refine(x)
             if self.model is not None and self._thompson_at(len(self._opt.yi)):
                 x = self._thompson()
+            elif self.model is not None and self._own_search_at(len(self._opt.yi)):
+                x = self._search(len(self._opt.yi))
         point = tuple(self.space.repaired(x))
         if self._unseen(point):
             return list(point), phase
@@ -284,6 +301,49 @@ class ExpressionOptimizer:
         f = mu + self.thompson_scale * (root @ self._rng.standard_normal(len(cov)))
         return [int(c) for c in cands[int(np.argmin(f))]]
 
+    def _own_search_at(self, n):
+        """True when this module, not skopt, searches the proposal after n observations."""
+        return self.acq_func == "LogEI" or (self.acq_search == "local" and self.acq_func == "LCB"
+                                            and not self._thompson_at(n))
+
+    def _search(self, n):
+        """The acquisition's optimum (LogEI, or the LCB with the kappa for n
+        observations), searched much as Optuna's GP sampler does. Three sets
+        of candidates are ranked: random points (acq_points), copies of the
+        best points seen with a few coordinates drawn anew (thompson_local),
+        and points with each coordinate on a bound with probability 0.5
+        (acq_bound_points; without them LogEI is behind at 30 trials on
+        surprise, whose faces sit on the bounds). L-BFGS-B climbs from the
+        n_restarts_optimizer best of them and from the best point seen.
+        LogEI is finite and smooth where EI is a flat zero (acquisition.py),
+        so the climb has a gradient to follow (docs/benchmarks.md, tenth pass)."""
+        from scipy.optimize import fmin_l_bfgs_b
+        sk, model = self._opt, self.model
+        lo, hi = np.array(self.space.bounds, dtype=int).T
+        n_b = self.acq_bound_points
+        on_bound = np.where(self._rng.random((n_b, len(lo))) < 0.5, lo, hi)
+        bound = np.where(self._rng.random((n_b, len(lo))) < 0.5, on_bound,
+                         self._rng.integers(lo, hi + 1, size=(n_b, len(lo))))
+        cands = np.vstack([self._rng.integers(lo, hi + 1, size=(self._opt.n_points, len(lo))),
+                           self._candidates_around_best(self.thompson_local), bound])
+        X = np.asarray(sk.space.transform(cands.tolist()), dtype=float)
+        mu, std = model.predict(X, return_std=True)
+        if self.acq_func == "LogEI":
+            y_best = float(np.min(sk.yi))
+            values, point, args = -log_ei(mu, std, y_best, self.xi), neg_log_ei_and_grad, (model, y_best, self.xi)
+        else:
+            kappa = self.kappa_schedule.at(n)
+            values, point, args = lcb(mu, std, kappa), lcb_and_grad, (model, kappa)
+        order = np.argsort(values)[:max(1, sk.n_restarts_optimizer)]
+        starts = list(X[order]) + [np.asarray(sk.space.transform([sk.Xi[int(np.argmin(sk.yi))]])[0], dtype=float)]
+        bounds = np.array(sk.space.transformed_bounds, dtype=float)
+        best, best_value = X[order[0]], float(values[order[0]])
+        for x0 in starts:
+            xr, value, _ = fmin_l_bfgs_b(point, x0, args=args, bounds=bounds, maxiter=50)
+            if float(value) < best_value:
+                best, best_value = np.clip(xr, bounds[:, 0], bounds[:, 1]), float(value)
+        return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
+
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
 
@@ -331,7 +391,7 @@ class ExpressionOptimizer:
             self._opt.acq_func_kwargs["kappa"] = self.kappa_schedule.at(n_after)
         self._hold_or_refit(n_after)
         saved = (self._opt.n_points, self._opt.acq_optimizer)
-        if self._thompson_at(n_after):
+        if self._thompson_at(n_after) or self._own_search_at(n_after):
             # skopt's own acquisition search would be thrown away: make it trivial
             self._opt.n_points, self._opt.acq_optimizer = 1, "sampling"
         try:
