@@ -25,7 +25,8 @@ Methods (--methods, comma separated):
   borfeo:k=v,.. the same with other ExpressionOptimizer arguments, e.g. borfeo:kappa=1.0
                 or borfeo:n_initial=20,initial_point_generator=sobol; also
                 gp_restarts=N (restarts of skopt's GP hyperparameter fit),
-                gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI,
+                gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI, acq_func=LogEI
+                (borfeo's own search, as acquisition:=logei), acq_search=local (GP-UCB by that search),
                 objective_warp=none (the GP of the raw score: the default before 2026-12-15's fourth pass),
                 and two that are not optimizer arguments: confirm_top=K (a run
                 with budget c spends its last K trials re-filming the K best

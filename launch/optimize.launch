@@ -25,7 +25,7 @@
   <arg name="web_port" default="8080" doc="web:=true: the console's TCP port"/>
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
-  <arg name="acquisition" default="ucb" doc="ucb: GP-UCB, the paper's (kappa, kappa_exploit); logei: log expected improvement, reaches 95% of its final value sooner on some emotions and is within noise of ucb at 30 and 100 trials (docs/benchmarks.md, tenth pass)"/>
+  <arg name="acquisition" default="ucb" doc="ucb: GP-UCB, the paper's (kappa, kappa_exploit); logei: log expected improvement, the kappas unused; on the simulated face it reaches 95% of the best value sooner on happiness and is behind at 30 trials on surprise (docs/benchmarks.md, tenth pass)"/>
   <arg name="acq_search" default="skopt" doc="how GP-UCB's next point is searched: local (candidates near the best points seen and on the bounds too, L-BFGS from the best of them and from the best point seen) | skopt (skopt's own); logei always searches locally (docs/benchmarks.md, tenth pass)"/>
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
   <arg name="kappa_exploit" default="0.5" doc="GP-UCB's kappa for every other proposal after kappa_exploit_from observations: a refining step between exploring ones (docs/benchmarks.md)"/>
