@@ -17,7 +17,7 @@ from skopt import Optimizer
 from skopt.learning.gaussian_process.kernels import WhiteKernel
 from skopt.space import Integer
 
-from .config import GP_PRIORS
+from .config import ACQ_SEARCHES, GP_PRIORS
 from .gp_prior import MaxLikelihoodFit, make_map_gp
 from .acquisition import lcb, lcb_and_grad, log_ei, neg_log_ei_and_grad
 from .objective_warp import ObjectiveWarp
@@ -97,8 +97,8 @@ class ExpressionOptimizer:
             raise ValueError("acq_func must be one of %s, got %r" % (", ".join(ACQ_FUNCS), acq_func))
         acq_kwargs = {"kappa": float(kappa)} if acq_func == "LCB" else {"xi": float(xi)}
         self.acq_func, self.xi = acq_func, float(xi)
-        if acq_search not in ("skopt", "local"):
-            raise ValueError("acq_search must be skopt or local, got %r" % (acq_search,))
+        if acq_search not in ACQ_SEARCHES:
+            raise ValueError("acq_search must be one of %s, got %r" % (", ".join(ACQ_SEARCHES), acq_search))
         self.acq_search = acq_search
         # LogEI's search: this many more candidates with each coordinate on one of its bounds
         # with probability 0.5 (random candidates in 12 dimensions almost never are)
@@ -266,6 +266,14 @@ class ExpressionOptimizer:
         fresh = self._rng.integers(lo, hi + 1, size=(n, d))
         return np.where(redraw, fresh, out)
 
+    def _random_and_near_best(self, n):
+        """The candidates Thompson sampling and _search share: n uniform points
+        in the box, then thompson_local copies of the best points seen
+        (_candidates_around_best)."""
+        lo, hi = np.array(self.space.bounds, dtype=int).T
+        return np.vstack([self._rng.integers(lo, hi + 1, size=(n, len(lo))),
+                          self._candidates_around_best(self.thompson_local)])
+
     def _thompson(self):
         """Thompson sampling: one joint draw of the posterior over
         thompson_candidates random points and thompson_local copies of the best
@@ -277,10 +285,7 @@ class ExpressionOptimizer:
         that finds the better faces with the upper lip raiser mid-range
         (docs/benchmarks.md, "sixth pass")."""
         sk, model = self._opt, self.model
-        n = self.thompson_candidates
-        lo, hi = np.array(self.space.bounds, dtype=int).T
-        cands = np.vstack([self._rng.integers(lo, hi + 1, size=(n, len(lo))),
-                           self._candidates_around_best(self.thompson_local)])
+        cands = self._random_and_near_best(self.thompson_candidates)
         X = sk.space.transform(cands.tolist())
         mu, cov = model.predict(X, return_cov=True)
         cov = 0.5 * (cov + cov.T)
@@ -324,8 +329,7 @@ class ExpressionOptimizer:
         on_bound = np.where(self._rng.random((n_b, len(lo))) < 0.5, lo, hi)
         bound = np.where(self._rng.random((n_b, len(lo))) < 0.5, on_bound,
                          self._rng.integers(lo, hi + 1, size=(n_b, len(lo))))
-        cands = np.vstack([self._rng.integers(lo, hi + 1, size=(self._opt.n_points, len(lo))),
-                           self._candidates_around_best(self.thompson_local), bound])
+        cands = np.vstack([self._random_and_near_best(self._opt.n_points), bound])
         X = np.asarray(sk.space.transform(cands.tolist()), dtype=float)
         mu, std = model.predict(X, return_std=True)
         if self.acq_func == "LogEI":
