@@ -224,3 +224,16 @@ def test_the_summary_names_the_runs_acquisition(runs_root):
     s["acquisition"] = "logei"
     row = dict(_summary_rows(s))["optimizer"]
     assert row.startswith("log expected improvement (LogEI)") and "kappa" not in row
+
+
+def test_the_convergence_legend_names_the_runs_acquisition(runs_root):
+    from borfeo_ros.analysis.report_figures import plot_convergence
+    _, dirs = runs_root
+    run = R.read_run(dirs["happy"])
+
+    def labels():
+        return [t.get_text() for t in plot_convergence(run).axes[0].get_legend().get_texts()]
+
+    assert "model (GP-UCB)" in labels()       # a run.yaml without the setting
+    run.meta["acquisition"] = "logei"
+    assert "model (LogEI)" in labels() and "model (GP-UCB)" not in labels()

@@ -11,13 +11,13 @@ from matplotlib.figure import Figure
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
 from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
-from borfeo_ros.analysis.report_run import best_so_far, top_trials
+from borfeo_ros.analysis.report_run import acquisition_name, best_so_far, top_trials
 
 
 PHASE_STYLE = {                # colour, marker, label
     "seed": ("#ff7f0e", "*", "seed"),
     "initial": ("#7f7f7f", "o", "initial (space-filling)"),
-    "model": ("#1f77b4", "o", "model (GP-UCB)"),
+    "model": ("#1f77b4", "o", "model (%s)"),     # the run's acquisition
     "confirm": ("#9467bd", "D", "confirm (re-filmed best candidates)"),
 }
 FAILED_STYLE = ("#d62728", "x")
@@ -62,6 +62,8 @@ def plot_convergence(run, ax=None):
     for phase, (color, marker, label) in PHASE_STYLE.items():
         m = (phases == phase) & np.isfinite(obj)
         if m.any():
+            if phase == "model":
+                label = label % acquisition_name(run.meta)
             ax.scatter(idx[m], obj[m], c=color, marker=marker, s=60 if marker == "*" else 22,
                        edgecolors="black", linewidths=0.4, label=label, zorder=3)
     other = ~np.isin(phases, list(PHASE_STYLE)) & np.isfinite(obj)

@@ -144,8 +144,8 @@ def _summary_rows(s):
         ("robot", robot),
         ("space", "%s, antagonists %s" % (s["space"] or "\u2013", s["antagonists"] or "\u2013")),
         ("optimizer", "%s, %s initial points, seed %s"
-         % ("log expected improvement (LogEI)" if s.get("acquisition") == "logei"
-            else "GP-UCB (skopt LCB), kappa %s" % s["kappa"], s["n_initial"], s["seed"])),
+         % ("log expected improvement (LogEI)" if s["acquisition"] == "logei"
+            else "%s (skopt LCB), kappa %s" % (s["acquisition_name"], s["kappa"]), s["n_initial"], s["seed"])),
     ]
 
 
@@ -167,10 +167,10 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     body.append("<h2>Convergence</h2>")
     body.append(_img_tag(figure_png(plot_convergence(run)), "convergence"))
     body.append("<p>Each dot is one trial's objective, coloured by phase: seed (warm start, e.g. the "
-                "prototype), initial (space-filling, before the GP is used) and model (proposed by GP-UCB; "
+                "prototype), initial (space-filling, before the GP is used) and model (proposed by %s; "
                 "shaded). Red crosses at the bottom are failed trials: a pose that hid the face (told to the "
                 "model as the worst value so far) or a scorer or camera fault (not told). The black step "
-                "line is the best objective so far.</p>")
+                "line is the best objective so far.</p>" % _e(s["acquisition_name"]))
 
     entries = score_entries(run, k, min_distance)
     body.append("<h2>Best expressions</h2>")

@@ -160,4 +160,14 @@ def summary(run):
         space=run.meta.get("space"), antagonists=run.meta.get("antagonists"),
         objective=run.meta.get("objective", "target"), seed=run.meta.get("seed"),
         n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"),
-        acquisition=run.meta.get("acquisition", "ucb"))
+        acquisition=run.meta.get("acquisition", "ucb"), acquisition_name=acquisition_name(run.meta))
+
+
+# RunConfig's acquisition settings, as the report names them.
+ACQUISITION_NAMES = {"ucb": "GP-UCB", "logei": "LogEI"}
+
+
+def acquisition_name(meta):
+    """What proposed a run's model trials (a run.yaml from before the setting: GP-UCB)."""
+    acquisition = meta.get("acquisition", "ucb")
+    return ACQUISITION_NAMES.get(acquisition, str(acquisition))
