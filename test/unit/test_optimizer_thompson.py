@@ -19,6 +19,11 @@ def test_which_proposals_are_drawn_by_thompson_sampling():
     assert drawn == [11, 13, 15, 17, 19, 21, 23, 25, 27, 29, 31, 33, 35, 37, 39]
     every = ExpressionOptimizer(SPACE, thompson_from=20)
     assert [n for n in range(1, 40) if every._thompson_at(n)] == list(range(20, 40))
+    # thompson_from 1 (RunConfig's thompson_every): counted from the model's first
+    # proposal, here after the prototype and 7 space-filling points
+    first = ExpressionOptimizer(SPACE, n_initial=7, n_seeds=1, thompson_from=1, thompson_every=3,
+                                kappa_exploit=0.5, kappa_exploit_from=30)
+    assert [n for n in range(1, 50) if first._thompson_at(n)] == [8, 11, 14, 17, 20, 23, 26, 29, 35, 41, 47]
     default = ExpressionOptimizer(SPACE)
     assert not any(default._thompson_at(n) for n in range(200))   # off by default
     for bad in (dict(thompson_from=-1), dict(thompson_every=0), dict(thompson_redraw=0), dict(thompson_scale=-1),

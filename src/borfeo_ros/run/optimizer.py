@@ -247,10 +247,14 @@ class ExpressionOptimizer:
         return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
 
     def _thompson_at(self, n):
-        """True when the proposal after n observations is drawn by Thompson sampling."""
-        return bool(self.thompson_from and n >= self.thompson_from
+        """True when the proposal after n observations is drawn by Thompson sampling:
+        every thompson_every-th from thompson_from on, counted from the first model
+        proposal if that comes later (so thompson_from=1 means from the first one,
+        whatever n_initial is), the exploiting steps left to GP-UCB."""
+        start = max(self.thompson_from, self.n_initial_points)
+        return bool(self.thompson_from and n >= start
                     and not self.kappa_schedule.exploiting(n)
-                    and (n - self.thompson_from) % self.thompson_every == 0)
+                    and (n - start) % self.thompson_every == 0)
 
     def _candidates_around_best(self, n):
         """n copies of the thompson_top best points seen, each with 1..thompson_redraw
