@@ -217,13 +217,18 @@ def test_cli_default_out_dir_and_roslaunch_args(runs_root, tmp_path):
 
 def test_the_summary_names_the_runs_acquisition(runs_root):
     from borfeo_ros.analysis.report_html import _summary_rows
+    from borfeo_ros.analysis.report_run import optimizer_description
     _, dirs = runs_root
     s = R.summary(R.read_run(dirs["happy"]))     # a run.yaml without the setting: the paper's GP-UCB
     assert s["acquisition"] == "ucb"
     assert dict(_summary_rows(s))["optimizer"].startswith("GP-UCB (skopt LCB), kappa")
-    s["acquisition"] = "logei"
+    assert "Thompson" not in s["optimizer"]
+    meta = dict(R.read_run(dirs["happy"]).meta, thompson_every=3, acq_search="local")
+    assert optimizer_description(meta) == ("GP-UCB (searched from the best points seen and the bounds), kappa %s, "
+                                           "1 in 3 exploring proposals a Thompson draw" % meta["kappa"])
+    s["optimizer"] = optimizer_description(dict(meta, acquisition="logei"))
     row = dict(_summary_rows(s))["optimizer"]
-    assert row.startswith("log expected improvement (LogEI)") and "kappa" not in row
+    assert row.startswith("log expected improvement (LogEI)") and "kappa" not in row and "Thompson" not in row
 
 
 def test_the_convergence_legend_names_the_runs_acquisition(runs_root):

@@ -143,9 +143,7 @@ def _summary_rows(s):
         ("objective", s["objective"]),
         ("robot", robot),
         ("space", "%s, antagonists %s" % (s["space"] or "\u2013", s["antagonists"] or "\u2013")),
-        ("optimizer", "%s, %s initial points, seed %s"
-         % ("log expected improvement (LogEI)" if s["acquisition"] == "logei"
-            else "%s (skopt LCB), kappa %s" % (s["acquisition_name"], s["kappa"]), s["n_initial"], s["seed"])),
+        ("optimizer", "%s, %s initial points, seed %s" % (s["optimizer"], s["n_initial"], s["seed"])),
     ]
 
 

@@ -160,7 +160,8 @@ def summary(run):
         space=run.meta.get("space"), antagonists=run.meta.get("antagonists"),
         objective=run.meta.get("objective", "target"), seed=run.meta.get("seed"),
         n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"),
-        acquisition=run.meta.get("acquisition", "ucb"), acquisition_name=acquisition_name(run.meta))
+        acquisition=run.meta.get("acquisition", "ucb"), acquisition_name=acquisition_name(run.meta),
+        optimizer=optimizer_description(run.meta))
 
 
 # RunConfig's acquisition settings, as the report names them.
@@ -171,3 +172,17 @@ def acquisition_name(meta):
     """What proposed a run's model trials (a run.yaml from before the setting: GP-UCB)."""
     acquisition = meta.get("acquisition", "ucb")
     return ACQUISITION_NAMES.get(acquisition, str(acquisition))
+
+
+def optimizer_description(meta):
+    """How a run's model trials were proposed, from its run.yaml (settings it
+    predates: what such a run did, RunConfig's `before`)."""
+    if meta.get("acquisition", "ucb") == "logei":
+        return "log expected improvement (LogEI), searched from the best points seen"
+    search = ("searched from the best points seen and the bounds" if meta.get("acq_search") == "local"
+              else "skopt LCB")
+    text = "%s (%s), kappa %s" % (acquisition_name(meta), search, meta.get("kappa"))
+    every = meta.get("thompson_every") or 0
+    if every:
+        text += ", 1 in %s exploring proposals a Thompson draw" % every
+    return text
