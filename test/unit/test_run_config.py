@@ -79,7 +79,7 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
     a resumed run must not change its optimizer, objective or best rule."""
     old = RunConfig.from_stored({"emotion": "fear", "n_trials": 40})
     assert (old.gp_prior, old.gp_prior_until, old.confirm_top, old.face_lock, old.objective_warp,
-            old.kappa_exploit_from) == ("none", 0, 0, "off", "none", 0)
+            old.kappa_exploit_from, old.thompson_every) == ("none", 0, 0, "off", "none", 0, 0)
     new = RunConfig()
     assert (new.gp_prior, new.confirm_top, new.face_lock, new.objective_warp, new.kappa_exploit_from) != \
         ("none", 0, "off", "none", 0)
@@ -87,6 +87,7 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
     assert (cfg.gp_prior, cfg.confirm_top, cfg.face_lock, cfg.objective_warp, cfg.kappa_exploit_from) == \
         ("none", 0, "off", "none", 0)
     assert cfg.optimizer_options()["kappa_exploit_from"] == 0     # the old run keeps one kappa
+    assert cfg.optimizer_options()["thompson_from"] == 0          # ...and GP-UCB on every proposal
     with pytest.raises(RunConfigError, match="confirm_top: the run has 0, this launch asks 5"):
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
 
@@ -99,6 +100,22 @@ def test_the_acquisition_reaches_the_optimizer_and_a_run_keeps_its_own():
     assert RunConfig().resumed(stored, asked=RunConfig(emotion="fear")).acquisition == "logei"
     with pytest.raises(RunConfigError, match="acquisition: the run has 'ucb', this launch asks 'logei'"):
         RunConfig().resumed(RunConfig(emotion="fear"), asked=RunConfig(emotion="fear", acquisition="logei"))
+
+
+@pytest.mark.parametrize("changes, thompson", [
+    (dict(), (1, 3)),                                    # from the model's first proposal, every third
+    (dict(thompson_every=2), (1, 2)),
+    (dict(thompson_every=0), (0, 1)),                    # GP-UCB throughout, the paper's
+    (dict(acquisition="logei"), (0, 1)),                 # LogEI's own search, as it was measured
+])
+def test_thompson_every_reaches_the_optimizer_for_gp_ucb_only(changes, thompson):
+    options = RunConfig(**changes).optimizer_options()
+    assert (options["thompson_from"], options["thompson_every"]) == thompson
+
+
+def test_a_negative_thompson_every_is_refused():
+    with pytest.raises(RunConfigError, match="thompson_every must be 0 or more"):
+        RunConfig(emotion="fear", thompson_every=-1).validate()
 
 
 @pytest.mark.parametrize("changes, warp, warp_range", [

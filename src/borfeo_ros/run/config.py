@@ -28,6 +28,8 @@ LOCAL_STARTS_DEFAULT = 0
 OBJECTIVE_WARP_DEFAULT = "auto"
 KAPPA_EXPLOIT_DEFAULT = 0.5
 KAPPA_EXPLOIT_FROM_DEFAULT = 30
+N_INITIAL_DEFAULT = 7
+THOMPSON_EVERY_DEFAULT = 3
 
 
 class RunConfigError(ValueError):
@@ -62,14 +64,16 @@ class RunConfig:
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
-    n_initial: int = _setting(10, "space-filling trials before the GP guides the search", kept=True)
+    n_initial: int = _setting(N_INITIAL_DEFAULT, "space-filling trials before the GP guides the search (the "
+                                                 "paper: 10; docs/benchmarks.md, eleventh pass)", kept=True)
     seed: int = _setting(0, "the optimizer's random seed", kept=True)
     space: str = _setting("symmetric", "parameter space of the robot file (symmetric: the paper's)", kept=True)
     antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
                                           "zeroed (dominant)", kept=True)
-    acquisition: str = _setting("ucb", "ucb (GP-UCB, the paper's; kappa and kappa_exploit) | logei (log "
-                                       "expected improvement, Ament et al. 2023, the kappas unused; "
-                                       "docs/benchmarks.md, tenth pass)", kept=True, before="ucb")
+    acquisition: str = _setting("ucb", "ucb (GP-UCB, the paper's; kappa, kappa_exploit, thompson_every) | "
+                                       "logei (log expected improvement, Ament et al. 2023, the kappas and "
+                                       "thompson_every unused; measured with n_initial 10, which it needs: "
+                                       "docs/benchmarks.md, tenth and eleventh passes)", kept=True, before="ucb")
     acq_search: str = _setting(ACQ_SEARCH_DEFAULT, "how GP-UCB's next point is searched: local (random "
                                "candidates, copies of the best points seen and points on the bounds, then "
                                "L-BFGS from the best of them and from the best point seen; docs/benchmarks.md, "
@@ -82,6 +86,11 @@ class RunConfig:
     kappa_exploit_from: int = _setting(KAPPA_EXPLOIT_FROM_DEFAULT, "observations after which every other "
                                        "proposal takes kappa_exploit (0: kappa throughout, the paper's)",
                                        kept=True, before=0)
+    thompson_every: int = _setting(THOMPSON_EVERY_DEFAULT, "acquisition ucb: every k-th exploring proposal, "
+                                   "from the model's first on, is a Thompson draw of the GP (over random "
+                                   "points and copies of the best ones) instead of GP-UCB's maximum; the "
+                                   "exploiting ones stay GP-UCB (docs/benchmarks.md, eleventh pass; 0: GP-UCB "
+                                   "throughout, the paper's)", kept=True, before=0)
     gp_restarts: int = _setting(0, "extra starts of the GP kernel fit", kept=True)
     initial_point_generator: str = _setting("lhs", "how the initial points are drawn (skopt's names)", kept=True)
     gp_prior: str = _setting(GP_PRIOR_DEFAULT, "none (maximum likelihood) | dim_scaled (MAP with length-scale and "
@@ -151,7 +160,7 @@ class RunConfig:
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
-                     "local_starts", "confirm_top", "kappa_exploit_from"):
+                     "local_starts", "confirm_top", "kappa_exploit_from", "thompson_every"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -192,9 +201,14 @@ class RunConfig:
 
     def optimizer_options(self):
         """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
+        # GP-UCB's exploring steps only (LogEI keeps the search it was measured with)
+        thompson_every = self.thompson_every if self.acquisition == "ucb" else 0
         return dict(n_initial=self.n_initial, acq_func=ACQUISITIONS[self.acquisition], acq_search=self.acq_search,
                     kappa=self.kappa, kappa_exploit=self.kappa_exploit,
-                    kappa_exploit_from=self.kappa_exploit_from, initial_point_generator=self.initial_point_generator,
+                    kappa_exploit_from=self.kappa_exploit_from,
+                    # thompson_from 1: from the model's first proposal (ExpressionOptimizer._thompson_at)
+                    thompson_from=1 if thompson_every else 0, thompson_every=max(1, thompson_every),
+                    initial_point_generator=self.initial_point_generator,
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
                     gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,
                     objective_warp=self.warp_used,
