@@ -20,12 +20,14 @@ from skopt.space import Integer
 from .config import ACQ_SEARCHES, GP_PRIORS
 from .gp_prior import MaxLikelihoodFit, make_map_gp
 from .acquisition import lcb, lcb_and_grad, log_ei, neg_log_ei_and_grad
+from .face_visibility import VISIBLE_AT_LEAST, FaceVisibility, length_scales
 from .objective_warp import ObjectiveWarp
 
 INITIAL_POINT_GENERATORS = ("random", "sobol", "halton", "hammersly", "lhs", "grid")
 # LCB on the negated objective = GP-UCB (the paper's); LogEI is searched by
 # this module (_search), skopt's EI by skopt, LCB by either (acq_search).
 ACQ_FUNCS = ("LCB", "EI", "LogEI")
+HIDDEN_FACE_RULES = ("worst", "model")
 
 
 class KappaSchedule:
@@ -85,7 +87,7 @@ class ExpressionOptimizer:
                  kappa_exploit=None, kappa_exploit_from=0, thompson_from=0, thompson_every=1,
                  thompson_candidates=1000, thompson_local=500, thompson_top=5, thompson_redraw=3,
                  thompson_scale=1.0, acq_points=2000, acq_bound_points=2000,
-                 acq_search="skopt"):
+                 acq_search="skopt", hidden_face="worst"):
         if initial_point_generator not in INITIAL_POINT_GENERATORS:
             raise ValueError("initial_point_generator must be one of %s"
                              % ", ".join(INITIAL_POINT_GENERATORS))
@@ -177,6 +179,13 @@ class ExpressionOptimizer:
         self._seen = {}          # repaired point -> objective
         self._avoid = set()      # points whose evaluation failed
         self._hidden_pending = []  # face-hiding points awaiting a first real value
+        # A pose that hid the face: told as the worst value seen (worst), or, once the
+        # model guides, not told and kept out of by a visibility model (face_visibility.py)
+        if hidden_face not in HIDDEN_FACE_RULES:
+            raise ValueError("hidden_face must be one of %s, got %r" % (", ".join(HIDDEN_FACE_RULES), hidden_face))
+        self.hidden_face = hidden_face
+        self._hidden = []          # hidden_face model: the untold face-hiding points
+        self._visibility = None    # (points seen, FaceVisibility) of the last fit
 
     @property
     def n_told(self):
@@ -209,6 +218,8 @@ class ExpressionOptimizer:
                 x = self._thompson()
             elif self.model is not None and self._own_search_at(len(self._opt.yi)):
                 x = self._search(len(self._opt.yi))
+            if self._hidden and not self._face_visible([x])[0]:
+                x = self._search(len(self._opt.yi), visible_only=True)
         point = tuple(self.space.repaired(x))
         if self._unseen(point):
             return list(point), phase
@@ -315,7 +326,7 @@ class ExpressionOptimizer:
         return self.acq_func == "LogEI" or (self.acq_search == "local" and self.acq_func == "LCB"
                                             and not self._thompson_at(n))
 
-    def _search(self, n):
+    def _search(self, n, visible_only=False):
         """The acquisition's optimum (LogEI, or the LCB with the kappa for n
         observations), searched much as Optuna's GP sampler does. Three sets
         of candidates are ranked: random points (acq_points), copies of the
@@ -325,7 +336,9 @@ class ExpressionOptimizer:
         surprise, whose faces sit on the bounds). L-BFGS-B climbs from the
         n_restarts_optimizer best of them and from the best point seen.
         LogEI is finite and smooth where EI is a flat zero (acquisition.py),
-        so the climb has a gradient to follow (docs/benchmarks.md, tenth pass)."""
+        so the climb has a gradient to follow (docs/benchmarks.md, tenth pass).
+        visible_only: only where the visibility model expects the face to stay
+        visible (hidden_face model); if no candidate is, the likeliest one."""
         from scipy.optimize import fmin_l_bfgs_b
         sk, model = self._opt, self.model
         lo, hi = np.array(self.space.bounds, dtype=int).T
@@ -342,15 +355,40 @@ class ExpressionOptimizer:
         else:
             kappa = self.kappa_schedule.at(n)
             values, point, args = lcb(mu, std, kappa), lcb_and_grad, (model, kappa)
+        if visible_only:
+            visible = self._face_visible(X, transformed=True)
+            if not visible.any():
+                return [int(c) for c in cands[int(np.argmax(self._visibility[1].probability(X)))]]
+            values = np.where(visible, values, np.inf)
         order = np.argsort(values)[:max(1, sk.n_restarts_optimizer)]
         starts = list(X[order]) + [np.asarray(sk.space.transform([sk.Xi[int(np.argmin(sk.yi))]])[0], dtype=float)]
         bounds = np.array(sk.space.transformed_bounds, dtype=float)
         best, best_value = X[order[0]], float(values[order[0]])
         for x0 in starts:
             xr, value, _ = fmin_l_bfgs_b(point, x0, args=args, bounds=bounds, maxiter=50)
-            if float(value) < best_value:
-                best, best_value = np.clip(xr, bounds[:, 0], bounds[:, 1]), float(value)
+            xr = np.clip(xr, bounds[:, 0], bounds[:, 1])
+            if float(value) < best_value and (not visible_only or self._face_visible([xr], transformed=True)[0]):
+                best, best_value = xr, float(value)
         return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
+
+    def _face_visible(self, points, transformed=False):
+        """Whether the face is expected to stay visible at each point (True for
+        all while no untold pose has hidden it); fits the visibility model to
+        the poses seen when they changed."""
+        sk = self._opt
+        X = np.asarray(points if transformed else sk.space.transform([[int(v) for v in p] for p in points]),
+                       dtype=float)
+        if not self._hidden:
+            return np.ones(len(X), dtype=bool)
+        key = (len(sk.Xi), len(self._hidden))
+        if self._visibility is None or self._visibility[0] != key:
+            scales = length_scales(self.model.kernel_)
+            if scales is None:
+                scales = np.ones(X.shape[1])
+            fitted = FaceVisibility(sk.space.transform([list(p) for p in self._seen]),
+                                    sk.space.transform([list(p) for p in self._hidden]), scales)
+            self._visibility = (key, fitted)
+        return self._visibility[1].probability(X) >= VISIBLE_AT_LEAST
 
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
@@ -489,11 +527,17 @@ class ExpressionOptimizer:
         The pose itself is the cause (an extreme mouth or lids), so it is told
         as the worst objective seen so far: left untold, the model would not
         change and would keep proposing the same region, trial after trial.
-        Before any real value exists it waits for the first one.
+        Before any real value exists it waits for the first one. With
+        hidden_face "model", once the model guides, it is not told: a
+        visibility model of the poses tried keeps the proposals away instead.
         """
         p = tuple(int(v) for v in x)
         self._avoid.add(p)
-        if self._seen:
+        if self.hidden_face == "model" and self.model is not None:
+            # Untold: the visibility model keeps the next proposals away (_face_visible).
+            # Before the model (the initial points) skopt moves on only when told.
+            self._hidden.append(p)
+        elif self._seen:
             self._tell_skopt([list(p)], [min(self._seen.values())])
         else:
             self._hidden_pending.append(p)
