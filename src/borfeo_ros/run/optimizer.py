@@ -4,10 +4,13 @@ skopt minimizes, so the objective is told negated. The acquisition is LCB
 on the negated objective, i.e. UCB on the objective: mu + kappa * sigma.
 Points are the integers actually commanded (after the space's antagonist
 and limit repair), so the model learns from what the face really did.
-As options, the exploring proposals are Thompson samples of the same GP
-instead (thompson_from, ExpressionOptimizer._thompson), and the acquisition
+As options, some exploring proposals are Thompson samples of the same GP
+instead (thompson_from, ExpressionOptimizer._thompson; a run draws one in
+three, RunConfig's thompson_every), the acquisition
 is log expected improvement (acq_func LogEI), searched by this module
-(_search) as Optuna's GP sampler searches its own.
+(_search) as Optuna's GP sampler searches its own, and a pose that hid the
+face is kept out of by a visibility model instead of told as the worst
+value (hidden_face, face_visibility.py).
 """
 
 import warnings
