@@ -21,6 +21,8 @@ among many visible ones pull the probability below one half around it
 """
 
 import numpy as np
+from sklearn.gaussian_process import GaussianProcessClassifier
+from sklearn.gaussian_process.kernels import ConstantKernel, Matern
 
 # A proposal with a lower probability of a visible face is replaced.
 VISIBLE_AT_LEAST = 0.5
@@ -40,8 +42,6 @@ class FaceVisibility:
     """P(face visible) at points of the unit cube (skopt's transformed space)."""
 
     def __init__(self, visible, hidden, scales):
-        from sklearn.gaussian_process import GaussianProcessClassifier
-        from sklearn.gaussian_process.kernels import ConstantKernel, Matern
         visible, hidden = np.atleast_2d(visible), np.atleast_2d(hidden)
         if not len(visible) or not len(hidden):
             raise ValueError("a visibility model needs visible and hidden poses")

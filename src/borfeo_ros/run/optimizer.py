@@ -359,10 +359,10 @@ class ExpressionOptimizer:
             kappa = self.kappa_schedule.at(n)
             values, point, args = lcb(mu, std, kappa), lcb_and_grad, (model, kappa)
         if visible_only:
-            visible = self._face_visible(X, transformed=True)
-            if not visible.any():
-                return [int(c) for c in cands[int(np.argmax(self._visibility[1].probability(X)))]]
-            values = np.where(visible, values, np.inf)
+            p_visible = self._visible_probability(X)
+            if not np.any(p_visible >= VISIBLE_AT_LEAST):
+                return [int(c) for c in cands[int(np.argmax(p_visible))]]
+            values = np.where(p_visible >= VISIBLE_AT_LEAST, values, np.inf)
         order = np.argsort(values)[:max(1, sk.n_restarts_optimizer)]
         starts = list(X[order]) + [np.asarray(sk.space.transform([sk.Xi[int(np.argmin(sk.yi))]])[0], dtype=float)]
         bounds = np.array(sk.space.transformed_bounds, dtype=float)
@@ -370,28 +370,32 @@ class ExpressionOptimizer:
         for x0 in starts:
             xr, value, _ = fmin_l_bfgs_b(point, x0, args=args, bounds=bounds, maxiter=50)
             xr = np.clip(xr, bounds[:, 0], bounds[:, 1])
-            if float(value) < best_value and (not visible_only or self._face_visible([xr], transformed=True)[0]):
+            if float(value) < best_value and (not visible_only
+                                              or self._visible_probability(xr[None, :])[0] >= VISIBLE_AT_LEAST):
                 best, best_value = xr, float(value)
         return [int(v) for v in sk.space.inverse_transform(best.reshape(1, -1))[0]]
 
-    def _face_visible(self, points, transformed=False):
-        """Whether the face is expected to stay visible at each point (True for
-        all while no untold pose has hidden it); fits the visibility model to
-        the poses seen when they changed."""
-        sk = self._opt
-        X = np.asarray(points if transformed else sk.space.transform([[int(v) for v in p] for p in points]),
-                       dtype=float)
+    def _visible_probability(self, X):
+        """P(face visible) at each row of X (skopt's transformed space), None while
+        no untold pose has hidden the face; the visibility model is refitted to the
+        poses seen when they changed."""
         if not self._hidden:
-            return np.ones(len(X), dtype=bool)
+            return None
+        sk = self._opt
         key = (len(sk.Xi), len(self._hidden))
         if self._visibility is None or self._visibility[0] != key:
             scales = length_scales(self.model.kernel_)
             if scales is None:
-                scales = np.ones(X.shape[1])
+                scales = np.ones(len(sk.space.dimensions))
             fitted = FaceVisibility(sk.space.transform([list(p) for p in self._seen]),
                                     sk.space.transform([list(p) for p in self._hidden]), scales)
             self._visibility = (key, fitted)
-        return self._visibility[1].probability(X) >= VISIBLE_AT_LEAST
+        return self._visibility[1].probability(X)
+
+    def _face_visible(self, points):
+        """Whether the face is expected to stay visible at each (integer) point."""
+        p_visible = self._visible_probability(self._opt.space.transform([[int(v) for v in p] for p in points]))
+        return np.ones(len(points), dtype=bool) if p_visible is None else p_visible >= VISIBLE_AT_LEAST
 
     def _unseen(self, point):
         return point not in self._seen and point not in self._avoid
