@@ -31,3 +31,13 @@ string owner
 string last_error
 time last_error_stamp
 uint32 refused
+# Largest |measured - predicted| over the axes (units), where predicted is what the
+# commissioned plant (or the robot file's lag bound) says the face should read now.
+float32 following_error
+# The commissioning the bridge measures with: its file and date ("" when none is loaded:
+# readings are taken in command units), and its age in days (-1: none).
+string commissioning
+float32 commissioning_age_days
+# True while the operator's emergency stop holds the face at neutral (a fault, latched
+# until /borfeo/clear_fault).
+bool emergency_stop
