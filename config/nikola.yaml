@@ -124,3 +124,5 @@ controller:
   easing: linear               # linear | smooth
   feedback_timeout: 0.5        # s without PotentioVals: the feedback is stale
   arrival_timeout: 2.0         # s after the last step for every axis to be within tolerance
+  handover_threshold: 10       # units: an antagonist pair's outgoing actuator must measure <= this before the other starts
+  handover_timeout: 2.0        # s: a hand-over still waiting for that reading after this is a fault

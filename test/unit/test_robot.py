@@ -64,11 +64,44 @@ def _broken(d, mutate):
     (lambda d: d.update(head_axes=33), "head_axes", "expected a list"),
     (lambda d: d.update(head_axes=[33, 99]), "head_axes", "unknown axis 99"),
     (lambda d: d["controller"].update(output_rate=float("inf")), "controller.output_rate", "positive number"),
+    (lambda d: d["controller"].update(handover_threshold=-1), "controller.handover_threshold", ">= 0"),
+    (lambda d: d["controller"].update(handover_threshold=2.5), "controller.handover_threshold", "an integer"),
+    (lambda d: d["controller"].update(handover_timeout=0), "controller.handover_timeout", "positive number"),
 ])
 def test_bad_robot_file_names_key_and_problem(nikola_dict, mutate, key, problem):
     with pytest.raises(RobotFileError) as e:
         robot_from_dict(_broken(nikola_dict, mutate))
     assert key in str(e.value) and problem in str(e.value)
+
+
+@pytest.mark.parametrize("mutate, key, says", [
+    # A lab's own robot must say what the bridge checks: nothing is assumed.
+    (lambda d: d.pop("controller"), "robot file: controller: missing", "controller: {feedback: false, "),
+    (lambda d: d.update(controller=None), "robot file: controller: missing", "controller: {feedback: true, "),
+    (lambda d: d["controller"].pop("feedback"), "robot file: controller.feedback: missing", "feedback: false"),
+    (lambda d: d.pop("arrival_tolerance"), "robot file: arrival_tolerance: missing",
+     "arrival_tolerance: {default: 10}"),
+])
+def test_a_required_key_left_out_is_refused_with_what_to_write(nikola_dict, mutate, key, says):
+    with pytest.raises(RobotFileError) as e:
+        robot_from_dict(_broken(nikola_dict, mutate))
+    assert str(e.value).startswith(key) and says in str(e.value), e.value
+
+
+def test_open_loop_is_loaded_only_when_written_out(nikola_dict):
+    d = _broken(nikola_dict, lambda d: d.update(controller={"feedback": False}))
+    assert robot_from_dict(d).controller.feedback is False
+
+
+def test_the_handover_keys_default_and_nikola_states_them(nikola_dict):
+    ctl = load_robot(NIKOLA).controller
+    assert (ctl.handover_threshold, ctl.handover_timeout) == (10, 2.0)
+    assert {"handover_threshold", "handover_timeout"} <= set(nikola_dict["controller"])
+    tiny = load_robot(TINY).controller                  # not written: the defaults
+    assert (tiny.handover_threshold, tiny.handover_timeout) == (10, 2.0)
+    d = _broken(nikola_dict, lambda d: d["controller"].update(handover_threshold=0, handover_timeout=0.5))
+    ctl = robot_from_dict(d).controller
+    assert (ctl.handover_threshold, ctl.handover_timeout) == (0, 0.5)
 
 
 def test_missing_file_is_a_clear_error(tmp_path):

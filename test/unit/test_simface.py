@@ -175,6 +175,8 @@ TINY = {
     ],
     "mirrors": [[1, 2]],
     "speed_limits": {"default": 500},
+    "arrival_tolerance": {"default": 8},
+    "controller": {"feedback": False},      # rendered only: no controller to hear from
 }
 
 

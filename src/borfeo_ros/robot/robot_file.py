@@ -6,7 +6,7 @@ it and fails with a message naming the key and the problem.
 
 import hashlib
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Dict, List, Optional, Tuple
 
 import yaml
@@ -57,11 +57,12 @@ EASINGS = ("linear", "smooth")
 @dataclass(frozen=True)
 class ControllerSpec:
     """How robot_bridge talks to the robot's own controller, and what it may trust."""
-    protocol: str = "nikola_json"
-    command_topic: str = "rc/command"
     # Feedback: the controller reports measured positions on return_topic. Without it a
     # move counts as arrived when its last step is sent (open loop), stated in run.yaml.
-    feedback: bool = False
+    # No default: a robot file says which it is (a silent open loop checks nothing).
+    feedback: bool
+    protocol: str = "nikola_json"
+    command_topic: str = "rc/command"
     return_topic: str = ""
     output_rate: float = 25.0         # Hz: steps sent to the controller while moving
     move_duration: float = 0.8        # s, when a command asks for 0
@@ -69,6 +70,11 @@ class ControllerSpec:
     easing: str = "linear"
     feedback_timeout: float = 0.5     # s without feedback: stale
     arrival_timeout: float = 2.0      # s after the last step for the measured pose to arrive
+    # Antagonist hand-over: the outgoing actuator must measure <= handover_threshold (units)
+    # before the incoming one starts, so a pair never pulls against itself; a hand-over
+    # waiting longer than handover_timeout (s) is a fault.
+    handover_threshold: int = 10
+    handover_timeout: float = 2.0
 
 
 @dataclass
@@ -82,9 +88,9 @@ class RobotModel:
     speed_limits: Dict[int, float]          # every axis: units per second
     spaces: Dict[str, SpaceSpec]
     search_bounds: Dict[int, Tuple[int, int]]
-    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    controller: ControllerSpec
     # Every axis: how far (units) a measured position may be from its target and count as there.
-    arrival_tolerance: Dict[int, int] = field(default_factory=dict)
+    arrival_tolerance: Dict[int, int]
     description: str = ""
     source: Optional[str] = None
     sha256: Optional[str] = None
@@ -203,19 +209,39 @@ def _per_axis(raw, key, ids, convert):
     return out
 
 
+def _non_negative_int(value, key):
+    if _int(value, key) < 0:
+        _fail(key, "expected >= 0, got %d" % value)
+    return value
+
+
 def _positive(value, key):
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0 < value < float("inf"):
         _fail(key, "expected a positive number, got %r" % (value,))
     return float(value)
 
 
+# What to write when a required key is missing: a lab's first robot file should
+# not have to guess what the bridge checks.
+_CONTROLLER_EXAMPLE = ("controller: {feedback: true, return_topic: rc/return, protocol: nikola_json, "
+                      "command_topic: rc/command} (arrival measured from the readings), or, for "
+                      "open loop, controller: {feedback: false, protocol: nikola_json, "
+                      "command_topic: rc/command} (a move counts as arrived when its last step is sent)")
+
+
 def _parse_controller(raw):
+    if raw is None:
+        _fail("controller", "missing: how robot_bridge talks to the robot's controller; write "
+              + _CONTROLLER_EXAMPLE)
     if not isinstance(raw, dict):
         _fail("controller", "expected a mapping")
     known = ControllerSpec.__dataclass_fields__
     for k in raw:
         if k not in known:
             _fail("controller.%s" % k, "unknown key (known: %s)" % ", ".join(known))
+    if "feedback" not in raw:
+        _fail("controller.feedback", "missing: write feedback: true (the controller reports positions on "
+              "return_topic; arrival is measured) or feedback: false (open loop: no arrival check)")
     spec = ControllerSpec(**raw)
     if spec.protocol not in PROTOCOLS:
         _fail("controller.protocol", "expected one of %s, got %r" % (", ".join(PROTOCOLS), spec.protocol))
@@ -229,6 +255,8 @@ def _parse_controller(raw):
         _positive(getattr(spec, name), "controller." + name)
     if spec.move_duration > spec.max_move_duration:
         _fail("controller.move_duration", "longer than max_move_duration")
+    _non_negative_int(spec.handover_threshold, "controller.handover_threshold")
+    _positive(spec.handover_timeout, "controller.handover_timeout")
     return spec
 
 
@@ -292,8 +320,12 @@ def robot_from_dict(data, source=None, sha256=None):
     if data.get("speed_limits") is None:
         _fail("speed_limits", "missing: units per second each axis may move, {default: N, axis: N, ...}")
     speed_limits = _per_axis(data["speed_limits"], "speed_limits", ids, _positive)
-    tolerance = _per_axis(data.get("arrival_tolerance", 8), "arrival_tolerance", ids,
-                          lambda v, k: _int(v, k) if _int(v, k) >= 0 else _fail(k, "expected >= 0"))
+    # Required too: a default would set how close counts as arrived without the lab knowing.
+    if data.get("arrival_tolerance") is None:
+        _fail("arrival_tolerance", "missing: units a measured position may be from its target and count as "
+              "arrived, {default: N, axis: N, ...} (Nikola: arrival_tolerance: {default: 10}, 4% of the "
+              "range); an open-loop robot writes one too, for when it gets feedback")
+    tolerance = _per_axis(data["arrival_tolerance"], "arrival_tolerance", ids, _non_negative_int)
 
     search_bounds = {}
     for a, bounds in (data.get("search_bounds") or {}).items():
@@ -312,7 +344,7 @@ def robot_from_dict(data, source=None, sha256=None):
     robot = RobotModel(
         name=str(data["name"]), axes=axes, mirrors=mirrors, antagonists=antagonists,
         linear_limits=limits, fixed=fixed, speed_limits=speed_limits, spaces=spaces,
-        search_bounds=search_bounds, controller=_parse_controller(data.get("controller") or {}),
+        search_bounds=search_bounds, controller=_parse_controller(data.get("controller")),
         arrival_tolerance=tolerance, head_axes=head_axes,
         description=str(data.get("description", "")), source=source, sha256=sha256)
 
