@@ -114,8 +114,9 @@ class Clock:
         self.sent = []          # (time, pose sent)
         self.before = []        # where the actuators were when each pose was sent
         self.stuck = {}         # axis index -> the value it is stuck at
-        if feedback:
-            core.on_feedback(self.pose, self.now)
+        if feedback:       # a few readings: the bridge locates the face from steady ones
+            for _ in range(3):
+                core.on_feedback(self.pose, self.now)
 
     def run(self, seconds, dt=0.005):
         end = self.now + seconds
@@ -226,8 +227,9 @@ def test_a_face_that_leaves_its_pose_after_arriving_is_counted():
     clock = Clock(core)
     core.request(pose_with(x32=100), 0.2, clock.now, "test")
     assert clock.run(0.5).arrival == "arrived"
-    clock.pose[31] = 60                      # somebody pushed the jaw
-    core.on_feedback(clock.pose, clock.now)
+    clock.pose[31] = 60                      # somebody pushed the jaw (one reading alone is an outlier)
+    for _ in range(2):
+        core.on_feedback(clock.pose, clock.now)
     status = core.status(clock.now)
     assert status.arrival == "drifted" and status.excursions == 1
 
@@ -263,6 +265,10 @@ def test_after_a_controller_restart_the_next_move_ramps_from_the_measured_pose()
     clock.run(1.0)                           # the controller restarts ...
     clock.pose, clock.feedback = list(ROBOT.neutral), True     # ... at neutral
     core.on_feedback(clock.pose, clock.now)
+    refused = core.request(pose, 0.8, clock.now, "test")     # one reading does not locate the face
+    assert not refused.ok and "not located the face yet" in refused.message
+    for _ in range(2):
+        core.on_feedback(clock.pose, clock.now)
     assert core.request(pose, 0.8, clock.now, "test").ok
     sent_before = len(clock.sent)
     clock.run(0.1)

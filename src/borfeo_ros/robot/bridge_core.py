@@ -8,8 +8,17 @@ topics and services to it, and passes the time in.
   within tolerance of the target, and the status names the axes that are not.
 - One owner of the face: while a lease is held, requests from anyone else
   are refused; the emergency neutral is always open.
-- Faults (a controller Error, another publisher on the controller's topic)
-  stop the face where it is and refuse moves until cleared.
+- Faults (a controller Error, another publisher on the controller's topics,
+  a face that does not follow the lag model, a hand-over whose outgoing
+  actuator does not release) stop the face where it is and refuse moves
+  until cleared. The operator's emergency neutral is a fault too: it latches
+  until /borfeo/clear_fault, and the lease it took back stays refused.
+- Feedback is checked, not believed: readings are mapped to command units by
+  the commissioning, filtered (one outlier never moves the pose), and compared
+  with what the lag model predicts from the steps sent (following.py). A step
+  is sent only while the latest readings are recent and consistent.
+- A bridge that starts locates the face from its readings and ramps it to
+  neutral (or holds it there, `on_start: hold`); it never assumes.
 Every change a client did not make itself shows in a counter of the status
 (move_id, feedback_gaps, excursions, faults), so a client can check that
 nothing happened between two looks.
@@ -20,13 +29,19 @@ from dataclasses import dataclass, field
 from typing import List, Optional
 
 from .feedback import FeedbackMonitor
+from .following import (COMMISSIONED_SHARE, UNCOMMISSIONED_DEAD_TIME, UNCOMMISSIONED_SHARE, UNCOMMISSIONED_TAU,
+                        AxisLag, FollowingCheck)
 from .lease import FaceLease
 from .motion import MotionPlayer, safe_start
 from .safety import describe, validate
 
 EMERGENCY = "emergency_neutral"
 # Why a request was refused (MoveResult.reason, SetExpression's `refused`).
-REFUSALS = ("fault", "lease", "duration", "unsafe", "no_feedback", "unknown_name")
+REFUSALS = ("fault", "emergency", "lease", "duration", "unsafe", "no_feedback", "unknown_name")
+ON_START = ("neutral", "hold")
+# Feedback older than this many reading periods holds the next step (a controller
+# that restarts or hangs answers nothing; the move waits instead of running blind).
+STALL_PERIODS = 3.0
 
 
 def describe_off(axes, target, measured, most=8):
@@ -56,6 +71,10 @@ class BridgeStatus:
     last_error_stamp: Optional[float]
     refused: int
     feedback_problem: str = ""     # why there is no usable feedback ("" when fresh or none expected)
+    following_error: float = 0.0   # largest |measured - predicted| (units)
+    commissioning: str = ""        # the commissioning measured with ("" none)
+    commissioning_age_days: float = -1.0
+    emergency_stop: bool = False   # the operator's stop holds until cleared
 
 
 @dataclass
@@ -75,7 +94,7 @@ def _is_seconds(value, zero_ok=True):
 
 class BridgeCore:
     def __init__(self, robot, library=None, default_duration=None, idle_timeout=0.0, now=0.0,
-                 log_warn=None, feedback_timeout=None, lease_ttl=5.0):
+                 log_warn=None, feedback_timeout=None, lease_ttl=5.0, commissioning=None, on_start="neutral"):
         ctl = robot.controller
         # the node's settings are checked here, at start: a bad one is an error, not a late surprise
         for name, value, zero in (("move_duration", default_duration, "the robot file's"),
@@ -84,6 +103,8 @@ class BridgeCore:
             if value is not None and not _is_seconds(value, zero_ok=zero is not None):
                 raise ValueError("%s must be a finite number of seconds, %s, not %r" % (
                     name, "0 or more (0: %s)" % zero if zero else "more than 0", value))
+        if on_start not in ON_START:
+            raise ValueError("on_start must be one of %s, not %r" % (", ".join(ON_START), on_start))
         if default_duration and default_duration > ctl.max_move_duration:
             # the same bound a command's duration and the robot file's own move_duration have
             raise ValueError("move_duration %.1f s is longer than the robot's max_move_duration %.1f s"
@@ -96,14 +117,27 @@ class BridgeCore:
         self.feedback = FeedbackMonitor(feedback_timeout if feedback_timeout else ctl.feedback_timeout)
         self.lease = FaceLease(lease_ttl)
         self.idle_timeout = float(idle_timeout or 0.0)
-        self.tolerance = [robot.arrival_tolerance[a.id] for a in robot.axes]
+        self.commissioning = commissioning
+        self.tolerance = [robot.arrival_tolerance[a.id] if commissioning is None else
+                          commissioning.tolerance(a.id, robot.arrival_tolerance[a.id]) for a in robot.axes]
+        self.settle_time = commissioning.settle_time() if commissioning is not None else 0.0
+        self.following = FollowingCheck([a.id for a in robot.axes], self._lags(), robot.neutral, now,
+                                        UNCOMMISSIONED_SHARE if commissioning is None else COMMISSIONED_SHARE)
+        self.on_start = on_start
+        self.commissioning_label = "" if commissioning is None else "%s (%s)" % (
+            getattr(commissioning, "path", "") or "commissioning", getattr(commissioning, "date", "?"))
+        self.emergency = False
+        # Where the face is, from its readings: nothing moves before (open loop: neutral, as stated).
+        self._located = not ctl.feedback
+        self._ever_located = self._located
+        self._gate_since = None          # when the current hand-over started waiting
         self.last_error, self.last_error_stamp = "", None
         self.refused = 0
         self.move_id, self.move_source = 0, "start"
         self.move_end = now              # when the last step of the current move was sent
         self.excursions = 0
         self.faults, self.fault = 0, ""
-        self.foreign_publishers = []
+        self.foreign_publishers = {}     # topic -> nodes publishing there that are not allowed to
         self._arrived = False
         self._reported_not_reached = False
         self._blind_ok = False           # the current move goes on without feedback
@@ -112,6 +146,17 @@ class BridgeCore:
         self._last_request = now
         self._idle_returned = True
         self._warn = log_warn or (lambda msg: None)
+
+    def _lags(self):
+        """Per axis: the lag model and the band it always allows, commissioned or the loose default."""
+        lags = []
+        for a, tol in zip(self.robot.axes, self.tolerance):
+            c = self.commissioning.axes.get(a.id) if self.commissioning is not None else None
+            if c is None:
+                lags.append(AxisLag(UNCOMMISSIONED_TAU, UNCOMMISSIONED_DEAD_TIME, 3.0 * tol))
+            else:
+                lags.append(AxisLag(c.tau, c.dead_time, tol + c.deadband + c.hysteresis / 2.0 + 3.0 * c.noise))
+        return lags
 
     @property
     def target(self):
@@ -136,11 +181,14 @@ class BridgeCore:
         """Start a move to `values` if it is safe and the caller may move the face."""
         values = list(values)
         who = source or "?"
+        if self.emergency:
+            return self._refuse("emergency", "refused command from %s: the operator's emergency stop holds the face "
+                                "at neutral; clear it with rosservice call /borfeo/clear_fault" % who, now)
         if self.fault:
             return self._refuse("fault", "refused command from %s: the robot has a fault: %s; clear it with "
                                 "rosservice call /borfeo/clear_fault" % (who, self.fault), now)
         if not self.lease.allows(lease, now):
-            return self._refuse("lease", "refused command from %s: %s" % (who, self.lease.busy_message(now)), now)
+            return self._refuse("lease", "refused command from %s: %s" % (who, self.lease.refusal(lease, now)), now)
         problem = self._duration_problem(duration)
         if problem:
             return self._refuse("duration", "refused command from %s: %s" % (who, problem), now)
@@ -150,6 +198,10 @@ class BridgeCore:
         if self.spec.feedback and not self.feedback.fresh(now):
             return self._refuse("no_feedback", "refused command from %s: %s" % (
                 who, self.feedback.describe_silence(now, self.spec.return_topic)), now)
+        self._locate(now)
+        if not self._located:
+            return self._refuse("no_feedback", "refused command from %s: the bridge has not located the face yet "
+                                "(waiting for steady readings on %s)" % (who, self.spec.return_topic), now)
         seconds = self._start([int(v) for v in values], duration, now, who)
         self.last_error, self.last_error_stamp = "", None
         self._last_request = now
@@ -170,11 +222,15 @@ class BridgeCore:
         return ""
 
     def _start(self, values, duration, now, source):
-        """Plan the move; from the measured pose when the face is at rest."""
+        """Plan the move from the last step sent while the face follows it (moving,
+        or at rest where the lag model expects it); from the measured pose when the
+        face is elsewhere (a controller that restarted, an actuator that sagged)."""
         start = None
-        if not self.player.moving and self.spec.feedback and self.feedback.fresh(now):
+        if (not self.player.moving and self.spec.feedback and self._located and self.feedback.fresh(now)
+                and not self.following.consistent(self.feedback.measured, now)):
             start = safe_start(self.robot, self.feedback.measured)
         seconds = self.player.start(values, duration, start)
+        self._gate_since = None
         self.move_id += 1
         self.move_source = source
         self.move_end = now + seconds
@@ -203,10 +259,15 @@ class BridgeCore:
         return MoveResult(True, "returning to neutral", list(self.robot.neutral), self.move_id)
 
     def emergency_neutral(self, now):
-        """The operator takes the face back: revoke any lease, ramp to neutral."""
+        """The operator takes the face back: revoke any lease, ramp to neutral, and
+        latch: nothing else moves the face until the operator clears it."""
         holder = self.lease.revoke()
-        self._error("emergency neutral by the operator" + (" (took the face from %s)" % holder if holder else ""),
-                    now)
+        message = "emergency stop by the operator" + (" (took the face from %s)" % holder if holder else "") + \
+            ": the face is held at neutral until rosservice call /borfeo/clear_fault"
+        if not self.emergency:
+            self.faults += 1
+        self.emergency, self.fault = True, message
+        self._error(message, now)
         self.player.stop()
         return self.return_to_neutral(now, EMERGENCY)
 
@@ -241,22 +302,78 @@ class BridgeCore:
         self._raise_fault("controller reports an error: %s" % text, now)
 
     def set_foreign_publishers(self, nodes, now, topic=None):
-        self.foreign_publishers = sorted(nodes)
-        if self.foreign_publishers:
+        """Nodes that publish on the controller's command topic, bypassing the gate."""
+        topic = topic or self.spec.command_topic
+        self.foreign_publishers[topic] = sorted(nodes)
+        if nodes:
             self._raise_fault("other nodes publish on the controller's topic %s, bypassing the safety gate: %s"
-                              % (topic or self.spec.command_topic, ", ".join(self.foreign_publishers)), now)
+                              % (topic, ", ".join(self.foreign_publishers[topic])), now)
+
+    def set_feedback_publishers(self, nodes, now, controller="", topic=None):
+        """The nodes publishing readings on the return topic: the controller alone (the
+        one named, or a single node) may; a second one (a replay, a test tool) is a fault."""
+        topic = topic or self.spec.return_topic
+        nodes = sorted(nodes)
+        foreign = [n for n in nodes if n != controller] if controller else (nodes if len(nodes) > 1 else [])
+        self.foreign_publishers[topic] = foreign
+        if foreign:
+            self._raise_fault("%s publish%s the controller's readings on %s: readings from anyone but the "
+                              "controller%s are not believed" % (
+                                  ", ".join(foreign), "es" if len(foreign) == 1 else "", topic,
+                                  " (%s)" % controller if controller else ""), now)
 
     def clear_fault(self, now):
-        if self.foreign_publishers:
-            return False, "still published by %s" % ", ".join(self.foreign_publishers)
+        """The operator's word that the cause is gone: the face is located anew from its readings."""
+        still = sorted(n for nodes in self.foreign_publishers.values() for n in nodes)
+        if still:
+            return False, "still published by %s" % ", ".join(still)
         if not self.fault:
             return True, "no fault"
-        cleared, self.fault = self.fault, ""
+        cleared, self.fault, self.emergency = self.fault, "", False
+        if self.spec.feedback and not self.player.moving:
+            self._located = False     # relocated from the readings before the next move
         return True, "cleared: %s" % cleared
 
     # ---- feedback -----------------------------------------------------------
     def on_feedback(self, values, now):
+        """Readings from the controller, in its own units (mapped by the commissioning)."""
+        if self.commissioning is not None:
+            values = [min(max(int(round(v)), 0), 255) for v in self.commissioning.to_command_units(values)]
+        if self.feedback.last is not None and not self.feedback.fresh(now):
+            self._located = False     # after a lapse (a restart?) the face is located anew
         self.feedback.on_values(values, now)
+        self._locate(now)
+        if not self._located or not self.feedback.filled:
+            return
+        self.following.check(self.feedback.measured, now)
+        if self.following.failed and not self.fault and not self._blind_ok:
+            self._raise_fault(self.following.describe(self.feedback.measured, self.robot.neutral), now)
+
+    def _locate(self, now):
+        """Take the face's pose from steady readings: at start (then ramp to neutral or
+        hold), after a feedback lapse and after a cleared fault."""
+        if self._located or not (self.feedback.filled and self.feedback.fresh(now)):
+            return
+        measured = list(self.feedback.measured)
+        self._located = True
+        self.following.reset(measured, now)
+        if self.player.moving:        # the bridge's own blind move goes on
+            return
+        self.player.current = safe_start(self.robot, measured)
+        self.player.stop()
+        first, self._ever_located = not self._ever_located, True
+        off = [a.id for a, m, n, tol in zip(self.robot.axes, measured, self.robot.neutral, self.tolerance)
+               if abs(m - n) > tol]
+        if not first:
+            return
+        if not off:
+            return
+        where = ", ".join("x%d at %d (neutral %d)" % (a, measured[a - 1], self.robot.neutral[a - 1]) for a in off[:8])
+        if self.on_start == "neutral" and not self.fault:
+            self._warn("the face was found off neutral, %s: ramping it to neutral" % where)
+            self._start(list(self.robot.neutral), 0.0, now, "start")
+        else:
+            self._warn("the face was found off neutral, %s: held there (on_start: %s)" % (where, self.on_start))
 
     def on_malformed_feedback(self, reason):
         self.feedback.on_malformed(reason)
@@ -277,13 +394,52 @@ class BridgeCore:
         period = 1.0 / self.spec.output_rate
         if now < self._next_tick - 1e-9:
             return None
+        if self.player.gate and not self._gate_open(now):
+            return None
+        if self.spec.feedback and not self._blind_ok and not self._following_now(now):
+            return None
         pose = self.player.tick()
+        if pose is None:
+            return None
+        self.following.sent(pose, now)
         # Keep the cadence (from now, after a rest), never two steps closer than most of a period.
         base = self._next_tick if now - self._next_tick < period else now
         self._next_tick = max(base + period, now + 0.8 * period)
         if not self.player.moving:
             self.move_end = now
         return pose
+
+    def _following_now(self, now):
+        """The next step may go: the latest readings are recent and where the lag model says."""
+        rate = self.feedback.rate(now)
+        age = self.feedback.age(now)
+        if age is None or age > max(0.1, STALL_PERIODS / max(rate, 1.0)):
+            return False
+        latest = self.feedback.latest
+        if self.commissioning is not None:
+            latest = self.commissioning.to_command_units(latest)
+        return self.following.consistent(latest, now)
+
+    def _gate_open(self, now):
+        """A hand-over's incoming antagonist starts once the outgoing ones measure released
+        (open loop: once the lag model says they are); too long a wait is a fault."""
+        if self._gate_since is None:
+            self._gate_since = now
+        threshold = self.spec.handover_threshold
+        if self.spec.feedback:
+            pose = self.feedback.measured if self.feedback.fresh(now) else None
+        else:
+            pose = self.following.model.predict(now)
+        held = [a for a in self.player.gate if pose is None or pose[a - 1] > threshold]
+        if not held:
+            self.player.open_gate()
+            self._gate_since = None
+            return True
+        if now - self._gate_since > self.spec.handover_timeout:
+            where = ", ".join("x%d%s" % (a, "" if pose is None else " at %d" % pose[a - 1]) for a in held)
+            self._raise_fault("hand-over: %s still above %d after %.1f s; the incoming antagonist was not started"
+                              % (where, threshold, self.spec.handover_timeout), now)
+        return False
 
     def status(self, now):
         """What the bridge knows now; also advances arrival and excursion tracking."""
@@ -302,7 +458,7 @@ class BridgeCore:
             arrival = "interrupted"
         elif not self.spec.feedback:
             arrival = "open_loop"
-        elif not off:
+        elif not off and now - self.move_end >= self.settle_time:
             arrival, self._arrived = "arrived", True
         elif self._arrived:
             arrival, self._arrived = "drifted", False
@@ -324,4 +480,6 @@ class BridgeCore:
             owner=self.lease.holder if self.lease.held(now) else "", last_error=self.last_error,
             last_error_stamp=self.last_error_stamp, refused=self.refused,
             feedback_problem="" if fresh or not self.spec.feedback else
-            self.feedback.describe_silence(now, self.spec.return_topic))
+            self.feedback.describe_silence(now, self.spec.return_topic),
+            following_error=float(self.following.last.error), emergency_stop=self.emergency,
+            commissioning=self.commissioning_label)

@@ -3,6 +3,9 @@
 A pose is trusted only while the feedback is fresh: its age is bounded by
 the robot file's feedback_timeout. Every fresh -> stale transition is counted
 (`gaps`), so a client can tell that the feedback lapsed between two looks.
+The pose the bridge plans from and measures arrival with is the per-axis
+median of the last few readings: one in-range outlier (a glitch on the wire,
+a noisy potentiometer) never moves it.
 """
 
 import collections
@@ -27,11 +30,19 @@ class RateMeter:
         return None if not self.times else now - self.times[-1]
 
 
+def median_pose(poses):
+    """Per axis, the median of a few poses (the lower middle value for an even count)."""
+    columns = [sorted(values) for values in zip(*poses)]
+    return [c[(len(c) - 1) // 2] for c in columns]
+
+
 class FeedbackMonitor:
-    def __init__(self, timeout, window=1.0):
+    def __init__(self, timeout, window=1.0, filter_length=3):
         self.timeout = float(timeout)
-        self.measured = None          # the last readings (list of ints)
+        self.measured = None          # the filtered readings (list of ints): the pose the bridge trusts
+        self.latest = None            # the last readings as they came
         self.last = None              # when they arrived
+        self._recent = collections.deque(maxlen=int(filter_length))
         self.gaps = 0                 # times the feedback went stale
         self.malformed = 0            # messages that were not valid feedback, since the last good one
         self.last_malformed = ""
@@ -39,7 +50,11 @@ class FeedbackMonitor:
         self._stale = True
 
     def on_values(self, values, now):
-        self.measured = [int(v) for v in values]
+        if self.last is not None and now - self.last > self.timeout:
+            self._recent.clear()      # readings from before a lapse say nothing of the face now
+        self.latest = [int(v) for v in values]
+        self._recent.append(self.latest)
+        self.measured = median_pose(self._recent)
         self.last = now
         self.malformed = 0
         self._arrivals.add(now)
@@ -48,6 +63,11 @@ class FeedbackMonitor:
     def on_malformed(self, reason):
         self.malformed += 1
         self.last_malformed = str(reason)
+
+    @property
+    def filled(self):
+        """The filter holds its full count of readings since the last lapse."""
+        return len(self._recent) == self._recent.maxlen
 
     def age(self, now):
         """Seconds since the last readings, or None before the first."""

@@ -3,7 +3,8 @@
 A run takes the face, renews the lease while it lives, and releases it when
 it ends; a run that dies simply stops renewing and the lease expires. While
 the lease is held, moves from anyone else are refused. The operator's
-emergency neutral revokes it whatever happens.
+emergency neutral revokes it whatever happens, and a revoked token stays
+refused: the run that held it cannot go on as if nothing had happened.
 """
 
 import uuid
@@ -15,6 +16,7 @@ class FaceLease:
         self.token = None
         self.holder = ""
         self.expires = 0.0
+        self.revoked = set()
 
     def held(self, now):
         if self.token is not None and now >= self.expires:
@@ -30,6 +32,8 @@ class FaceLease:
         return True, "the face is yours (%s)" % self.holder, self.token
 
     def renew(self, token, ttl, now):
+        if token in self.revoked:
+            return False, "the lease was taken back by the operator (emergency neutral)"
         if not self.held(now) or token != self.token:
             return False, "the lease is gone (expired or taken back by the operator)"
         self.expires = now + (float(ttl) if ttl and ttl > 0 else self.default_ttl)
@@ -42,11 +46,21 @@ class FaceLease:
         return False, "not the holder of the face"
 
     def revoke(self):
+        if self.token is not None:
+            self.revoked.add(self.token)
         holder, self.token, self.holder = self.holder, None, ""
         return holder
 
     def allows(self, token, now):
+        if token and token in self.revoked:
+            return False
         return not self.held(now) or token == self.token
+
+    def refusal(self, token, now):
+        """Why `allows(token, now)` said no."""
+        if token and token in self.revoked:
+            return "its lease was taken back by the operator (emergency neutral); a new run takes the face anew"
+        return self.busy_message(now)
 
     def busy_message(self, now):
         return "the face is in use by %s (lease for %.1f s more, renewed while it runs); " \

@@ -7,7 +7,9 @@ bounds and linear limits hold on every interpolated pose (they are convex;
 values are floored so sums never grow), but antagonists do not: from x8
 active to x9 active would pass through both active. Such a move is planned in
 two legs: the outgoing antagonist ramps down to zero while the incoming one
-holds at zero, then the incoming one ramps up.
+holds at zero, then the incoming one ramps up. The second leg waits at a gate
+until the outgoing actuators *measure* released (a pneumatic muscle lags its
+command): the bridge opens it from the readings.
 """
 
 import math
@@ -66,8 +68,10 @@ def handover_pose(robot, start, target):
     return mid if switched else None
 
 
-def plan_move(robot, start, target, max_step, ticks=1, easing="linear"):
-    """The poses of a move from `start` to the safe `target`, one per tick.
+def plan_legs(robot, start, target, max_step, ticks=1, easing="linear"):
+    """The legs of a move from `start` to the safe `target`: [(poses, gate)],
+    one pose per tick; `gate` lists the outgoing antagonists (axis ids) that
+    must measure released before the leg starts (empty: none to wait for).
 
     `ticks` is what the caller asked for (duration x rate); the plan takes
     more when the speed limits (`max_step` units per tick, per axis) need it.
@@ -78,15 +82,22 @@ def plan_move(robot, start, target, max_step, ticks=1, easing="linear"):
         return []
     mid = handover_pose(robot, start, target)
     waypoints = [start] + ([mid] if mid is not None else []) + [target]
-    legs = len(waypoints) - 1
-    poses = []
-    for a, b in zip(waypoints, waypoints[1:]):
-        poses += _leg(a, b, _ticks_for(a, b, max_step, easing, int(math.ceil(ticks / float(legs)))), easing)
-    for pose in poses:
-        problems = validate(robot, pose)
-        if problems:   # cannot happen from a safe start; never send it if it does
-            raise ValueError("planned pose is unsafe: " + "; ".join(p.message for p in problems))
-    return poses
+    gates = [[]] + ([[a for pair in robot.antagonists for a in pair
+                      if start[a - 1] > 0 and mid[a - 1] == 0]] if mid is not None else [])
+    legs = []
+    for (a, b), gate in zip(zip(waypoints, waypoints[1:]), gates):
+        poses = _leg(a, b, _ticks_for(a, b, max_step, easing, int(math.ceil(ticks / float(len(gates))))), easing)
+        for pose in poses:
+            problems = validate(robot, pose)
+            if problems:   # cannot happen from a safe start; never send it if it does
+                raise ValueError("planned pose is unsafe: " + "; ".join(p.message for p in problems))
+        legs.append((poses, gate))
+    return legs
+
+
+def plan_move(robot, start, target, max_step, ticks=1, easing="linear"):
+    """The poses of a move from `start` to the safe `target`, one per tick (the legs joined)."""
+    return [pose for poses, _ in plan_legs(robot, start, target, max_step, ticks, easing) for pose in poses]
 
 
 def safe_start(robot, measured):
@@ -114,9 +125,9 @@ def safe_start(robot, measured):
 class MotionPlayer:
     """Plays moves one pose per controller tick; a node calls `tick()` at the
     controller's rate. A new move replaces the one in progress (latest command
-    wins) and starts from the last pose sent, or from the measured pose when the
-    face was at rest, so the face never jumps and a command stream never starves
-    the output.
+    wins) and starts from the last pose sent, or from where the bridge says the
+    face is, so the face never jumps and a command stream never starves the
+    output. At a hand-over the player waits (`gate`) until `open_gate()`.
     """
 
     def __init__(self, robot, start, rate, default_duration=0.8, easing="linear"):
@@ -128,30 +139,45 @@ class MotionPlayer:
         self.max_step = max_steps_per_tick(robot, self.rate)
         self.current = [int(v) for v in start]   # the last pose sent (or the start)
         self.target = list(self.current)
-        self._poses = []
+        self._legs = []                          # [[poses, gate]], the current leg first
 
     @property
     def moving(self):
-        return bool(self._poses)
+        return any(poses for poses, _ in self._legs)
+
+    @property
+    def gate(self):
+        """The outgoing antagonists the next step waits for (empty when none)."""
+        if self._legs and self._legs[0][1]:
+            return list(self._legs[0][1])
+        return []
+
+    def open_gate(self):
+        if self._legs:
+            self._legs[0][1] = []
 
     def start(self, target, duration=0.0, start=None):
-        """Plan a move to a safe `target`; returns its duration in seconds."""
+        """Plan a move to a safe `target`; returns its duration in seconds (gates not counted)."""
         duration = self.default_duration if not duration else float(duration)
         if start is not None:
             self.current = [int(v) for v in start]
-        self._poses = plan_move(self.robot, self.current, target, self.max_step,
-                                int(round(duration * self.rate)), self.easing)
+        self._legs = [[poses, gate] for poses, gate in plan_legs(
+            self.robot, self.current, target, self.max_step, int(round(duration * self.rate)), self.easing)]
         self.target = [int(v) for v in target]
-        return len(self._poses) / self.rate
+        return sum(len(poses) for poses, _ in self._legs) / self.rate
 
     def stop(self):
         """Hold the last pose sent."""
-        self._poses = []
+        self._legs = []
         self.target = list(self.current)
 
     def tick(self):
-        """The next pose to send, or None when at rest."""
-        if not self._poses:
+        """The next pose to send, or None when at rest or waiting at a gate."""
+        while self._legs and not self._legs[0][0]:
+            self._legs.pop(0)
+        if not self._legs or self._legs[0][1]:
             return None
-        self.current = self._poses.pop(0)
+        self.current = self._legs[0][0].pop(0)
+        if not self._legs[0][0]:
+            self._legs.pop(0)
         return self.current
