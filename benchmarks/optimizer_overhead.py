@@ -102,7 +102,7 @@ def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
         def wait_idle(self):
             return Arrival(time.monotonic(), self.pose)
 
-        def verify(self, arrival):
+        def verify(self, arrival, after=None):
             return self.pose
 
     rig = Rig()

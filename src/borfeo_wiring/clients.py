@@ -99,6 +99,8 @@ class BridgeClient:
 
     # ---- moves --------------------------------------------------------------
     def _refusal(self, resp):
+        if resp.refused == "emergency":
+            return FaceTaken("the operator stopped the face (emergency neutral): %s" % resp.message)
         if resp.refused == "fault":
             return RobotFault(resp.message)
         if resp.refused == "lease":
@@ -121,6 +123,8 @@ class BridgeClient:
         """The error for a state that shows something this run did not do, or None."""
         if self.lost:
             return FaceTaken("the run lost the face: %s" % self.lost)
+        if s.emergency_stop:
+            return FaceTaken("the operator stopped the face (emergency neutral): %s" % s.fault)
         if s.fault:
             return RobotFault(s.fault)
         if s.move_id != move_id:
@@ -162,11 +166,18 @@ class BridgeClient:
     def wait_idle(self):
         return self._wait_arrival()
 
-    def verify(self, arrival):
-        """The measured pose now, if nothing happened to the face since it arrived."""
+    def verify(self, arrival, after=None):
+        """The measured pose now, if nothing happened to the face since it arrived;
+        judged on a state the bridge published after `after` (the scored frame's stamp)."""
         move_id, gaps, excursions, faults = arrival.snapshot
+        deadline = rospy.get_time() + 1.0
         with self.cond:
+            while (after is not None and (self.state is None or self.state.header.stamp.to_sec() <= after)
+                   and rospy.get_time() < deadline and not rospy.is_shutdown()):
+                self.cond.wait(0.02)
             s = self.state
+        if after is not None and s.header.stamp.to_sec() <= after:
+            raise RobotUnavailable("robot_bridge published no state after the scored frame")
         problem = self._interference(s, move_id)
         if problem is not None:
             raise problem

@@ -4,12 +4,17 @@ Validates every command against the robot file (nothing unsafe is sent, not
 even part of it), plays moves one step per controller tick within the speed
 limits, measures arrival from the controller's feedback, holds the face for
 one run at a time (/borfeo/lease), watches that nobody else publishes on the
-controller's topic, and returns the face to neutral on shutdown. The logic is
+controller's topics (commands, or readings), locates the face from its
+readings at start and ramps it to neutral, and returns it to neutral on
+shutdown. ~commissioning names the commissioning file (scripts/commission)
+that maps the readings to command units and gives the lag model; "auto"
+takes <runs_root>/commissioning/<robot>.yaml when there is one. The logic is
 borfeo_ros.robot.bridge_core; this node passes topics, services and the time in.
 
 The node's body; nodes/robot_bridge is its entry point.
 """
 
+import os
 import threading
 import time
 
@@ -22,7 +27,8 @@ from borfeo.msg import ActuatorCommand, ActuatorState
 from borfeo.srv import FaceLease, FaceLeaseResponse, SetExpression, SetExpressionResponse
 from borfeo_ros.robot import nikola_protocol as proto
 from borfeo_ros.robot.bridge_core import BridgeCore
-from borfeo_wiring.params import load_library, load_robot_param
+from borfeo_ros.robot.commissioning import CommissioningError, load_commissioning
+from borfeo_wiring.params import load_library, load_robot_param, resolve, runs_root
 
 OUTPUTS = {
     "nikola_json": (String, lambda v: String(data=proto.encode_move_all_axes(v))),
@@ -31,13 +37,38 @@ OUTPUTS = {
 }
 
 
+def load_commissioning_param(robot):
+    """The commissioning named by ~commissioning: a path, "auto" (the runs root's, if any) or
+    "none"; (Commissioning or None, what to log). A named file that does not load ends the node."""
+    name = str(rospy.get_param("~commissioning", "auto"))
+    if name in ("", "none"):
+        return None, "none (~commissioning: none): readings are taken in command units"
+    if name == "auto":
+        path = os.path.join(runs_root(), "commissioning", robot.name + ".yaml")
+        if not os.path.isfile(path):
+            return None, ("none found at %s: readings are taken in command units; rosrun borfeo commission "
+                          "measures the face" % path)
+    else:
+        path = resolve(name)
+    try:
+        c = load_commissioning(path, robot)
+    except CommissioningError as e:
+        rospy.logfatal("robot_bridge: ~commissioning: %s" % e)
+        raise SystemExit(2)
+    c.path = path
+    faulty = c.faulty()
+    return c, "%s of %s%s" % (path, c.date, ("; faulty axes: %s" % faulty) if faulty else "")
+
+
 def state_msg(s):
     msg = ActuatorState(target=bytes(s.target), measured=bytes(s.measured), moving=s.moving, arrival=s.arrival,
                         off_axes=bytes(s.off_axes), max_error=s.max_error, feedback_age=s.feedback_age,
                         feedback_rate=s.feedback_rate, feedback_problem=s.feedback_problem, move_id=s.move_id,
                         move_source=s.move_source, feedback_gaps=s.feedback_gaps, excursions=s.excursions,
                         faults=s.faults, fault=s.fault,
-                        owner=s.owner, last_error=s.last_error, refused=s.refused)
+                        owner=s.owner, last_error=s.last_error, refused=s.refused,
+                        following_error=s.following_error, commissioning=s.commissioning,
+                        commissioning_age_days=s.commissioning_age_days, emergency_stop=s.emergency_stop)
     if s.last_error_stamp is not None:
         msg.last_error_stamp = rospy.Time.from_sec(time.time() - (time.monotonic() - s.last_error_stamp))
     return msg
@@ -50,20 +81,23 @@ class RobotBridge:
         msg_type, self.encode = OUTPUTS[ctl.protocol]
         library = load_library(self.robot)
         state_rate = rospy.get_param("~state_rate", 10.0)
+        self.commissioning, said = load_commissioning_param(self.robot) if ctl.feedback else (None, "")
         try:
             self.core = BridgeCore(
                 self.robot, library,
                 default_duration=rospy.get_param("~move_duration", 0.0),
                 idle_timeout=rospy.get_param("~idle_timeout", 0.0),
                 feedback_timeout=rospy.get_param("~feedback_timeout", 0.0),
-                lease_ttl=rospy.get_param("~lease_ttl", 5.0),
-                now=time.monotonic(), log_warn=rospy.logwarn)
+                lease_ttl=rospy.get_param("~lease_ttl", 5.0), commissioning=self.commissioning,
+                on_start=rospy.get_param("~on_start", "neutral"),
+                now=time.monotonic(), log_warn=lambda m: rospy.logwarn("robot_bridge: %s" % m))
             if not isinstance(state_rate, (int, float)) or not 0 < state_rate < float("inf"):
                 raise ValueError("state_rate must be a number of Hz above 0, not %r" % (state_rate,))
         except ValueError as e:     # BridgeCore's and the rate's messages start with the parameter's name
             rospy.logfatal("robot_bridge: ~%s" % e)
             raise SystemExit(2)
         self.neutral_on_shutdown = rospy.get_param("~neutral_on_shutdown", True)
+        self.controller_node = rospy.get_param("~controller_node", "")
         self.state_period = 1.0 / float(state_rate)
         self.lock = threading.Lock()
         self.stopping = threading.Event()
@@ -83,6 +117,11 @@ class RobotBridge:
         rospy.loginfo("robot_bridge: %s, %d axes, output %s on %s at %g Hz, feedback %s", self.robot.name,
                       self.robot.n_axes, ctl.protocol, self.out.resolved_name, ctl.output_rate,
                       rospy.resolve_name(ctl.return_topic) if ctl.feedback else "none (open loop)")
+        if ctl.feedback:
+            (rospy.loginfo if self.commissioning is not None else rospy.logwarn)(
+                "robot_bridge: commissioning: %s", said)
+            rospy.loginfo("robot_bridge: on start: locate the face from its readings, then %s",
+                          "ramp it to neutral" if self.core.on_start == "neutral" else "hold it where it is")
 
     # ---- inputs -------------------------------------------------------------
     def on_command(self, msg):
@@ -154,22 +193,28 @@ class RobotBridge:
             self.publish_state()
 
     def watch_publishers(self):
-        """Anyone else publishing on the controller's topic bypasses the gate."""
+        """Anyone else publishing on the controller's command topic bypasses the gate;
+        anyone but the controller publishing readings is not to be believed."""
         master = rosgraph.Master(rospy.get_name())
         topic, me = self.out.resolved_name, rospy.get_name()
+        readings = self.return_sub.resolved_name if self.robot.controller.feedback else None
         while not self.stopping.is_set() and not rospy.is_shutdown():
             try:
-                publishers, _, _ = master.getSystemState()
-                others = [n for t, nodes in publishers if t == topic for n in nodes if n != me]
+                publishers = dict(master.getSystemState()[0])
             except Exception as e:   # the master restarting is not our fault to report
                 rospy.logwarn_throttle(30.0, "robot_bridge: cannot ask the master for publishers: %s" % e)
-                others = None
-            if others is not None:
+                publishers = None
+            if publishers is not None:
+                now = time.monotonic()
                 with self.lock:
-                    known = self.core.foreign_publishers
-                    self.core.set_foreign_publishers(others, time.monotonic(), topic)
-                if others != known:
-                    if others:
+                    known = dict(self.core.foreign_publishers)
+                    self.core.set_foreign_publishers([n for n in publishers.get(topic, []) if n != me], now, topic)
+                    if readings:
+                        self.core.set_feedback_publishers(publishers.get(readings, []), now, self.controller_node,
+                                                          readings)
+                    changed = self.core.foreign_publishers != known
+                if changed:
+                    if any(self.core.foreign_publishers.values()):
                         rospy.logerr("robot_bridge: %s", self.core.fault)
                     self.publish_state()
             self.stopping.wait(self.publisher_check)
@@ -182,6 +227,8 @@ class RobotBridge:
                 status = self.core.status(time.monotonic())
         msg = state_msg(status)
         msg.header.stamp = rospy.Time.now()
+        if self.commissioning is not None:
+            msg.commissioning_age_days = self.commissioning.age_days(time.time())
         self.state_pub.publish(msg)
         return status
 

@@ -28,7 +28,7 @@ class InstantRobot:
     def wait_idle(self):
         return Arrival(time.monotonic(), list(self.pose))
 
-    def verify(self, arrival):
+    def verify(self, arrival, after=None):
         return list(self.pose)
 
 

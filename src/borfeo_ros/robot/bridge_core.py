@@ -152,7 +152,7 @@ class BridgeCore:
         lags = []
         for a, tol in zip(self.robot.axes, self.tolerance):
             c = self.commissioning.axes.get(a.id) if self.commissioning is not None else None
-            if c is None:
+            if c is None or c.tau is None or c.dead_time is None:     # not measured (a dead axis)
                 lags.append(AxisLag(UNCOMMISSIONED_TAU, UNCOMMISSIONED_DEAD_TIME, 3.0 * tol))
             else:
                 lags.append(AxisLag(c.tau, c.dead_time, tol + c.deadband + c.hysteresis / 2.0 + 3.0 * c.noise))

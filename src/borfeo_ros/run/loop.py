@@ -234,8 +234,9 @@ class OptimizationRun:
             last_error = "no face found" + (": " + score.message if score.message else "")
             self.logger.warning("no face in the frame, attempt %d", attempt + 1)
         timings["score"] = time.monotonic() - t0
-        # After scoring: the face held the pose through the frames that were scored.
-        measured = self.robot.verify(arrival)
+        # After scoring: the face held the pose through the frames that were scored
+        # (the robot's record is read from after the last of them).
+        measured = self.robot.verify(arrival, score.frame_stamp if score is not None else None)
         return score, last_error, arrival, measured
 
     def _settle(self, arrived):

@@ -41,7 +41,7 @@ class InProcessRig:
     def wait_idle(self):
         return Arrival(time.monotonic(), list(self.pose))
 
-    def verify(self, arrival):
+    def verify(self, arrival, after=None):
         """The face is exactly where it was told: the pose is the measurement."""
         return list(self.pose)
 
