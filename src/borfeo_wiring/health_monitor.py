@@ -1,13 +1,14 @@
 """health_monitor: /diagnostics for the whole loop (nodes/health_monitor runs main()).
 
 One DiagnosticStatus per part, from what the parts already publish: the
-bridge (borfeo/actuator_state: feedback age and rate, tracking error,
-refused commands, faults), the camera (camera/camera_info, sent with every
-frame: rate, last frame age), the scorer and the optimizer (borfeo/trials:
-scoring time, faces found, trial rate, failures in a row). Levels come from
-borfeo_ros.health with the thresholds of ~thresholds_file
-(config/diagnostics.yaml); rqt_robot_monitor shows a stuck or lagging
-actuator as WARN/ERROR.
+bridge (borfeo/actuator_state: feedback age and rate, tracking and following
+error, commissioning, emergency stop, refused commands, faults), the camera
+(camera/camera_info, sent with every frame: rate, last frame age), the scorer
+and the optimizer (borfeo/trials: scoring time, faces found, trial rate,
+failures in a row). Levels come from borfeo_ros.health with the thresholds of
+~thresholds_file (config/diagnostics.yaml); rqt_robot_monitor shows a stuck or
+lagging actuator as WARN/ERROR. bridge.launch starts it, so a bridge used
+without an optimizer has diagnostics too: there the absent parts say so at OK.
 """
 
 import collections
@@ -29,6 +30,9 @@ class HealthMonitor:
         self.robot = load_robot_param()
         self.t = health.load_thresholds(resolve(rospy.get_param("~thresholds_file", "config/diagnostics.yaml")))
         self.tolerance = max(self.robot.arrival_tolerance.values())
+        # Whether the launch started a camera: without one (a bridge alone) no frames is no
+        # error. A camera heard once is expected from then on, so one that stops is an error.
+        self.camera_expected = bool(rospy.get_param("~camera", True))
         self.lock = threading.Lock()
         self.state, self.state_time = None, None
         self.frames = RateMeter(window=3.0)
@@ -49,6 +53,7 @@ class HealthMonitor:
     def on_frame(self, msg):
         with self.lock:
             self.frames.add(time.monotonic())
+            self.camera_expected = True
 
     def on_trial(self, msg):
         with self.lock:
@@ -65,11 +70,12 @@ class HealthMonitor:
         with self.lock:
             state = self.state
             age = time.monotonic() - self.state_time if self.state_time is not None else float("inf")
-        return self._fill(stat, health.bridge_health(state, age, self.tolerance, self.t["bridge"]))
+        return self._fill(stat, health.bridge_health(state, age, self.tolerance, self.t["bridge"],
+                                                     self.robot.controller.feedback))
 
     def camera(self, stat):
         with self.lock:
-            h = health.camera_health(self.frames, time.monotonic(), self.t["camera"])
+            h = health.camera_health(self.frames, time.monotonic(), self.t["camera"], self.camera_expected)
         return self._fill(stat, h)
 
     def scorer(self, stat):

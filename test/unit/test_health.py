@@ -12,7 +12,9 @@ T = health.load_thresholds()
 
 def state(**kw):
     base = dict(arrival="arrived", feedback_age=0.05, feedback_rate=20.0, max_error=2.0, refused=0, faults=0,
-                owner="", last_error="", fault="", feedback_problem="", off_axes=b"", moving=False)
+                owner="", last_error="", fault="", feedback_problem="", off_axes=b"", moving=False,
+                following_error=3.0, commissioning="config/nikola_commissioning.yaml (2026-12-01)",
+                commissioning_age_days=5.0, emergency_stop=False)
     base.update(kw)
     return SimpleNamespace(**base)
 
@@ -24,31 +26,76 @@ def state(**kw):
     (state(fault="controller reports an error: valve"), 0.1, ERROR, "valve"),
     (state(arrival="no_feedback", feedback_problem="no position feedback on /rc/return"), 0.1, ERROR, "/rc/return"),
     (state(arrival="not_reached", off_axes=bytes([14, 32])), 0.1, ERROR, "x14, x32"),
-    (state(feedback_rate=4.0), 0.1, WARN, "feedback at 4.0 Hz"),
-    (state(max_error=25.0), 0.1, WARN, "tracking error 25 at rest"),          # a lagging actuator
+    (state(feedback_rate=4.0), 0.1, WARN, "feedback at 4.0 Hz (expected >= 10 Hz)"),
+    (state(max_error=25.0), 0.1, WARN, "tracking error 25 units at rest"),          # a lagging actuator
     (state(max_error=25.0, moving=True, arrival="moving"), 0.1, OK, "moving"),
-    (state(arrival="open_loop", feedback_rate=0.0), 0.1, OK, "open_loop"),
+    # following error against the model: warn above 1x the tolerance (10), error above 3x
+    (state(following_error=10.0, moving=True, arrival="moving"), 0.1, OK, "moving"),
+    (state(following_error=12.0, moving=True, arrival="moving"), 0.1, WARN, "following error 12 units"),
+    (state(following_error=30.0), 0.1, WARN, "following error 30 units"),
+    (state(following_error=31.0, moving=True, arrival="moving"), 0.1, ERROR, "following error 31 units (over 3x"),
+    (state(following_error=31.0, arrival="no_feedback", feedback_problem="stale"), 0.1, ERROR, "stale"),
+    (state(commissioning="", commissioning_age_days=-1.0), 0.1, WARN,
+     "readings taken in command units, not commissioned"),
+    (state(commissioning_age_days=30.0), 0.1, OK, "arrival arrived"),
+    (state(commissioning_age_days=31.0), 0.1, WARN, "commissioning 31 days old"),
+    (state(emergency_stop=True, fault="emergency stop"), 0.1, ERROR,
+     "emergency stop latched: clear with rosservice call /borfeo/clear_fault"),
 ])
 def test_the_bridge(s, age, level, words):
-    h = health.bridge_health(s, age, 10, T["bridge"])
+    h = health.bridge_health(s, age, 10, T["bridge"], feedback=True)
     assert h.level == level and words in h.message, h
+
+
+@pytest.mark.parametrize("s, level, words", [
+    (state(arrival="open_loop", feedback_rate=0.0, commissioning="", commissioning_age_days=-1.0), OK, "open_loop"),
+    # no readings to lag or to commission on a robot without feedback, moving or not
+    (state(arrival="moving", moving=True, feedback_rate=0.0, following_error=50.0, commissioning=""), OK, "moving"),
+    (state(arrival="open_loop", emergency_stop=True), ERROR, "emergency stop latched"),
+])
+def test_an_open_loop_bridge(s, level, words):
+    h = health.bridge_health(s, 0.1, 10, T["bridge"], feedback=False)
+    assert h.level == level and words in h.message, h
+
+
+def test_every_bridge_figure_says_its_unit():
+    h = health.bridge_health(state(), 0.1, 10, T["bridge"], feedback=True)
+    unitless = {"arrival", "commissioning", "emergency stop", "owner", "last error"}      # words, not figures
+    assert {k for k in h.values if "(" not in k} == unitless, h.values
+    assert h.values["following error (units)"] == "3" and h.values["commissioning age (days)"] == "5"
+    none = health.bridge_health(state(commissioning="", commissioning_age_days=-1.0), 0.1, 10, T["bridge"], True)
+    assert none.values["commissioning"] == none.values["commissioning age (days)"] == "-"
 
 
 def test_the_camera_rate_and_age():
     meter = RateMeter(window=2.0)
-    assert health.camera_health(meter, 0.0, T["camera"]).level == ERROR
+    assert health.camera_health(meter, 0.0, T["camera"], True).level == ERROR
     for k in range(60):
         meter.add(k / 30.0)                     # 30 Hz for 2 s
-    assert health.camera_health(meter, 2.0, T["camera"]).level == OK
+    assert health.camera_health(meter, 2.0, T["camera"], True).level == OK
     meter2 = RateMeter(window=2.0)
     for k in range(10):
         meter2.add(k / 5.0)                     # 5 Hz
-    assert health.camera_health(meter2, 1.9, T["camera"]).level == WARN
-    assert health.camera_health(meter2, 5.0, T["camera"]).level == ERROR     # frozen
+    h = health.camera_health(meter2, 1.9, T["camera"], True)
+    assert h.level == WARN and "(expected >= 10 frames/s)" in h.message
+    assert health.camera_health(meter2, 5.0, T["camera"], True).level == ERROR     # frozen
+
+
+def test_a_bridge_without_a_camera_says_so_and_still_checks_one_that_sends():
+    h = health.camera_health(RateMeter(window=2.0), 0.0, T["camera"], False)
+    assert h.level == OK and "no camera in this launch" in h.message
+    meter = RateMeter(window=2.0)
+    for k in range(10):
+        meter.add(k / 5.0)                     # 5 Hz: someone's camera after all
+    assert health.camera_health(meter, 1.9, T["camera"], False).level == WARN
 
 
 def test_the_scorer():
-    assert health.scorer_health([0.02] * 5, [True] * 5, T["scorer"]).level == OK
+    h = health.scorer_health([], [], T["scorer"])
+    assert h.level == OK and "no run" in h.message
+    h = health.scorer_health([0.007] * 5, [True] * 5, T["scorer"])
+    assert h.level == OK and h.message == "scoring in 0.007 s" and h.values["faces found"] == "100% of 5 scorings"
+    assert health.scorer_health([], [True], T["scorer"]).message == "faces found in 100% of 1 scorings"
     assert health.scorer_health([0.9] * 5, [True] * 5, T["scorer"]).level == WARN
     assert health.scorer_health([3.0] * 5, [True] * 5, T["scorer"]).level == ERROR
     h = health.scorer_health([0.02] * 5, [True, False, False, True, True], T["scorer"])
@@ -60,6 +107,7 @@ def trial(i, status="ok", failure=""):
 
 
 def test_the_optimizer():
+    assert health.optimizer_health([], 0.0, False, T["optimizer"]) == health.Health(OK, "no run")
     trials = [(2.0 * i, trial(i)) for i in range(4)]
     h = health.optimizer_health(trials, 7.0, True, T["optimizer"])
     assert h.level == OK and "30.0 per minute" in h.message
