@@ -3,10 +3,19 @@
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
+  <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge (and the camera, scorer and optimizer when they run; thresholds: config/diagnostics.yaml)"/>
+  <arg name="camera" default="false" doc="a camera runs beside the bridge (robot.launch, sim.launch camera:=true): /diagnostics reports no frames as an error; false: says no camera is in this launch, at OK"/>
 
   <node pkg="borfeo" type="robot_bridge" name="robot_bridge" output="screen" required="true">
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="move_duration" value="$(arg move_duration)"/>
     <param name="idle_timeout" value="$(arg idle_timeout)"/>
+  </node>
+
+  <!-- Here, not in optimize.launch: a bridge moved by a lab's own nodes, with no
+       optimizer, has diagnostics too (optimize.launch includes this file once). -->
+  <node if="$(arg diagnostics)" pkg="borfeo" type="health_monitor" name="health_monitor">
+    <param name="robot_file" value="$(arg robot_file)"/>
+    <param name="camera" value="$(arg camera)"/>
   </node>
 </launch>

@@ -47,16 +47,19 @@
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
+  <!-- health_monitor comes with the bridge (bridge.launch, included by sim.launch and robot.launch). -->
   <include if="$(arg sim)" file="$(find borfeo)/launch/sim.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="runs_root" value="$(arg runs_root)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
+    <arg name="diagnostics" value="$(arg diagnostics)"/>
   </include>
   <include unless="$(arg sim)" file="$(find borfeo)/launch/robot.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="device" value="$(arg camera_device)"/>
     <arg name="camera_info_url" value="$(arg camera_info_url)"/>
+    <arg name="diagnostics" value="$(arg diagnostics)"/>
   </include>
 
   <include file="$(find borfeo)/launch/scorer.launch">
@@ -76,10 +79,6 @@
         /borfeo/scores, /borfeo/trials, /rc/command, /rc/return, /borfeo/optimize/goal, /borfeo/optimize/result, /rosout]</rosparam>
     </node>
   </group>
-
-  <node if="$(arg diagnostics)" pkg="borfeo" type="health_monitor" name="health_monitor">
-    <param name="robot_file" value="$(arg robot_file)"/>
-  </node>
 
   <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
     <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>

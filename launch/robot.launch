@@ -9,11 +9,14 @@
   <arg name="camera_name" default="camera" doc="the camera's name (${NAME} in camera_info_url)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
+  <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="idle_timeout" value="$(arg idle_timeout)"/>
+    <arg name="diagnostics" value="$(arg diagnostics)"/>
+    <arg name="camera" value="true"/>
   </include>
 
   <node pkg="borfeo" type="camera_node" name="camera_node" output="screen" required="true">

@@ -6,6 +6,7 @@
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="tau" default="0.08" doc="actuator lag time constant, s"/>
+  <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
@@ -19,5 +20,7 @@
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
+    <arg name="diagnostics" value="$(arg diagnostics)"/>
+    <arg name="camera" value="$(arg camera)"/>
   </include>
 </launch>
