@@ -2,50 +2,32 @@
 """/diagnostics tells the state of each part: OK while the loop works, ERROR
 for a controller that stops answering, the run's progress from its trials."""
 
-import threading
 import unittest
 
 import actionlib
 import rospy
 import rostest
 from actionlib_msgs.msg import GoalStatus
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+from diagnostic_msgs.msg import DiagnosticStatus
 
 from borfeo.msg import OptimizeAction, OptimizeGoal
-
-PARTS = tuple("health_monitor: " + p for p in ("robot_bridge", "camera", "scorer", "optimizer"))
+from diagnostics_utils import PARTS, DiagnosticsListener, bridge_is_well
 
 
 class Diagnostics(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_diagnostics")
-        cls.cond = threading.Condition()
-        cls.latest = {}
-        rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=20)
-
-    @classmethod
-    def on_diagnostics(cls, msg):
-        with cls.cond:
-            for status in msg.status:
-                cls.latest[status.name] = status
-            cls.cond.notify_all()
+        cls.diagnostics = DiagnosticsListener()
 
     def wait_for(self, name, predicate, timeout=20.0):
-        deadline = rospy.get_time() + timeout
-        with self.cond:
-            while rospy.get_time() < deadline and not rospy.is_shutdown():
-                status = self.latest.get(name)
-                if status is not None and predicate(status):
-                    return status
-                self.cond.wait(0.2)
-        return self.latest.get(name)
+        return self.diagnostics.wait_for(name, predicate, timeout)
 
     def test_1_every_part_reports_and_the_loop_is_ok(self):
         for name in PARTS:
             self.assertIsNotNone(self.wait_for(name, lambda s: True), "no status for %s" % name)
-        bridge = self.wait_for(PARTS[0], lambda s: s.level == DiagnosticStatus.OK)
-        self.assertEqual(bridge.level, DiagnosticStatus.OK, bridge.message)
+        bridge = self.wait_for(PARTS[0], bridge_is_well)
+        self.assertTrue(bridge_is_well(bridge), bridge.message)
         self.assertEqual(bridge.hardware_id, "nikola")
         camera = self.wait_for(PARTS[1], lambda s: s.level == DiagnosticStatus.OK)
         self.assertEqual(camera.level, DiagnosticStatus.OK, camera.message)
@@ -70,8 +52,8 @@ class Diagnostics(unittest.TestCase):
             self.assertIn("rc/return", bridge.message)
         finally:
             rospy.set_param("/sim_nikola/freeze", False)
-        bridge = self.wait_for(PARTS[0], lambda s: s.level == DiagnosticStatus.OK)
-        self.assertEqual(bridge.level, DiagnosticStatus.OK, bridge.message)
+        bridge = self.wait_for(PARTS[0], bridge_is_well)
+        self.assertTrue(bridge_is_well(bridge), bridge.message)
 
 
 if __name__ == "__main__":
