@@ -41,7 +41,7 @@ REFUSALS = ("fault", "emergency", "lease", "duration", "unsafe", "no_feedback", 
 ON_START = ("neutral", "hold")
 # Feedback older than this many reading periods holds the next step (a controller
 # that restarts or hangs answers nothing; the move waits instead of running blind).
-STALL_PERIODS = 3.0
+STALL_PERIODS = 2.0
 
 
 def describe_off(axes, target, measured, most=8):
@@ -415,10 +415,7 @@ class BridgeCore:
         age = self.feedback.age(now)
         if age is None or age > max(0.1, STALL_PERIODS / max(rate, 1.0)):
             return False
-        latest = self.feedback.latest
-        if self.commissioning is not None:
-            latest = self.commissioning.to_command_units(latest)
-        return self.following.consistent(latest, now)
+        return self.following.consistent(self.feedback.latest, now)
 
     def _gate_open(self, now):
         """A hand-over's incoming antagonist starts once the outgoing ones measure released

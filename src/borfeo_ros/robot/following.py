@@ -88,19 +88,25 @@ class FollowingResult:
 
 class FollowingCheck:
     """Compares readings with the lag model; `persist` readings in a row beyond
-    the band make a fault (one outlier never does; the filter rejects it too)."""
+    the band make a fault (one outlier never does; the filter rejects it too).
 
-    def __init__(self, axis_ids, lags, start, now, share, persist=3):
+    The filtered readings are the median of the last `filter_length` ones, which
+    on a moving face is the middle one: they are compared with the median of the
+    predictions at those readings' times, not with the prediction now."""
+
+    def __init__(self, axis_ids, lags, start, now, share, persist=3, filter_length=3):
         self.axis_ids = list(axis_ids)
         self.model = LagPredictor(lags, start, now)
         self.share = float(share)
         self.persist = int(persist)
         self.strikes = 0
+        self._predictions = collections.deque(maxlen=int(filter_length))
         self.last = FollowingResult(0.0, [], list(self.model.state))
 
     def reset(self, pose, now):
         self.model.reset(pose, now)
         self.strikes = 0
+        self._predictions.clear()
         self.last = FollowingResult(0.0, [], list(self.model.state))
 
     def sent(self, pose, now):
@@ -110,8 +116,9 @@ class FollowingCheck:
         return self.model.lags[i].margin + self.share * abs(self.model.sent[i] - predicted)
 
     def check(self, measured, now):
-        """Compare one (filtered) reading with the model; counts strikes."""
-        predicted = self.model.predict(now)
+        """Compare the filtered readings with the model; counts strikes."""
+        self._predictions.append(self.model.predict(now))
+        predicted = [sorted(column)[(len(column) - 1) // 2] for column in zip(*self._predictions)]
         errors = [abs(m - p) for m, p in zip(measured, predicted)]
         over = [a for i, (a, e) in enumerate(zip(self.axis_ids, errors)) if e > self.band(i, predicted[i])]
         self.strikes = self.strikes + 1 if over else 0
@@ -119,7 +126,7 @@ class FollowingCheck:
         return self.last
 
     def consistent(self, measured, now):
-        """True when this reading is within the band (no strike counted)."""
+        """True when this reading (a raw one, of now) is within the band (no strike counted)."""
         predicted = self.model.predict(now)
         return all(abs(m - p) <= self.band(i, p) for i, (m, p) in enumerate(zip(measured, predicted)))
 

@@ -1,0 +1,253 @@
+"""The safety gate in front of a pneumatic face (the stub's realistic plant), on an
+injected clock: it locates the face, rejects outliers, sees a restart, an echo and a
+stuck sensor, latches the operator's stop, and hands antagonists over by measurement."""
+import os
+import random
+
+import pytest
+
+from borfeo_ros.robot.bridge_core import BridgeCore
+from borfeo_ros.robot.commissioning import AxisCommissioning, Commissioning
+from borfeo_ros.robot.motion import max_steps_per_tick
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.simface.plant import PneumaticPlant, load_plant
+from helpers import NIKOLA, REPO
+
+ROBOT = load_robot(NIKOLA)
+SPACE = ParameterSpace(ROBOT, "symmetric")
+PLANT = load_plant(os.path.join(REPO, "config", "plants", "pneumatic.yaml"), ROBOT)
+MAX_STEP = max(max_steps_per_tick(ROBOT, ROBOT.controller.output_rate))
+
+
+def pose_with(**axes):
+    pose = list(ROBOT.neutral)
+    for name, v in axes.items():
+        pose[int(name[1:]) - 1] = v
+    return pose
+
+
+def commissioning_of(spec, error=0.0):
+    """What commissioning would measure on `spec`, its lag figures off by `error` (a share)."""
+    axes = {}
+    for i, a in enumerate(spec.axes, 1):
+        axes[i] = AxisCommissioning(
+            axis=i, name=ROBOT.axis(i).name, reading_gain=a.gain, reading_offset=a.offset,
+            tau=a.tau * (1 + error), dead_time=a.dead_time * (1 + error), deadband=a.deadband,
+            hysteresis=a.hysteresis, noise=a.noise / a.gain, reached=255)
+    return Commissioning(robot=ROBOT.name, robot_sha256=ROBOT.sha256, date="2026-12-20T00:00:00Z",
+                         source="the plant file's own figures", axes=axes)
+
+
+class PlantFace:
+    """A BridgeCore driving the plant: steps at the bridge's ticks, readings at 20 Hz."""
+
+    def __init__(self, start=None, spec=PLANT, commissioned=True, error=0.0, seed=0, **kw):
+        self.core = BridgeCore(ROBOT, now=0.0, commissioning=commissioning_of(spec, error) if commissioned else None,
+                               **kw)
+        self.plant = PneumaticPlant(spec, list(start or ROBOT.neutral), seed)
+        self.now, self.next_reading = 0.0, 0.0
+        self.sent = []             # (time, pose sent, the face's pose then)
+        self.silent = False        # the controller neither reads commands nor sends readings
+        self.echo = False          # the readings are the last command, the face does not move
+        self.glitch = None         # (axis, raw value) for the next reading only
+        self.face = []             # (time, pose) every 5 ms
+
+    def reading(self):
+        raw = list(self.plant.target) if self.echo else self.plant.readings()
+        if self.glitch:
+            axis, value = self.glitch
+            raw[axis - 1], self.glitch = value, None
+        return raw
+
+    def run(self, seconds, dt=0.005):
+        end = self.now + seconds
+        while self.now < end - 1e-9:
+            self.now += dt
+            if self.echo:
+                self.plant.hold(self.now)
+            else:
+                self.plant.step(self.now)
+            self.face.append((self.now, self.plant.pose()))
+            pose = self.core.tick(self.now)
+            if pose is not None:
+                self.sent.append((self.now, pose, self.plant.pose()))
+                if not self.silent:        # a silent controller (restarting) hears nothing either
+                    self.plant.set_target(pose, self.now)
+            if self.now >= self.next_reading - 1e-9:
+                self.next_reading += 0.05
+                if not self.silent:
+                    self.core.on_feedback(self.reading(), self.now)
+            self.core.status(self.now)
+        return self.core.status(self.now)
+
+    def move(self, pose, duration=0.0, lease=""):
+        r = self.core.request(pose, duration, self.now, "test", lease)
+        assert r.ok, r.message
+        return r
+
+
+def step_against_the_face(sent):
+    """How far a step sent is from where the face was when it went."""
+    _, pose, face = sent
+    return max(abs(a - b) for a, b in zip(pose, face))
+
+
+def test_a_bridge_that_starts_finds_the_posed_face_and_ramps_it_to_neutral():
+    posed = pose_with(x32=110, x10=200, x14=200)
+    face = PlantFace(start=posed)
+    status = face.run(4.0)
+    assert status.arrival == "arrived" and status.move_source == "start"
+    assert all(abs(a - b) <= 10 for a, b in zip(face.plant.pose(), ROBOT.neutral))
+    assert step_against_the_face(face.sent[0]) <= MAX_STEP + 10     # from where it was, not from neutral
+
+
+def test_on_start_hold_leaves_the_found_face_where_it_is():
+    posed = pose_with(x32=110)
+    face = PlantFace(start=posed, on_start="hold")
+    status = face.run(2.0)
+    assert face.sent == [] and abs(status.target[31] - 110) <= 10 and status.arrival == "arrived"
+
+
+def test_nothing_moves_before_the_face_is_located():
+    face = PlantFace()
+    face.core.on_feedback(face.reading(), 0.0)       # one reading: it could be an outlier
+    r = face.core.request(pose_with(x32=100), 0.0, 0.0, "test")
+    assert not r.ok and r.reason == "no_feedback" and "not located" in r.message
+
+
+def test_one_outlier_reading_just_before_a_move_moves_nothing():
+    face = PlantFace()
+    face.run(1.0)
+    face.glitch = (14, 250)
+    face.run(0.05)
+    face.move(pose_with(x14=180, x10=180))
+    face.run(2.0)
+    assert step_against_the_face(face.sent[0]) <= MAX_STEP + 10
+    assert face.core.fault == "" and face.core.status(face.now).arrival == "arrived"
+
+
+def test_a_command_as_a_ramp_ends_goes_on_from_the_last_step_sent():
+    face = PlantFace()
+    face.run(0.5)
+    face.move(pose_with(x32=100), 0.4)
+    face.run(0.45)                                  # the last step is sent; the jaw still lags
+    assert not face.core.moving and face.plant.pose()[31] < 90
+    n = len(face.sent)
+    face.move(pose_with(x32=200), 0.4)
+    face.run(0.1)
+    assert face.sent[n][1][31] > 100                # onwards from 100, not back to the lagging reading
+    assert face.run(2.0).arrival == "arrived" and face.core.fault == ""
+
+
+@pytest.mark.parametrize("error", [0.0, 0.2, -0.2])
+def test_ordinary_moves_on_the_pneumatic_face_never_trip_the_checks(error):
+    """Commissioned exactly or 20% off on the lag: every move arrives, none is a fault."""
+    face = PlantFace(error=error, seed=3)
+    rng = random.Random(7)
+    face.run(0.5)
+    for _ in range(8):
+        point = [rng.randint(lo, hi) for lo, hi in SPACE.bounds]
+        n = len(face.sent)
+        face.move(SPACE.to_values(point))
+        status = face.run(2.5)
+        assert face.core.fault == "", face.core.fault
+        assert status.arrival == "arrived", (status.arrival, status.off_axes)
+        assert step_against_the_face(face.sent[n]) <= MAX_STEP + 10
+
+
+def test_a_fast_restart_is_a_fault_and_no_step_reaches_the_restarted_face():
+    face = PlantFace()
+    face.run(0.5)
+    face.move(pose_with(x10=250, x14=250, x32=110), 1.0)
+    face.run(0.5)
+    face.plant.reset(ROBOT.neutral, face.now)       # the controller drops to neutral ...
+    face.silent = True
+    silent_from = len(face.sent)
+    face.run(0.25)                                  # ... silent for less than feedback_timeout
+    face.silent = False
+    answering_from = len(face.sent)
+    status = face.run(1.0)
+    assert "restart" in status.fault and status.faults == 1 and not status.moving
+    assert answering_from - silent_from <= 3        # the move holds once the readings stop
+    assert face.sent[answering_from:] == []         # and sends nothing to the restarted face
+
+
+def test_readings_that_echo_the_commands_are_a_fault():
+    face = PlantFace()
+    face.run(0.5)
+    face.echo = True                                # the face is frozen; the readings echo the commands
+    face.move(pose_with(x10=250, x14=250))
+    status = face.run(2.0)
+    assert "does not follow" in status.fault and status.arrival != "arrived"
+
+
+def test_a_stuck_potentiometer_is_a_fault():
+    face = PlantFace(spec=plant_with(32, sensor_stuck=True))
+    face.run(0.5)
+    face.move(pose_with(x32=110))
+    status = face.run(2.0)
+    assert "x32 reads" in status.fault and status.arrival != "arrived"
+
+
+def test_the_emergency_stop_latches_until_the_operator_clears_it():
+    face = PlantFace()
+    face.run(0.5)
+    ok, _, token = face.core.take_face("run sadness", 5.0, face.now)
+    face.move(pose_with(x32=110), lease=token)
+    face.run(0.3)
+    face.core.emergency_neutral(face.now)
+    status = face.run(2.5)
+    assert status.emergency_stop and status.move_source == "emergency_neutral"
+    assert all(abs(a - b) <= 10 for a, b in zip(face.plant.pose(), ROBOT.neutral))
+    for lease in (token, ""):                      # the run's next pose, or anyone's
+        r = face.core.request(pose_with(x32=100), 0.0, face.now, "test", lease)
+        assert not r.ok and r.reason == "emergency" and "clear_fault" in r.message
+    assert face.core.clear_fault(face.now)[0]
+    face.run(0.3)
+    r = face.core.request(pose_with(x32=100), 0.0, face.now, "run", token)
+    assert not r.ok and r.reason == "lease" and "taken back by the operator" in r.message
+    assert face.core.request(pose_with(x32=100), 0.0, face.now, "cli").ok
+
+
+def test_an_antagonist_hand_over_waits_until_the_outgoing_muscle_measures_released():
+    face = PlantFace(start=pose_with(x8=255, x12=255), on_start="hold")
+    face.run(1.0)
+    face.move(pose_with(x9=255, x13=255), 0.3)
+    face.run(3.0)
+    both = [min(p[7], p[8]) for _, p in face.face] + [min(p[11], p[12]) for _, p in face.face]
+    assert max(both) <= ROBOT.controller.handover_threshold + 3
+    assert face.plant.pose()[8] > 240 and face.core.fault == ""
+
+
+def plant_with(axis, **changes):
+    """The default plant with one axis changed."""
+    a = PLANT.axes[axis - 1]
+    changed = a.__class__(**dict(a.__dict__, **changes))
+    return PLANT.__class__(axes=PLANT.axes[:axis - 1] + (changed,) + PLANT.axes[axis:], name="x%d changed" % axis)
+
+
+@pytest.mark.parametrize("changes, fault", [
+    ({"stuck": True}, "x8 reads"),                  # stuck up: the face does not follow
+    ({"hysteresis": 50.0}, "hand-over: x8 at"),     # rests 25 up, within the model's band: the gate times out
+])
+def test_a_hand_over_whose_outgoing_muscle_does_not_release_is_a_fault(changes, fault):
+    face = PlantFace(start=pose_with(x8=255, x12=255), spec=plant_with(8, **changes), on_start="hold")
+    face.run(1.0)
+    face.move(pose_with(x9=255, x13=255), 0.3)
+    status = face.run(4.0)
+    assert fault in status.fault
+    assert max(p[8] for _, p in face.face) == 0      # the incoming muscle never started
+
+
+def test_only_the_controller_may_publish_readings():
+    core = BridgeCore(ROBOT, now=0.0)
+    core.set_feedback_publishers(["/sim_nikola"], 0.0)
+    assert core.fault == ""
+    core.set_feedback_publishers(["/sim_nikola", "/play_1234"], 0.1)
+    assert "/play_1234" in core.fault and "not believed" in core.fault
+    assert not core.clear_fault(0.2)[0]
+    core.set_feedback_publishers(["/sim_nikola"], 0.3)
+    assert core.clear_fault(0.4)[0]
+    core.set_feedback_publishers(["/play_1234"], 0.5, controller="/sim_nikola")
+    assert "/play_1234" in core.fault
