@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """bridge.launch, no optimizer, no camera: /diagnostics carries the bridge's
 status from one health_monitor, and the parts that are not in the launch
-(camera, scorer, optimizer) say so without an error."""
+(camera, scorer, optimizer) say so without an error; an emergency stop is an
+error until it is cleared."""
 
 import unittest
 
@@ -9,6 +10,7 @@ import rosgraph
 import rospy
 import rostest
 from diagnostic_msgs.msg import DiagnosticStatus
+from std_srvs.srv import Trigger
 
 from borfeo.msg import ActuatorState
 from borfeo.srv import SetExpression
@@ -50,6 +52,18 @@ class BridgeDiagnostics(unittest.TestCase):
         self.diagnostics.forget(BRIDGE)            # a status judged after the move
         bridge = self.diagnostics.wait_for(BRIDGE, lambda s: value(s, "arrival") == "arrived" and bridge_is_well(s))
         self.assertEqual(value(bridge, "arrival"), "arrived", bridge.message)
+        self.assertTrue(bridge_is_well(bridge), bridge.message)
+
+    def test_4_an_emergency_stop_is_an_error_until_cleared(self):
+        for service in ("/borfeo/emergency_neutral", "/borfeo/clear_fault"):
+            rospy.wait_for_service(service, 30)
+        self.assertTrue(rospy.ServiceProxy("/borfeo/emergency_neutral", Trigger)().success)
+        bridge = self.diagnostics.wait_for(BRIDGE, lambda s: s.level == DiagnosticStatus.ERROR)
+        self.assertEqual(bridge.level, DiagnosticStatus.ERROR, bridge.message)
+        self.assertIn("emergency stop latched: clear with rosservice call /borfeo/clear_fault", bridge.message)
+        self.assertEqual(value(bridge, "emergency stop"), "latched")
+        self.assertTrue(rospy.ServiceProxy("/borfeo/clear_fault", Trigger)().success)
+        bridge = self.diagnostics.wait_for(BRIDGE, bridge_is_well)
         self.assertTrue(bridge_is_well(bridge), bridge.message)
 
 
