@@ -292,4 +292,5 @@ class ScorerClient:
         s = resp.scores
         return Score(np.asarray(s.scores, dtype=float), bool(s.face_found), self.frame_at(s.header.stamp),
                      s.backend, resp.message, capture_s=resp.wait_seconds, inference_s=resp.inference_seconds,
-                     frame_stamp=s.header.stamp.to_sec())
+                     frame_stamp=s.header.stamp.to_sec(),
+                     change_from_neutral=resp.change_from_neutral if resp.change_from_neutral >= 0 else None)

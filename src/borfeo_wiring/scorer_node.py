@@ -87,7 +87,7 @@ class ScorerNode:
 
     def on_score(self, req):
         t_request = time.perf_counter()
-        wait = 0.0
+        wait, change = 0.0, -1.0
         try:
             if req.image.width or req.image.height or len(req.image.data):
                 result = self.score_one(self.decode(req.image))
@@ -105,8 +105,11 @@ class ScorerNode:
                               rospy.resolve_name("camera/image_raw")))
                     rospy.logwarn("score: %s", msg)
                     return ScoreImageResponse(success=False, message=msg)
-                result = average_results([self.score_one(self.decode(f)) for f in frames])
+                images = [self.decode(f) for f in frames]
+                result = average_results([self.score_one(bgr) for bgr in images])
                 stamp = frames[-1].header.stamp
+                check = self.lock.check if self.lock is not None else None
+                change = min(check.change(bgr) for bgr in images) if check is not None else -1.0
         except ImageDecodeError as e:
             rospy.logwarn("score: bad image: %s", e)
             return ScoreImageResponse(success=False, message="bad image: %s" % e)
@@ -115,7 +118,8 @@ class ScorerNode:
         message = result.message or ("top: %s %.2f" % (EMOTIONS[int(np.argmax(result.scores))],
                                                        float(np.max(result.scores))))
         return ScoreImageResponse(success=True, message=message, scores=scores, wait_seconds=wait,
-                                  inference_seconds=time.perf_counter() - t_request - wait)
+                                  inference_seconds=time.perf_counter() - t_request - wait,
+                                  change_from_neutral=change)
 
     def on_lock(self, req):
         if self.lock is None:

@@ -332,3 +332,45 @@ def test_a_pose_not_reached_is_a_robot_failure_never_told_and_the_run_goes_on(tm
     assert "x14 200->120" in trials[1]["failure"] and trials[1]["measured"] is None
     assert trials[1]["params"] not in told and len(trials) == 5
     assert all(t["measured"] == t["values"] for t in trials if t["status"] == "ok")
+
+
+class FrozenCamera:
+    """An analytic face whose camera sees the face as at neutral (locked crop unchanged) after
+    every move: readings that say the face moved, a face that did not."""
+
+    def __init__(self, frozen_from):
+        self.face = AnalyticFace(ROBOT, SPACE, PEAK)
+        self.frozen_from = frozen_from
+
+    def __call__(self, robot):
+        score = self.face(robot)
+
+        def scored(not_before):
+            s = score(not_before)
+            s.change_from_neutral = 0.0 if self.face.calls >= self.frozen_from else 0.05
+            return s
+        return scored
+
+
+def test_a_large_move_the_camera_did_not_see_fails_the_trial(tmp_path):
+    run, log, _ = make_run(tmp_path, 8, face=FrozenCamera(frozen_from=4), on_robot_fault="abort")
+    with pytest.raises(RunAborted, match="the camera saw no change"):
+        run.run()
+    trials = read_trials(log.run_dir)[0]
+    seen, unseen = trials[:3], [t for t in trials[3:] if t["status"] != "ok"]
+    assert all(t["status"] == "ok" for t in seen)
+    assert unseen and all(t["failure_cause"] == "robot" and "the camera saw no change" in t["failure"]
+                          and t["objective"] is None for t in unseen)
+
+
+def test_the_camera_check_spares_small_moves_and_runs_without_a_lock():
+    from borfeo_ros.run.camera_check import camera_saw_move
+    far = list(ROBOT.neutral)
+    far[31] = 110 + 0
+    far[9] = 255
+    assert not camera_saw_move(far, ROBOT.neutral, 0.0)
+    assert camera_saw_move(far, ROBOT.neutral, 0.01)
+    assert camera_saw_move(far, ROBOT.neutral, None)        # no lock: nothing to judge by
+    near = list(ROBOT.neutral)
+    near[31] = 40
+    assert camera_saw_move(near, ROBOT.neutral, 0.0)

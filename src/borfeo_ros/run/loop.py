@@ -29,6 +29,7 @@ from typing import Any, Callable, List, Optional
 import numpy as np
 
 from ..emotions import EMOTIONS
+from .camera_check import camera_saw_move
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
 from .objective import objective_value
 from .trial_log import utc_now
@@ -88,6 +89,9 @@ class Score:
     # Stamp of the last scored frame (the clock of not_before), if the scorer
     # films: a retry then asks for frames after it, not the same frames again.
     frame_stamp: Optional[float] = None
+    # 1 - correlation of the scored frames' locked face crop with the neutral one
+    # (None: the scorer locks no face box): the camera's own look at whether the face moved.
+    change_from_neutral: Optional[float] = None
 
 
 @dataclass
@@ -237,6 +241,12 @@ class OptimizationRun:
         # After scoring: the face held the pose through the frames that were scored
         # (the robot's record is read from after the last of them).
         measured = self.robot.verify(arrival, score.frame_stamp if score is not None else None)
+        if score is not None and score.face_found and not camera_saw_move(values, self.neutral,
+                                                                          score.change_from_neutral):
+            raise TrialInvalid("the camera saw no change: the locked face crop is as at neutral (1 - correlation "
+                               "%.4f) after a move of %d units from it; a frozen face whose readings say it moved?"
+                               % (score.change_from_neutral,
+                                  sum(abs(int(v) - int(n)) for v, n in zip(values, self.neutral))))
         return score, last_error, arrival, measured
 
     def _settle(self, arrived):

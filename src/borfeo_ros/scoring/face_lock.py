@@ -107,6 +107,10 @@ class LockedFaceCheck:
         corr = float(c @ self._ref / norm) if norm > 1e-9 else 0.0
         return corr, float(np.std(crop)) / self._ref_std
 
+    def change(self, bgr):
+        """1 - the correlation of a frame's crop with the neutral one (0: as at neutral)."""
+        return 1.0 - self.figures(bgr)[0]
+
     def problem(self, bgr):
         """'' when the face is there, else why not (one line)."""
         corr, contrast = self.figures(bgr)
