@@ -5,7 +5,8 @@
   <arg name="camera_rate" default="30" doc="frames/s of the simulated camera"/>
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
-  <arg name="tau" default="0.08" doc="actuator lag time constant, s"/>
+  <arg name="plant" default="config/plants/pneumatic.yaml" doc="the plant file of the simulated face (lag, dead time, stiction, hysteresis, potentiometer scale; docs/simface.md); config/plants/ideal.yaml is the ideal actuator of earlier versions; relative paths are taken from the borfeo package"/>
+  <arg name="watchdog" default="0" doc="s without a command after which the simulated controller ramps the face to neutral by itself; 0: off"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
@@ -14,7 +15,8 @@
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="camera" value="$(arg camera)"/>
     <param name="camera_rate" value="$(arg camera_rate)"/>
-    <param name="tau" value="$(arg tau)"/>
+    <param name="plant_file" value="$(arg plant)"/>
+    <param name="watchdog" value="$(arg watchdog)"/>
   </node>
 
   <include file="$(find borfeo)/launch/bridge.launch">

@@ -1,15 +1,24 @@
 """sim_nikola: a stand-in for Nikola's controller, with a virtual camera.
 
-Speaks the controller's JSON protocol on rc/command and rc/return, moves
-lagged simulated actuators, and (unless ~camera is false) films the
-simulated face on camera/image_raw. Fault injection parameters exist for
-tests: ~drop_fraction, ~latency, ~freeze_after, ~exit_after, and, read while
-running, ~freeze (rosparam set /sim_nikola/freeze true: the controller stops
-answering), ~feedback_fault ("garbage" or "short": malformed rc/return while
-the actuators still move), ~error (a text: sent once as a controller Error
-message each time it changes) and ~lens_cap (the camera films darkness: no
-face anywhere). A restart is a kill and respawn: the new controller starts
-at neutral.
+Speaks the controller's JSON protocol on rc/command and rc/return, moves a plant model of
+the pneumatic face (~plant_file, default config/plants/pneumatic.yaml: lag, dead time,
+stiction, hysteresis, potentiometers on their own scale; "" gives the ideal lag of earlier
+versions with ~tau and ~noise), and (unless ~camera is false) films the simulated face on
+camera/image_raw. ~watchdog (s, 0: off): after that long without a command the controller
+ramps the face to neutral by itself (20 units per 40 ms), as a face left without a live
+bridge would be.
+
+Fault injection parameters exist for tests: ~drop_fraction, ~latency, ~freeze_after,
+~exit_after, and, read while running, ~freeze (rosparam set /sim_nikola/freeze true: the
+controller stops answering), ~feedback_fault ("garbage" or "short": malformed rc/return
+while the face still moves; "echo": the readings echo the last command received while the
+face stands still), ~error (a text: sent once as a controller Error message each time it
+changes), ~restart (seconds: each new value > 0 is a fast restart: the face drops to
+neutral at once, pending commands are lost and the controller is silent that long, then
+answers again at neutral), ~glitch ("AXIS:VALUE", e.g. "14:240": each new value puts
+VALUE for that axis in the next single feedback message) and ~lens_cap (the camera films
+darkness: no face anywhere). A slow restart is a kill and respawn: the new controller
+starts at neutral.
 
 The node's body; nodes/sim_nikola is its entry point.
 """
@@ -22,7 +31,8 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import String, UInt8MultiArray, UInt32
 
 from borfeo_ros.robot import nikola_protocol as proto
-from borfeo_ros.simface.controller import SimulatedController
+from borfeo_ros.simface.controller import SimulatedController, parse_glitch
+from borfeo_ros.simface.plant import PlantFileError, ideal_plant, load_plant
 from borfeo_wiring.images import bgr_to_image_msg, camera_info
 from borfeo_wiring.params import load_robot_param, resolve
 
@@ -32,8 +42,11 @@ class SimNikola:
         self.robot = load_robot_param()
         ctl = self.robot.controller
         p = rospy.get_param
+        plant = self.load_plant()
+        rospy.loginfo("sim_nikola: plant %s", plant.describe())
         self.sim = SimulatedController(
-            self.robot.n_axes, self.robot.neutral, tau=p("~tau", 0.08), noise=p("~noise", 1.0),
+            self.robot.n_axes, self.robot.neutral, plant=plant, watchdog=p("~watchdog", 0.0),
+            log=lambda text: rospy.logwarn("sim_nikola: %s (~watchdog)", text),
             seed=p("~seed", 0), drop_fraction=p("~drop_fraction", 0.0), latency=p("~latency", 0.0),
             freeze_after=p("~freeze_after", -1), exit_after=p("~exit_after", -1))
         self.lock = threading.Lock()
@@ -46,9 +59,25 @@ class SimNikola:
         self.refused_pub.publish(UInt32(0))
         rospy.Subscriber(ctl.command_topic, String, self.on_command, queue_size=100)
         self.error_text = ""
+        self.restart_seconds = p("~restart", 0.0)   # only a new value restarts
+        self.glitch_text = str(p("~glitch", ""))
         self.camera = None
         if p("~camera", True):
             self.camera = VirtualCamera(self, p)
+
+    def load_plant(self):
+        """~plant_file's plant; "" is the ideal lag with ~tau and ~noise. Exits clearly on error."""
+        path = str(rospy.get_param("~plant_file", "config/plants/pneumatic.yaml"))
+        if not path:
+            return ideal_plant(self.robot, tau=rospy.get_param("~tau", 0.08), noise=rospy.get_param("~noise", 1.0))
+        if rospy.has_param("~tau") or rospy.has_param("~noise"):
+            rospy.logwarn("sim_nikola: ~tau and ~noise are not used: ~plant_file %s rules (\"\" for the ideal lag)",
+                          path)
+        try:
+            return load_plant(resolve(path), self.robot)
+        except PlantFileError as e:
+            rospy.logfatal(str(e))
+            raise SystemExit(2)
 
     def on_command(self, msg):
         with self.lock:
@@ -66,15 +95,40 @@ class SimNikola:
         with self.lock:
             return self.sim.positions()
 
+    def read_restart_and_glitch(self, now):
+        """~restart and ~glitch act once each time they take a new value."""
+        restart = rospy.get_param("~restart", 0.0)
+        if restart != self.restart_seconds:
+            self.restart_seconds = restart
+            if isinstance(restart, (int, float)) and not isinstance(restart, bool) and restart > 0:
+                rospy.logwarn("sim_nikola: restarting: neutral at once, silent for %.2f s (~restart)", restart)
+                with self.lock:
+                    self.sim.restart(restart, now)
+        glitch = rospy.get_param("~glitch", "")
+        if str(glitch) != self.glitch_text:
+            self.glitch_text = str(glitch)
+            if not isinstance(glitch, str):    # YAML 1.1 reads 14:40 as 880 (base 60)
+                rospy.logwarn("sim_nikola: ~glitch ignored: %r is not a text AXIS:VALUE; quote it: "
+                              "rosparam set /sim_nikola/glitch \"'14:40'\"", glitch)
+            elif glitch:
+                try:
+                    axis_id, value = parse_glitch(glitch, self.robot.n_axes)
+                except ValueError as e:
+                    rospy.logwarn("sim_nikola: ~glitch ignored: %s", e)
+                    return
+                rospy.logwarn("sim_nikola: the next feedback reads %d on x%d (~glitch)", value, axis_id)
+                with self.lock:
+                    self.sim.glitch(axis_id, value)
+
     def run(self):
-        last = time.monotonic()
-        next_feedback = next_param_check = last
+        next_feedback = next_param_check = time.monotonic()
         while not rospy.is_shutdown():
             now = time.monotonic()
             if now >= next_param_check:
                 freeze = bool(rospy.get_param("~freeze", False))
                 fault = str(rospy.get_param("~feedback_fault", ""))
                 error = str(rospy.get_param("~error", ""))
+                self.read_restart_and_glitch(now)
                 with self.lock:
                     if freeze != self.sim.frozen and (freeze or self.sim.freeze_after < 0):
                         rospy.logwarn("sim_nikola: %s (~freeze)", "frozen" if freeze else "answering again")
@@ -89,10 +143,9 @@ class SimNikola:
                         self.ret.publish(String(data=proto.encode_error(error)))
                 next_param_check = now + 0.2
             with self.lock:
-                self.sim.step(now, now - last)
+                self.sim.step(now)
                 feedback = self.sim.feedback() if now >= next_feedback else None
                 should_exit = self.sim.should_exit
-            last = now
             if feedback:
                 try:
                     self.ret.publish(String(data=feedback))
