@@ -4,12 +4,18 @@
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge (and the camera, scorer and optimizer when they run; thresholds: config/diagnostics.yaml)"/>
+  <arg name="commissioning" default="auto" doc="the commissioning file (rosrun borfeo commission): readings in command units, per-axis tolerances, the lag model; auto: runs_root/commissioning/ROBOT.yaml if there is one; none: readings taken in command units"/>
+  <arg name="on_start" default="neutral" doc="once the readings locate the face at start: neutral ramps it there, hold keeps it where it is"/>
+  <arg name="controller_node" default="any" doc="the controller's node name: readings from any other node are a fault; any: whoever publishes, a second node publishing readings is"/>
   <arg name="camera" default="false" doc="a camera runs beside the bridge (robot.launch, sim.launch camera:=true): /diagnostics reports no frames as an error; false: says no camera is in this launch, at OK"/>
 
   <node pkg="borfeo" type="robot_bridge" name="robot_bridge" output="screen" required="true">
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="move_duration" value="$(arg move_duration)"/>
     <param name="idle_timeout" value="$(arg idle_timeout)"/>
+    <param name="commissioning" value="$(arg commissioning)"/>
+    <param name="on_start" value="$(arg on_start)"/>
+    <param name="controller_node" value="$(arg controller_node)"/>
   </node>
 
   <!-- Here, not in optimize.launch: a bridge moved by a lab's own nodes, with no

@@ -9,6 +9,8 @@
   <arg name="camera_name" default="camera" doc="the camera's name (${NAME} in camera_info_url)"/>
   <arg name="idle_timeout" default="0" doc="s without commands before returning to neutral (0: never)"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
+  <arg name="commissioning" default="auto" doc="the bridge's commissioning file (rosrun borfeo commission writes runs_root/commissioning/ROBOT.yaml, which auto takes); none: readings taken in command units"/>
+  <arg name="controller_node" default="any" doc="the controller's node name: readings from any other node are a fault; any: whoever publishes, a second node publishing readings is"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
@@ -17,6 +19,8 @@
     <arg name="idle_timeout" value="$(arg idle_timeout)"/>
     <arg name="diagnostics" value="$(arg diagnostics)"/>
     <arg name="camera" value="true"/>
+    <arg name="commissioning" value="$(arg commissioning)"/>
+    <arg name="controller_node" value="$(arg controller_node)"/>
   </include>
 
   <node pkg="borfeo" type="camera_node" name="camera_node" output="screen" required="true">

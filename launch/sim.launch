@@ -6,6 +6,7 @@
   <arg name="runs_root" default="$(env HOME)/borfeo_runs" doc="where run directories and the saved expression library are written"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
   <arg name="plant" default="config/plants/pneumatic.yaml" doc="the plant file of the simulated face (lag, dead time, stiction, hysteresis, potentiometer scale; docs/simface.md); config/plants/ideal.yaml is the ideal actuator of earlier versions; relative paths are taken from the borfeo package"/>
+  <arg name="commissioning" default="$(eval 'config/commissioning/sim_nikola.yaml' if arg('plant') == 'config/plants/pneumatic.yaml' else 'none')" doc="the bridge's commissioning file; the default plant's is shipped (config/commissioning/sim_nikola.yaml, made by rosrun borfeo commission --plant); another plant: none (readings taken in command units) or a file commissioned on it"/>
   <arg name="watchdog" default="0" doc="s without a command after which the simulated controller ramps the face to neutral by itself; 0: off"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
 
@@ -24,5 +25,7 @@
     <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="diagnostics" value="$(arg diagnostics)"/>
     <arg name="camera" value="$(arg camera)"/>
+    <arg name="commissioning" value="$(arg commissioning)"/>
+    <arg name="controller_node" value="sim_nikola"/>
   </include>
 </launch>
