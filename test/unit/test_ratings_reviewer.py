@@ -38,6 +38,17 @@ def test_recognition_and_confusion_by_hand():
     assert rec.loc["borfeo", "rate"] == 0.0
 
 
+def test_recognition_names_no_confusion_when_every_answer_is_the_target():
+    rows = (rows_for("P1", "s1", "prototype", "fear", [1, 1, 6, 1, 1, 2, 1])
+            + rows_for("P2", "s1", "prototype", "fear", [2, 1, 7, 1, 1, 1, 1])
+            + rows_for("P1", "s2", "borfeo", "fear", [1, 1, 2, 1, 1, 7, 1])
+            + rows_for("P2", "s2", "borfeo", "fear", [1, 1, 7, 1, 1, 1, 1]))
+    rec = T.recognition(pd.DataFrame(rows)).set_index("condition")
+    assert rec.loc["prototype", "rate"] == 1.0
+    assert rec.loc["prototype", "most_confused"] == "none" and rec.loc["prototype", "confused_share"] == 0.0
+    assert rec.loc["borfeo", "most_confused"] == "surprise"
+
+
 # --- mixed model ---------------------------------------------------------------------------------
 
 def closed_form_crossed(d):

@@ -273,7 +273,8 @@ def _mixed_markdown(mx, cmp, alpha):
 def _reviewer_markdown(a, figs):
     out = ["", "## Recognition", "",
            "The emotion a rater saw is the one they rated highest (a tie shares the vote). Recognition rate per "
-           "target:", "", to_markdown(a.recognition), "Confusion matrices (rows: target, columns: emotion seen; "
+           "target (most_confused: the other emotion seen most, \"none\" where no answer named another):", "",
+           to_markdown(a.recognition), "Confusion matrices (rows: target, columns: emotion seen; "
            "each row sums to 1):", ""]
     for c, m in a.confusion.items():
         out += ["%s:" % c, "", to_markdown(m.reset_index(), digits=2)]

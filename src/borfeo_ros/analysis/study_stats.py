@@ -38,6 +38,7 @@ ICC_DESCRIPTIONS = {"ICC(1,1)": "one rater, one-way random", "ICC(A,1)": "one ra
                     "ICC(C,1)": "one rater, consistency", "ICC(1,k)": "mean of k raters, one-way random",
                     "ICC(A,k)": "mean of k raters, absolute agreement", "ICC(C,k)": "mean of k raters, consistency"}
 MIXED_METHODS = (["lbfgs"], ["powell"], ["nm"])
+NO_CONFUSION = "none"   # recognition's most_confused where no answer named another emotion
 
 
 # --------------------------------------------------------------------------
@@ -73,7 +74,8 @@ def recognition(ratings):
     """Recognition rate per condition x target: the share of votes for the target emotion.
 
     Columns: condition, target, n_votes (participant x stimulus pairs),
-    rate, and ``most_confused`` (the other emotion seen most) with its share.
+    rate, and ``most_confused`` (the other emotion seen most) with its share;
+    ``most_confused`` is "none" (share 0) where no vote went to another emotion.
     """
     rows = []
     for cond in CONDITIONS:
@@ -82,8 +84,10 @@ def recognition(ratings):
         n = sub.groupby("target")[["participant", "stimulus"]].apply(lambda g: len(g.drop_duplicates()))
         for t in m.index:
             others = m.loc[t].drop(t)
+            # idxmax of all zeros would name the first emotion (anger) as if it were confused.
+            confused = str(others.idxmax()) if others.max() > 0 else NO_CONFUSION
             rows.append(dict(condition=cond, target=t, n_votes=int(n.get(t, 0)), rate=float(m.loc[t, t]),
-                             most_confused=str(others.idxmax()), confused_share=float(others.max())))
+                             most_confused=confused, confused_share=float(others.max())))
     return pd.DataFrame(rows)
 
 
