@@ -22,6 +22,7 @@ plant in virtual time):
 import calendar
 import math
 import os
+import textwrap
 import time
 from dataclasses import asdict, dataclass, field
 from typing import Dict, List, Optional, Tuple
@@ -56,10 +57,12 @@ class StaticMap:
 @dataclass
 class StepTrace:
     """The step response the time constants were fitted to (kept for the report, not saved)."""
-    t: List[float]             # s from the step's first command
-    commanded: List[float]     # the command in force at each t
+    t: List[float]             # s from the step's first command: the readings' times
     measured: List[float]      # the raw reading at each t
     model: List[float]         # the fitted model's reading at each t
+    command_t: List[float]     # s: when each step was sent (the first at 0)
+    command_v: List[float]     # the axis's value in each step
+    before: float              # the command before the first step
 
 
 @dataclass
@@ -130,6 +133,43 @@ class Commissioning:
         return {i: list(a.flags) for i, a in sorted(self.axes.items()) if a.flags}
 
 
+FLAG_WORDS = {
+    "dead": "dead: its reading did not follow the commands",
+    "weak": "weak: it moves less than the other axes, or stops rising before the top of its range",
+    "reversed": "reversed: its reading falls as the command rises",
+    "non_monotone": "non-monotone: its reading went back while the command went one way",
+}
+
+
+def describe_flag(flag):
+    """A flag in words."""
+    if flag.startswith("coupled:"):
+        return "coupled: moving it moves %s's reading" % flag.split(":", 1)[1]
+    return FLAG_WORDS.get(flag, flag)
+
+
+def _figure(v, fmt):
+    return "-" if v is None else fmt % v
+
+
+def summary_lines(c):
+    """The per-axis table and the faulty axes, as lines of text."""
+    lines = ["%-4s %-24s %7s %7s %6s %6s %8s %10s %6s %7s  %s"
+             % ("axis", "name", "gain", "offset", "tau s", "dead s", "deadband", "hysteresis", "noise", "reached",
+                "flags")]
+    for i, a in sorted(c.axes.items()):
+        lines.append("%-4s %-24s %7.3f %7.1f %6s %6s %8.1f %10.1f %6.2f %7d  %s"
+                     % ("x%d" % i, a.name[:24], a.reading_gain, a.reading_offset, _figure(a.tau, "%.3f"),
+                        _figure(a.dead_time, "%.3f"), a.deadband, a.hysteresis, a.noise, a.reached,
+                        ", ".join(a.flags) or "-"))
+    lines.append("settle time %.2f s (the slowest axis: dead time + 3 tau)" % c.settle_time())
+    faulty = c.faulty()
+    lines.append("faulty axes: " + ("none" if not faulty else "; ".join(
+        "x%d (%s) %s" % (i, c.axes[i].name, ", ".join(describe_flag(f) for f in flags))
+        for i, flags in faulty.items())))
+    return lines
+
+
 def iso_utc(epoch):
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(epoch))
 
@@ -140,8 +180,8 @@ def iso_utc(epoch):
 
 HEADER = """\
 # borfeo commissioning of robot {robot}: how each actuator's potentiometer reads
-# and how the actuator moves, measured by `rosrun borfeo commission` on {date}.
-# Made: {source}
+# and how the actuator moves, measured by borfeo's commission procedure on {date}.
+{made}
 # Per axis: reading = reading_offset + reading_gain * command (raw units; a reversed
 # axis has a negative gain); tau and dead_time (s) of a first-order lag with dead
 # time fitted to a step; deadband, hysteresis and noise (reading std at rest) in
@@ -177,7 +217,8 @@ def save_commissioning(path, c):
     data = {"format": FORMAT, "robot": c.robot, "robot_sha256": c.robot_sha256, "date": c.date,
             "source": c.source, "settings": dict(c.settings),
             "axes": {int(i): _axis_dict(a) for i, a in sorted(c.axes.items())}}
-    text = HEADER.format(robot=c.robot, date=c.date, source=c.source, rerun=RERUN) + yaml.safe_dump(
+    made = "\n".join("# " + line for line in textwrap.wrap("Made with " + c.source, 86))
+    text = HEADER.format(robot=c.robot, date=c.date, made=made, rerun=RERUN) + yaml.safe_dump(
         data, sort_keys=False, default_flow_style=None, width=110)
     write_shared_file(path, lambda f: f.write(text))
 
@@ -277,6 +318,7 @@ class CommissionSettings:
     deadband_steps: Tuple[int, ...] = (1, 2, 3, 4, 6, 8, 11, 16)   # command offsets tried from rest
     rest: float = 1.0                    # s at neutral before each axis: every reading's baseline
     window: float = 0.4                  # s of readings averaged at the end of each hold
+    deadband_window: float = 1.0         # s averaged at each deadband step: a unit's move against the noise
     min_hold: float = 0.5                # s: the shortest settle at a level
     hold_taus: float = 7.0               # a level settles for dead_time + this many taus (within 0.1%)
     steady_max: float = 10.0             # s the step response may take to come steady
@@ -287,7 +329,7 @@ class CommissionSettings:
     saturated_slope: float = 0.3         # a top segment rising less than this share of the others: saturated
     coupling_units: float = 5.0          # another axis's reading moving more than these raw units ...
     coupling_noise: float = 5.0          # ... and this many of its noise stds: coupled
-    moved_noise: float = 3.0             # a deadband step moved when the held mean changed this many stds
+    moved_noise: float = 3.0             # a deadband step moved: the held means differ by this many stds
 
 
 PRELOAD = 0.1       # share of the range a step starts above the bottom, approached from below
@@ -330,12 +372,6 @@ def safe_range(robot, axis_id):
 
 def static_levels(lo, hi, n):
     return sorted(set(int(round(v)) for v in np.linspace(lo, hi, n)))
-
-
-def _zoh(times, values, before, at):
-    """The value in force at each of `at`: the last of `values` set at or before it (`before` earlier)."""
-    index = np.searchsorted(np.asarray(times, dtype=float), at, side="right") - 1
-    return np.where(index >= 0, np.asarray(list(values) + [before], dtype=float)[index], before)
 
 
 def lag_response(command_t, command_v, before, tau, dead_time, at):
@@ -443,13 +479,14 @@ class _Procedure:
         return (np.array([t for t, _ in rows], dtype=float),
                 np.array([r for _, r in rows], dtype=float).reshape(len(rows), self.robot.n_axes))
 
-    def hold(self, seconds):
-        """Stay `seconds`; the readings of the last window (rows of every axis)."""
+    def hold(self, seconds, window=None):
+        """Stay `seconds`; the readings of the last `window` s (default: the settings'), rows of every axis."""
+        window = self.settings.window if window is None else window
         self.port.sleep(seconds)
         now = self.port.now()
-        _, rows = self.readings(now - self.settings.window, now)
+        _, rows = self.readings(now - window, now)
         if len(rows) == 0:
-            raise CommissioningAborted("no readings from the controller in the last %.1f s" % self.settings.window)
+            raise CommissioningAborted("no readings from the controller in the last %.1f s" % window)
         return rows
 
     def wait_steady(self, i, start, noise):
@@ -509,7 +546,8 @@ class _Procedure:
             self.go(pose(v))
             held[("up", v)] = self.hold(settle + s.window)
             if v == middle:
-                trials = self._deadband_trials(i, v, levels, settle)
+                trials = self._deadband_trials(i, v, levels, settle, _pooled_std(
+                    [rows[:, i] for rows in held.values()], base_std[i]))
         result = self._measure(axis, levels, held, step, trials, base_mean, base_std)
         if step is not None and preload < result.reached < hi:
             # The top readings were clipped by the sensor or stopped rising: the step again,
@@ -556,20 +594,21 @@ class _Procedure:
         inside = (reading_v > SENSOR_LIMITS[0]) & (reading_v < SENSOR_LIMITS[1])
         reading_t, reading_v = reading_t[inside], reading_v[inside]
         tau, dead_time, _, _, model = fit_step(command_t, command_v, before, reading_t, reading_v)
-        trace = StepTrace(t=[float(t - t_step) for t in reading_t],
-                          commanded=[float(v) for v in _zoh(command_t, command_v, before, reading_t)],
-                          measured=[float(v) for v in reading_v], model=[float(v) for v in model])
+        trace = StepTrace(t=[float(t - t_step) for t in reading_t], measured=[float(v) for v in reading_v],
+                          model=[float(v) for v in model], command_t=[float(t - t_step) for t in command_t],
+                          command_v=[float(v) for v in command_v], before=float(before))
         return tau, dead_time, trace
 
-    def _deadband_trials(self, i, level, levels, settle):
+    def _deadband_trials(self, i, level, levels, settle, noise):
         """Small steps up from rest at `level` until the reading moves: [(offset, moved)].
         Upwards, the way the level was approached, so the backlash is already taken up
         and only stiction holds the axis; after twice the settle time, as an axis still
-        creeping towards its level has no stiction yet. Moved: the held mean changed by
-        more than moved_noise stds of such a mean (half a unit at least: the readings are
-        integers)."""
+        creeping towards its level has no stiction yet. Moved: the held mean differs from
+        the rest's by more than moved_noise stds of such a difference (and half a unit:
+        the readings are integers), `noise` being the readings' std."""
         s = self.settings
-        ref, noise = robust_mean_std(self.hold(settle + s.window)[:, i])
+        rest = self.hold(settle + s.deadband_window, s.deadband_window)[:, i]
+        ref = robust_mean_std(rest)[0]
         top = min(v for v in levels if v > level)
         trials = []
         for offset in s.deadband_steps:
@@ -578,8 +617,9 @@ class _Procedure:
             p = list(self.robot.neutral)
             p[i] = level + offset
             self.go(p)
-            rows = self.hold(max(0.3, settle) + s.window)
-            moved = abs(robust_mean_std(rows[:, i])[0] - ref) > max(0.5, s.moved_noise * noise / math.sqrt(len(rows)))
+            rows = self.hold(max(0.3, settle) + s.deadband_window, s.deadband_window)[:, i]
+            spread = noise * math.sqrt(1.0 / len(rest) + 1.0 / len(rows))
+            moved = abs(robust_mean_std(rows)[0] - ref) > max(0.5, s.moved_noise * spread)
             trials.append((offset, moved))
             if moved:
                 break
@@ -608,9 +648,7 @@ class _Procedure:
         knee = _saturation_knee(rising, s.saturated_slope) if not dead else None
         fit_points = [(v, way, r) for v, way, r in points if knee is None or v <= knee]
         offset, gain = _static_fit(fit_points)
-        held_noise = [stds[i] for k, (_, stds) in means.items() if k not in clipped]
-        # Pooled over the holds (their variances averaged): one hold has a few readings only.
-        noise_raw = float(np.sqrt(np.mean(np.square(held_noise)))) if held_noise else float(base_std[i])
+        noise_raw = _pooled_std([rows[:, i] for k, rows in held.items() if k not in clipped], base_std[i])
         if dead:
             flags.append("dead")
             return AxisCommissioning(axis.id, axis.name, gain, offset, None, None, 0.0, 0.0, noise_raw,
@@ -638,6 +676,13 @@ class _Procedure:
         moved = np.max([np.abs(m - base_mean) for m, _ in means.values()], axis=0)
         limit = np.maximum(s.coupling_units, s.coupling_noise * base_std)
         return [j for j in np.flatnonzero(moved > limit) if j != i]
+
+
+def _pooled_std(windows, otherwise):
+    """The readings' std pooled over held windows (their variances averaged: one window
+    has a few readings only); `otherwise` when there are none."""
+    variances = [robust_mean_std(w)[1] ** 2 for w in windows if len(w) > 1]
+    return float(math.sqrt(np.mean(variances))) if variances else float(otherwise)
 
 
 def _static_fit(points):
