@@ -314,10 +314,77 @@ def test_correlation_few_points_is_nan():
     assert c.loc["fear", "n"] == 2 and np.isnan(c.loc["fear", "r"])
 
 
-def test_analysis_needs_two_participants():
-    st = S.simulate_study(n_participants=1, photos_per_cell=1, emotions=["anger", "fear"], seed=2)
-    with pytest.raises(R.AnalysisError, match="at least 2 participants"):
-        R.two_way_rm_anova(R.target_cells(R.validate_ratings(st.ratings)))
+@pytest.mark.parametrize("n", [1, 2])
+def test_the_tests_need_two_degrees_of_freedom_of_error(n):
+    st = S.simulate_study(n_participants=n, photos_per_cell=1, emotions=["anger", "fear"], seed=2)
+    cells = R.target_cells(R.validate_ratings(st.ratings))
+    for test in (R.two_way_rm_anova, R.simple_effects):
+        with pytest.raises(R.TooFewParticipants, match="%d degrees? of freedom of error.*at least 3 participants"
+                           % (n - 1)):
+            test(cells)
+
+
+def small_study(tmp_path, n, seed=3):
+    """A study of ``n`` participants written as ratings.csv and manifest.csv; returns the CLI's arguments."""
+    st = S.simulate_study(n_participants=n, photos_per_cell=1, emotions=["sadness", "fear", "happiness"],
+                          condition_effect=0.5, seed=seed)
+    st.ratings.to_csv(str(tmp_path / "ratings.csv"), index=False)
+    st.manifest.to_csv(str(tmp_path / "manifest.csv"), index=False)
+    return [str(tmp_path / "ratings.csv"), "-m", str(tmp_path / "manifest.csv"), "-o", str(tmp_path / "out"),
+            "--no-plots"]
+
+
+def test_two_participants_refuse_the_tests_in_words_and_write_the_rest(tmp_path, capsys):
+    """Two participants made pingouin and statsmodels disagree (F nan against 1.5) and nothing was written."""
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "anova_target.csv").write_text("Source,F\ncondition,99\n")       # an earlier, larger study's
+    assert R.main(small_study(tmp_path, 2)) == 0
+    said = capsys.readouterr().out
+    for name, test in (("anova_target", "The RM-ANOVA of the target ratings"),
+                       ("simple_effects_normalized", "The paired t-test of condition within each emotion "
+                                                     "(normalized ratings)"),
+                       ("mixed_target", "The linear mixed model of the target ratings")):
+        sentence = (out / (name + ".md")).read_text().strip()
+        assert sentence.startswith(test + " is not computed: 2 participants leave 1 degree of freedom of error")
+        assert sentence in said and sentence in (out / "summary.md").read_text()
+    assert not (out / "anova_target.csv").exists() and not (out / "anova_target_check.csv").exists()
+    for kept in ("recognition.csv", "cell_means_target.csv", "stimuli.csv", "power.csv", "icc.csv"):
+        assert (out / kept).exists(), kept
+
+
+def test_a_small_sample_is_said_beside_every_p_value(tmp_path, capsys):
+    assert R.main(small_study(tmp_path, 3) + ["--no-mixed"]) == 0
+    warning = "n = 3: too few participants for this test to mean much"
+    said = capsys.readouterr().out
+    assert "condition F(1,2)" in said and warning in said
+    summary = (tmp_path / "out" / "summary.md").read_text()
+    f_lines = [line for line in summary.splitlines() if line.startswith("- condition: F(1, 2)")]
+    assert len(f_lines) == 2 and all(warning in line for line in f_lines)
+    for name in ("anova_target", "simple_effects_target", "anova_normalized"):
+        assert warning in (tmp_path / "out" / (name + ".md")).read_text()
+
+
+def test_ten_participants_are_enough_for_no_warning(tmp_path, capsys):
+    assert R.main(small_study(tmp_path, R.FEW_PARTICIPANTS) + ["--no-mixed"]) == 0
+    assert "too few participants" not in capsys.readouterr().out
+    assert "too few participants" not in (tmp_path / "out" / "summary.md").read_text()
+
+
+def test_a_design_without_error_variance_is_not_tested():
+    """Every participant rates alike up to an offset: pingouin said F = inf, statsmodels -1.7e30."""
+    st = S.simulate_study(n_participants=4, photos_per_cell=1, emotions=["sadness", "fear"], seed=3)
+    first = st.ratings[st.ratings["participant"] == st.ratings["participant"].iloc[0]]
+    alike = pd.concat([first.assign(participant=p, rating=np.clip(first["rating"] + k % 2, 1, 7))
+                       for k, p in enumerate(sorted(st.ratings["participant"].unique()))], ignore_index=True)
+    cells = R.target_cells(R.validate_ratings(alike))
+    res = R.two_way_rm_anova(cells)
+    assert set(res.untested) == set(R.SOURCES)
+    assert "every participant's borfeo - prototype difference is the same" in res.untested["condition"]
+    assert res.table["F"].isna().all() and res.table["p_unc"].isna().all()
+    se = R.simple_effects(cells)
+    assert se["p_unc"].isna().all() and not se["significant"].any()
+    assert se["note"].str.startswith("not tested").all()
 
 
 # --- report and command line -----------------------------------------------------

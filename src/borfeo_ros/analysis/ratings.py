@@ -40,9 +40,9 @@ from borfeo_ros.analysis.ratings_io import (  # noqa: F401
     MEASURES, PADJUST_METHODS, RATING_MAX, RATING_MIN, RATINGS_COLUMNS, AnalysisError, RatingsFileError,
     load_manifest, load_ratings, validate_ratings)
 from borfeo_ros.analysis.ratings_stats import (  # noqa: F401
-    ANOVA_COLUMNS, SOURCES, AnovaResult, _emotions_in, cell_summary, machine_human_correlation, measure_cells,
-    normalized_cells, pingouin_rm_anova, simple_effects, statsmodels_rm_anova, stimulus_means, stimulus_scores,
-    target_cells, two_way_rm_anova)
+    ANOVA_COLUMNS, FEW_PARTICIPANTS, MIN_ERROR_DF, SOURCES, AnovaResult, TooFewParticipants, _emotions_in,
+    cell_summary, machine_human_correlation, measure_cells, normalized_cells, pingouin_rm_anova, simple_effects,
+    small_sample_warning, statsmodels_rm_anova, stimulus_means, stimulus_scores, target_cells, two_way_rm_anova)
 from borfeo_ros.analysis.tables import to_markdown  # noqa: F401
 from borfeo_ros.analysis import study_stats
 
@@ -76,6 +76,8 @@ class StudyAnalysis:
     attention: Optional[pd.DataFrame] = None
     attention_dropped: bool = False
     notes: List[str] = field(default_factory=list)
+    # {output name ("anova_target", "simple_effects_normalized"): the sentence saying why it was not computed}
+    refused: Dict[str, str] = field(default_factory=dict)
 
 
 def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05, attention=None, drop_inattentive=False,
@@ -86,7 +88,8 @@ def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05, attention=
     :func:`study_stats.load_attention`'s table); participants failing more
     than ``max_failed_checks`` are reported, and left out when
     ``drop_inattentive``.  ``mixed=False`` skips the mixed model (seconds
-    per measure on a 40 x 40 study).
+    per measure on a 40 x 40 study).  A test the sample is too small for is
+    not computed: ``refused`` says why, and everything else is.
     """
     if manifest is not None and (not isinstance(manifest, pd.DataFrame) or "line" not in manifest.columns):
         manifest = load_manifest(manifest)
@@ -109,16 +112,25 @@ def analyze_study(ratings, manifest=None, padjust="holm", alpha=0.05, attention=
         cells = measure_cells(ratings, m)
         res.cells[m] = cells
         res.summary[m] = cell_summary(cells)
-        res.anova[m] = two_way_rm_anova(cells, measure=m)
-        res.simple[m] = simple_effects(cells, padjust=padjust, alpha=alpha)
+        try:
+            res.anova[m] = two_way_rm_anova(cells, measure=m)
+        except TooFewParticipants as e:
+            res.refused["anova_" + m] = str(e)
+        try:
+            res.simple[m] = simple_effects(cells, padjust=padjust, alpha=alpha, measure=m)
+        except TooFewParticipants as e:
+            res.refused["simple_effects_" + m] = str(e)
         res.correlation[m] = machine_human_correlation(stim, m) if res.has_machine_scores else None
         if mixed:
             try:
                 res.mixed[m] = study_stats.mixed_model(ratings, m)
+            except TooFewParticipants as e:
+                res.refused["mixed_" + m] = str(e)
             except (RuntimeError, np.linalg.LinAlgError, ValueError) as e:
                 res.notes.append("mixed model of the %s measure failed: %s" % (m, e))
             else:
-                res.mixed_vs_anova[m] = study_stats.compare_with_anova(res.mixed[m], res.anova[m].table, alpha)
+                if m in res.anova:
+                    res.mixed_vs_anova[m] = study_stats.compare_with_anova(res.mixed[m], res.anova[m].table, alpha)
                 res.notes.extend(res.mixed[m].notes)
     res.recognition = study_stats.recognition(ratings)
     res.confusion = {c: study_stats.confusion_matrix(ratings, c) for c in CONDITIONS}
@@ -145,29 +157,52 @@ def write_report(analysis, out_dir, plots=True):
     os.makedirs(out_dir, exist_ok=True)
     written = []
 
-    def table(df, name, md=True):
+    a = analysis
+    warning = small_sample_warning(len(a.participants))
+
+    def table(df, name, md=True, notes=()):
         p = os.path.join(out_dir, name + ".csv")
         df.to_csv(p, index=False)
         written.append(p)
         if md:
             p = os.path.join(out_dir, name + ".md")
             with open(p, "w") as f:
-                f.write(to_markdown(df))
+                f.write(to_markdown(df) + "".join("\n**%s.**\n" % n for n in notes if n))
             written.append(p)
 
-    a = analysis
+    def refused(name, stale=()):
+        """<name>.md holds the sentence; an earlier analysis's tables of these names would read as this one's."""
+        for stem in (name,) + tuple(stale):
+            for ext in (".csv", ".md"):
+                if os.path.exists(os.path.join(out_dir, stem + ext)):
+                    os.remove(os.path.join(out_dir, stem + ext))
+        p = os.path.join(out_dir, name + ".md")
+        with open(p, "w") as f:
+            f.write(a.refused[name] + "\n")
+        written.append(p)
+
     table(a.stimuli, "stimuli")
     for m in MEASURES:
         table(a.cells[m], "cells_%s" % m, md=False)
         table(a.summary[m], "cell_means_%s" % m)
-        table(a.anova[m].table, "anova_%s" % m)
-        table(a.anova[m].agreement, "anova_%s_check" % m)
-        table(a.simple[m], "simple_effects_%s" % m)
+        if m in a.anova:
+            untested = ["%s: %s" % kv for kv in a.anova[m].untested.items()]
+            table(a.anova[m].table, "anova_%s" % m, notes=untested + [warning])
+            table(a.anova[m].agreement, "anova_%s_check" % m)
+        else:
+            refused("anova_%s" % m, stale=("anova_%s_check" % m,))
+        if m in a.simple:
+            table(a.simple[m], "simple_effects_%s" % m, notes=[warning])
+        else:
+            refused("simple_effects_%s" % m)
         if a.correlation[m] is not None:
             table(a.correlation[m], "correlation_%s" % m)
         if m in a.mixed:
-            table(a.mixed[m].fixed, "mixed_%s" % m)
-            table(a.mixed_vs_anova[m], "mixed_vs_anova_%s" % m)
+            table(a.mixed[m].fixed, "mixed_%s" % m, notes=[warning])
+            if m in a.mixed_vs_anova:
+                table(a.mixed_vs_anova[m], "mixed_vs_anova_%s" % m)
+        elif "mixed_" + m in a.refused:
+            refused("mixed_%s" % m, stale=("mixed_vs_anova_%s" % m,))
     table(a.recognition, "recognition")
     for c, cm in a.confusion.items():
         table(cm.reset_index(), "confusion_%s" % c)
@@ -217,21 +252,17 @@ def summary_markdown(a, figs=None):
     if a.dropped:
         out += ["", "## Dropped participants (on_incomplete=drop)", ""]
         out += ["- `%s`: %s" % (p, why) for p, why in sorted(a.dropped.items())]
+    beside = _beside(small_sample_warning(len(a.participants)))
     for m in MEASURES:
-        an = a.anova[m]
-        t = an.table.rename(columns=_ANOVA_HEADERS)
-        out += ["", "## %s" % MEASURE_TITLES[m].capitalize(), "",
-                "Two-way repeated-measures ANOVA, condition (prototype, borfeo) x emotion "
-                "(pingouin; F and p agree with statsmodels AnovaRM to %g):" % an.tol, "",
-                to_markdown(t)]
-        for r in an.table.itertuples():
-            out.append("- %s: F(%d, %d) = %.2f, p %s, partial eta sq. = %.3f%s"
-                       % (r.Source, r.ddof1, r.ddof2, r.F, _p(r.p_unc), r.np2,
-                          "" if r.ddof1 == 1 or not hasattr(r, "p_GG_corr")
-                          else " (Greenhouse-Geisser p %s)" % _p(r.p_GG_corr)))
-        out += ["", "Simple main effects of condition per emotion (paired t-tests, borfeo - prototype):", "",
-                to_markdown(a.simple[m][["emotion", "n", "mean_prototype", "mean_borfeo", "mean_diff", "T",
-                                         "dof", "p_unc", "p_corr", "significant", "cohen_d"]])]
+        out += ["", "## %s" % MEASURE_TITLES[m].capitalize(), ""]
+        out += _anova_markdown(a.anova[m], beside) if m in a.anova else ["**%s**" % a.refused["anova_" + m]]
+        if m in a.simple:
+            shown = ["emotion", "n", "mean_prototype", "mean_borfeo", "mean_diff", "T", "dof", "p_unc", "p_corr",
+                     "significant", "cohen_d"] + (["note"] if a.simple[m]["note"].astype(bool).any() else [])
+            out += ["", "Simple main effects of condition per emotion (paired t-tests, borfeo - prototype)%s:"
+                    % beside, "", to_markdown(a.simple[m][shown])]
+        else:
+            out += ["", "**%s**" % a.refused["simple_effects_" + m], ""]
         out += ["Cell means with 95% CI (t-based, over participants):", "", to_markdown(a.summary[m])]
         if "means_" + m in figs:
             out += ["![means](%s)" % os.path.basename(figs["means_" + m]), ""]
@@ -241,22 +272,47 @@ def summary_markdown(a, figs=None):
             if "correlation_" + m in figs:
                 out += ["![correlation](%s)" % os.path.basename(figs["correlation_" + m]), ""]
         if m in a.mixed:
-            out += _mixed_markdown(a.mixed[m], a.mixed_vs_anova[m], a.alpha)
+            out += _mixed_markdown(a.mixed[m], a.mixed_vs_anova.get(m), a.alpha, beside)
+        elif "mixed_" + m in a.refused:
+            out += ["**%s**" % a.refused["mixed_" + m], ""]
     if not a.has_machine_scores:
         out += ["", "No machine scores (no manifest, or no `machine_score` values): correlation skipped."]
     out += _reviewer_markdown(a, figs)
     return "\n".join(out) + "\n"
 
 
-def _mixed_markdown(mx, cmp, alpha):
+def _beside(warning):
+    """The small-sample warning as it follows a p-value in the summary, or ""."""
+    return " (**%s**)" % warning if warning else ""
+
+
+def _anova_markdown(an, beside):
+    out = ["Two-way repeated-measures ANOVA, condition (prototype, borfeo) x emotion "
+           "(pingouin; F and p agree with statsmodels AnovaRM to %g):" % an.tol, "",
+           to_markdown(an.table.rename(columns=_ANOVA_HEADERS))]
+    for r in an.table.itertuples():
+        if r.Source in an.untested:
+            out.append("- %s: %s" % (r.Source, an.untested[r.Source]))
+            continue
+        out.append("- %s: F(%d, %d) = %.2f, p %s, partial eta sq. = %.3f%s%s"
+                   % (r.Source, r.ddof1, r.ddof2, r.F, _p(r.p_unc), r.np2,
+                      "" if r.ddof1 == 1 or not hasattr(r, "p_GG_corr")
+                      else " (Greenhouse-Geisser p %s)" % _p(r.p_GG_corr), beside))
+    return out
+
+
+def _mixed_markdown(mx, cmp, alpha, beside=""):
     c, i, v = mx.condition, mx.interaction, mx.variances
     out = ["Linear mixed model (statsmodels MixedLM, REML, %s; participants and stimuli as crossed random "
            "intercepts, %d ratings%s):" % (mx.method, mx.n_obs, "" if mx.converged else ", NOT converged"), "",
-           "- borfeo - prototype = %.3f (SE %.3f), z = %.2f, p %s" % (c["estimate"], c["se"], c["z"], _p(c["p"])),
-           "- condition x emotion: Wald chi2(%d) = %.2f, p %s" % (i["df"], i["chi2"], _p(i["p"])),
+           "- borfeo - prototype = %.3f (SE %.3f), z = %.2f, p %s%s"
+           % (c["estimate"], c["se"], c["z"], _p(c["p"]), beside),
+           "- condition x emotion: Wald chi2(%d) = %.2f, p %s%s" % (i["df"], i["chi2"], _p(i["p"]), beside),
            "- variances: participant %.3g, stimulus %.3g, residual %.3g"
-           % (v["participant"], v["stimulus"], v["residual"]), "",
-           to_markdown(cmp)]
+           % (v["participant"], v["stimulus"], v["residual"]), ""]
+    if cmp is None:
+        return out + ["No comparison with the RM-ANOVA: it was not computed.", ""]
+    out.append(to_markdown(cmp))
     for r in cmp.itertuples():
         if r.agree is False:
             out += ["**The mixed model and the RM-ANOVA disagree on %s** (alpha %g): RM-ANOVA p %s, mixed model "
@@ -386,8 +442,16 @@ def main(argv=None):
         return 1
     for p, why in sorted(a.dropped.items()):
         print("dropped participant %s: %s" % (p, why), file=sys.stderr)
-    t = a.anova["target"].table
-    print("%d participants; target ratings: %s" % (len(a.participants), "; ".join(
-        "%s F(%d,%d)=%.2f p=%.3g" % (r.Source, r.ddof1, r.ddof2, r.F, r.p_unc) for r in t.itertuples())))
+    line = "%d participants" % len(a.participants)
+    warning = small_sample_warning(len(a.participants))
+    if "target" in a.anova:
+        an = a.anova["target"]
+        line += "; target ratings: " + "; ".join(
+            "%s not tested (zero error variance)" % r.Source if r.Source in an.untested else
+            "%s F(%d,%d)=%.2f p=%.3g" % (r.Source, r.ddof1, r.ddof2, r.F, r.p_unc) for r in an.table.itertuples())
+        line += " (%s)" % warning if warning else ""
+    print(line)
+    for why in a.refused.values():
+        print(why)
     print("report: %s" % os.path.join(out, "summary.md"))
     return 0

@@ -6,7 +6,8 @@ participant x condition x emotion cells made from them.  No ROS here.
 
 import math
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Dict
 
 import numpy as np
 import pandas as pd
@@ -14,6 +15,38 @@ import pandas as pd
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.ratings_io import (AGREEMENT_TOL, CONDITIONS, MEASURES, PADJUST_METHODS, AnalysisError,
                                             load_manifest)
+
+MIN_ERROR_DF = 2         # a test over participants with fewer error degrees of freedom is refused
+FEW_PARTICIPANTS = 10    # below this many, p-values are reported with a warning in words
+ZERO_VARIANCE = 1e-10    # error sum of squares below this share of the total counts as none
+
+
+class TooFewParticipants(AnalysisError):
+    """The sample cannot carry a test at all; the message is the sentence that says why."""
+
+
+def too_few_participants(n, test):
+    """The sentence refusing ``test`` over ``n`` participants, or None when they leave enough error df.
+
+    Every test over participants here (the RM-ANOVA's effects, the paired
+    t-tests) has at least n - 1 degrees of freedom of error.
+    """
+    df = n - 1
+    if df >= MIN_ERROR_DF:
+        return None
+    df = max(df, 0)
+    return ("%s is not computed: %d %s %d degree%s of freedom of error (n - 1), and the test needs at least %d; "
+            "with so few its p-values mean nothing. It needs at least %d participants, and %d or more to mean much."
+            % (test, n, "participant leaves" if n == 1 else "participants leave", df, "" if df == 1 else "s",
+               MIN_ERROR_DF, MIN_ERROR_DF + 1, FEW_PARTICIPANTS))
+
+
+def small_sample_warning(n):
+    """The words to put beside p-values of a test over ``n`` participants; "" when there are enough."""
+    if n >= FEW_PARTICIPANTS:
+        return ""
+    return "n = %d: too few participants for this test to mean much" % n
+
 
 # --------------------------------------------------------------------------
 # Cells
@@ -123,6 +156,8 @@ class AnovaResult:
     (partial eta squared).  ``statsmodels``: AnovaRM's Source, F, ddof1,
     ddof2, p_unc.  ``agreement``: both side by side with absolute
     differences; construction fails if they differ by more than ``tol``.
+    ``untested``: {source: why} for the sources without error variance,
+    whose F, p and np2 are NaN in ``table``.
     """
     measure: str
     n_participants: int
@@ -130,6 +165,7 @@ class AnovaResult:
     statsmodels: pd.DataFrame
     agreement: pd.DataFrame
     tol: float = AGREEMENT_TOL
+    untested: Dict[str, str] = field(default_factory=dict)
 
     def row(self, source):
         return self.table.set_index("Source").loc[source]
@@ -174,21 +210,59 @@ def statsmodels_rm_anova(cells):
     return out
 
 
+def _interaction_ss(y):
+    """Sum of squares of a participants x levels table left after the participant and level means."""
+    r = y - y.mean(axis=1, keepdims=True) - y.mean(axis=0, keepdims=True) + y.mean()
+    return float((r ** 2).sum())
+
+
+def zero_error_sources(wide):
+    """{source: why} for the RM-ANOVA sources whose error variance is zero.
+
+    Each source's error term is its interaction with the participants; when
+    that is zero (every participant shows the effect alike, or the ratings
+    do not vary at all) F is infinite or 0/0, and pingouin and statsmodels
+    return different meaningless numbers (inf against -3e14).
+    """
+    y = wide.to_numpy(float).reshape(len(wide), len(CONDITIONS), -1)
+    total = float(((y - y.mean()) ** 2).sum())
+    diff = y[:, CONDITIONS.index("borfeo")] - y[:, CONDITIONS.index("prototype")]
+    per_diff = diff.mean(axis=1)
+    error = {
+        "condition": (float(((per_diff - per_diff.mean()) ** 2).sum()),
+                      "every participant's borfeo - prototype difference is the same"),
+        "emotion": (_interaction_ss(y.mean(axis=1)),
+                    "every participant's ratings differ between the emotions in the same way"),
+        "condition * emotion": (_interaction_ss(diff),
+                                "every participant's borfeo - prototype differences change over the emotions in "
+                                "the same way"),
+    }
+    return {src: why for src, (ss, why) in error.items() if not ss > ZERO_VARIANCE * total}
+
+
 def two_way_rm_anova(cells, measure="target", tol=AGREEMENT_TOL):
     """RM-ANOVA condition x emotion on cells (participant, condition, emotion, value).
 
     Computed with pingouin ``rm_anova`` and with statsmodels ``AnovaRM``;
     raises :class:`AnalysisError` when their F or p differ by more than
-    ``tol`` (F relative to max(1, |F|)).
+    ``tol`` (F relative to max(1, |F|)), and :class:`TooFewParticipants`
+    when the participants leave fewer than MIN_ERROR_DF degrees of freedom
+    of error.  A source without error variance is not tested
+    (``untested``) rather than compared.
     """
     wide = _wide(cells)
     n = len(wide)
     n_emo = len(_emotions_in(cells["emotion"]))
-    if n < 2:
-        raise AnalysisError("the RM-ANOVA needs at least 2 participants, got %d" % n)
+    refusal = too_few_participants(n, "The RM-ANOVA of the %s ratings" % measure)
+    if refusal:
+        raise TooFewParticipants(refusal)
     if n_emo < 2:
         raise AnalysisError("the two-way RM-ANOVA needs at least 2 target emotions, got %d" % n_emo)
+    untested = {src: "not tested: its error variance is zero (%s), so F is infinite or undefined and a p-value "
+                     "would mean nothing" % why for src, why in zero_error_sources(wide).items()}
     pg_t = pingouin_rm_anova(cells)
+    blanked = [c for c in ("F", "p_unc", "p_GG_corr", "np2") if c in pg_t.columns]
+    pg_t.loc[pg_t["Source"].isin(list(untested)), blanked] = np.nan
     sm_t = statsmodels_rm_anova(cells)
     a = pg_t[["Source", "F", "p_unc", "ddof1", "ddof2"]].merge(
         sm_t, on="Source", how="outer", suffixes=("_pingouin", "_statsmodels"))
@@ -196,6 +270,8 @@ def two_way_rm_anova(cells, measure="target", tol=AGREEMENT_TOL):
     a["abs_diff_p"] = (a["p_unc_pingouin"] - a["p_unc_statsmodels"]).abs()
     bad = []
     for r in a.itertuples():
+        if r.Source in untested:
+            continue
         both_nan_F = math.isnan(r.F_pingouin) and math.isnan(r.F_statsmodels)
         both_nan_p = math.isnan(r.p_unc_pingouin) and math.isnan(r.p_unc_statsmodels)
         # zero error variance: pingouin says inf, statsmodels ~1e15; both mean "infinite"
@@ -213,7 +289,8 @@ def two_way_rm_anova(cells, measure="target", tol=AGREEMENT_TOL):
         columns={"ddof1_pingouin": "ddof1", "ddof2_pingouin": "ddof2"})
     order = {s: i for i, s in enumerate(SOURCES)}
     a = a.sort_values("Source", key=lambda s: s.map(order)).reset_index(drop=True)
-    return AnovaResult(measure=measure, n_participants=n, table=pg_t, statsmodels=sm_t, agreement=a, tol=tol)
+    return AnovaResult(measure=measure, n_participants=n, table=pg_t, statsmodels=sm_t, agreement=a, tol=tol,
+                       untested=untested)
 
 
 # --------------------------------------------------------------------------
@@ -227,24 +304,38 @@ def _float(v):
         return float("nan")
 
 
-def simple_effects(cells, padjust="holm", alpha=0.05):
+def simple_effects(cells, padjust="holm", alpha=0.05, measure="target"):
     """Simple main effect of condition within each emotion: paired t-tests.
 
     One row per emotion: n, mean_prototype, mean_borfeo, mean_diff
     (borfeo - prototype), T, dof, p_unc, p_corr (``padjust`` over the
     emotions: "holm" (default) or "bonferroni"), significant (p_corr <
-    alpha), cohen_d, ci95_low/ci95_high (of the mean difference), BF10.
+    alpha), cohen_d, ci95_low/ci95_high (of the mean difference), BF10,
+    note (why an emotion is not tested: its differences do not vary).
+    Raises :class:`TooFewParticipants` below MIN_ERROR_DF degrees of freedom
+    (its sentence names ``measure``).
     """
     import pingouin as pg
     if padjust not in PADJUST_METHODS:
         raise ValueError("padjust must be one of %s, not %r" % (", ".join(PADJUST_METHODS), padjust))
     wide = _wide(cells)
+    refusal = too_few_participants(len(wide), "The paired t-test of condition within each emotion (%s "
+                                   "ratings)" % measure)
+    if refusal:
+        raise TooFewParticipants(refusal)
     rows = []
     for emo in _emotions_in(cells["emotion"]):
         x = wide[("borfeo", emo)].to_numpy(float)
         y = wide[("prototype", emo)].to_numpy(float)
         row = dict(emotion=emo, n=len(x), mean_prototype=float(y.mean()), mean_borfeo=float(x.mean()),
-                   mean_diff=float((x - y).mean()))
+                   mean_diff=float((x - y).mean()), note="")
+        if not np.ptp(x - y) > 0:
+            # pingouin answers T = inf, p = 0 here: "significant" for a difference nobody measured the spread of.
+            row.update(T=np.nan, dof=float(len(x) - 1), p_unc=np.nan, cohen_d=np.nan, ci95_low=np.nan,
+                       ci95_high=np.nan, BF10=np.nan,
+                       note="not tested: every participant's borfeo - prototype difference is the same")
+            rows.append(row)
+            continue
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             t = pg.ttest(x, y, paired=True).rename(columns={"p-val": "p_val", "CI95%": "CI95"}).iloc[0]
@@ -264,7 +355,7 @@ def simple_effects(cells, padjust="holm", alpha=0.05):
     out["padjust"] = padjust
     out["significant"] = out["p_corr"] < alpha
     return out[["emotion", "n", "mean_prototype", "mean_borfeo", "mean_diff", "T", "dof", "p_unc", "p_corr",
-                "padjust", "significant", "cohen_d", "ci95_low", "ci95_high", "BF10"]]
+                "padjust", "significant", "cohen_d", "ci95_low", "ci95_high", "BF10", "note"]]
 
 
 def stimulus_means(ratings, manifest=None):

@@ -29,7 +29,8 @@ import pandas as pd
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN, RatingsFileError
-from borfeo_ros.analysis.ratings_stats import _emotions_in, _wide, stimulus_scores
+from borfeo_ros.analysis.ratings_stats import (TooFewParticipants, _emotions_in, _wide, stimulus_scores,
+                                               too_few_participants)
 
 ATTENTION_COLUMNS = ("participant", "check", "rated", "expected", "rating")
 ICC_NAMES = {"ICC1": "ICC(1,1)", "ICC2": "ICC(A,1)", "ICC3": "ICC(C,1)",
@@ -133,10 +134,15 @@ def mixed_model(ratings, measure="target"):
     stimulus.  statsmodels ``MixedLM`` with one group and two variance
     components; L-BFGS first (statsmodels' default BFGS often stops early on
     this crossed design), then Powell and Nelder-Mead if it does not
-    converge.  Returns a :class:`MixedResult`.
+    converge.  Returns a :class:`MixedResult`; raises
+    :class:`TooFewParticipants` when the participants are too few to
+    estimate their variance (the rule of the RM-ANOVA).
     """
     import statsmodels.formula.api as smf
     d = _mixed_data(ratings, measure)
+    refusal = too_few_participants(d["participant"].nunique(), "The linear mixed model of the %s ratings" % measure)
+    if refusal:
+        raise TooFewParticipants(refusal)
     emotions = _emotions_in(d["target"])
     formula = "value ~ C(condition, Sum) * C(target, Sum)" if len(emotions) > 1 else "value ~ C(condition, Sum)"
     model = smf.mixedlm(formula, d, groups="one", re_formula="0",
