@@ -89,7 +89,7 @@ class RobotBridge:
                 idle_timeout=rospy.get_param("~idle_timeout", 0.0),
                 feedback_timeout=rospy.get_param("~feedback_timeout", 0.0),
                 lease_ttl=rospy.get_param("~lease_ttl", 5.0), commissioning=self.commissioning,
-                on_start=rospy.get_param("~on_start", "neutral"),
+                on_start=rospy.get_param("~on_start", "neutral"), keepalive=rospy.get_param("~keepalive", 0.0),
                 now=time.monotonic(), log_warn=lambda m: rospy.logwarn("robot_bridge: %s" % m))
             if not isinstance(state_rate, (int, float)) or not 0 < state_rate < float("inf"):
                 raise ValueError("state_rate must be a number of Hz above 0, not %r" % (state_rate,))

@@ -83,13 +83,17 @@ class SimNikola:
         with self.lock:
             values, error = self.sim.handle(msg.data, time.monotonic())
             received, refused = self.sim.received, self.sim.refused
-        if error:
-            rospy.logwarn("sim_nikola: refused rc/command: %s", error)
-            self.ret.publish(String(data=proto.encode_error(error)))
-            self.refused_pub.publish(UInt32(refused))
-        elif values is not None:
-            self.last_pub.publish(UInt8MultiArray(data=bytes(values)))
-            self.count_pub.publish(UInt32(received))
+        try:
+            if error:
+                rospy.logwarn("sim_nikola: refused rc/command: %s", error)
+                self.ret.publish(String(data=proto.encode_error(error)))
+                self.refused_pub.publish(UInt32(refused))
+            elif values is not None:
+                self.last_pub.publish(UInt8MultiArray(data=bytes(values)))
+                self.count_pub.publish(UInt32(received))
+        except rospy.ROSException:
+            if not rospy.is_shutdown():    # a command that arrives as the node shuts down: nothing to tell
+                raise
 
     def pose(self):
         with self.lock:

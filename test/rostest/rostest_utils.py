@@ -51,6 +51,18 @@ class Latest:
         return None
 
 
+def node_pid(name):
+    """The process id of a ROS node, asked of the node itself (its getPid API)."""
+    import xmlrpc.client
+
+    import rosgraph
+    uri = rosgraph.Master(rospy.get_name()).lookupNode(name)
+    code, message, pid = xmlrpc.client.ServerProxy(uri).getPid(rospy.get_name())
+    if code != 1:
+        raise RuntimeError("%s: %s" % (name, message))
+    return int(pid)
+
+
 def wait_for_subscribers(pub, n=1, timeout=10.0):
     deadline = time.monotonic() + timeout
     while pub.get_num_connections() < n and time.monotonic() < deadline:

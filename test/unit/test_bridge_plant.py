@@ -251,3 +251,18 @@ def test_only_the_controller_may_publish_readings():
     assert core.clear_fault(0.4)[0]
     core.set_feedback_publishers(["/play_1234"], 0.5, controller="/sim_nikola")
     assert "/play_1234" in core.fault
+
+
+def test_keepalive_repeats_the_held_pose_at_rest_and_stops_under_a_fault():
+    face = PlantFace(keepalive=0.5)
+    face.run(0.5)
+    face.move(pose_with(x32=80))
+    face.run(2.0)
+    n = len(face.sent)
+    face.run(2.0)
+    repeats = face.sent[n:]
+    assert len(repeats) in (3, 4, 5) and all(p == face.core.player.current for _, p, _ in repeats)
+    face.core.controller_error("valve 3", face.now)
+    n = len(face.sent)
+    face.run(2.0)
+    assert face.sent[n:] == []                      # a controller watchdog may take the face now

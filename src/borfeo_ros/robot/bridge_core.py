@@ -94,12 +94,14 @@ def _is_seconds(value, zero_ok=True):
 
 class BridgeCore:
     def __init__(self, robot, library=None, default_duration=None, idle_timeout=0.0, now=0.0,
-                 log_warn=None, feedback_timeout=None, lease_ttl=5.0, commissioning=None, on_start="neutral"):
+                 log_warn=None, feedback_timeout=None, lease_ttl=5.0, commissioning=None, on_start="neutral",
+                 keepalive=0.0):
         ctl = robot.controller
         # the node's settings are checked here, at start: a bad one is an error, not a late surprise
         for name, value, zero in (("move_duration", default_duration, "the robot file's"),
                                   ("feedback_timeout", feedback_timeout, "the robot file's"),
-                                  ("idle_timeout", idle_timeout, "never"), ("lease_ttl", lease_ttl, None)):
+                                  ("idle_timeout", idle_timeout, "never"), ("lease_ttl", lease_ttl, None),
+                                  ("keepalive", keepalive, "never")):
             if value is not None and not _is_seconds(value, zero_ok=zero is not None):
                 raise ValueError("%s must be a finite number of seconds, %s, not %r" % (
                     name, "0 or more (0: %s)" % zero if zero else "more than 0", value))
@@ -124,6 +126,10 @@ class BridgeCore:
         self.following = FollowingCheck([a.id for a in robot.axes], self._lags(), robot.neutral, now,
                                         UNCOMMISSIONED_SHARE if commissioning is None else COMMISSIONED_SHARE)
         self.on_start = on_start
+        # A controller with a watchdog (it returns the face to neutral when its client falls
+        # silent) needs to hear the held pose again while the face rests; none while a fault holds.
+        self.keepalive = float(keepalive or 0.0)
+        self._last_sent = now
         self.commissioning_label = "" if commissioning is None else "%s (%s)" % (
             getattr(commissioning, "path", "") or "commissioning", getattr(commissioning, "date", "?"))
         self.emergency = False
@@ -390,6 +396,10 @@ class BridgeCore:
             self._error(self.feedback.describe_silence(now, self.spec.return_topic), now)
             self._interrupt(now, "feedback lost")
         if not self.player.moving:
+            if (self.keepalive > 0 and now - self._last_sent >= self.keepalive and not self.fault
+                    and self._located and (not self.spec.feedback or self._following_now(now))):
+                self._last_sent = now
+                return list(self.player.current)
             return None
         period = 1.0 / self.spec.output_rate
         if now < self._next_tick - 1e-9:
@@ -402,6 +412,7 @@ class BridgeCore:
         if pose is None:
             return None
         self.following.sent(pose, now)
+        self._last_sent = now
         # Keep the cadence (from now, after a rest), never two steps closer than most of a period.
         base = self._next_tick if now - self._next_tick < period else now
         self._next_tick = max(base + period, now + 0.8 * period)
@@ -447,10 +458,11 @@ class BridgeCore:
         if measured:
             errors = [abs(m - t) for m, t in zip(measured, target)]
             off = [a.id for a, e, tol in zip(self.robot.axes, errors, self.tolerance) if e > tol]
+        locating = fresh and not self._located
         if self.player.moving:
             arrival = "moving"
-        elif self.spec.feedback and not fresh:
-            arrival = "no_feedback"
+        elif self.spec.feedback and (not fresh or locating):
+            arrival = "no_feedback"     # stale, or not located yet: a client waits as for silence
         elif self._interrupted:
             arrival = "interrupted"
         elif not self.spec.feedback:
@@ -476,7 +488,8 @@ class BridgeCore:
             feedback_gaps=self.feedback.gaps, excursions=self.excursions, faults=self.faults, fault=self.fault,
             owner=self.lease.holder if self.lease.held(now) else "", last_error=self.last_error,
             last_error_stamp=self.last_error_stamp, refused=self.refused,
-            feedback_problem="" if fresh or not self.spec.feedback else
-            self.feedback.describe_silence(now, self.spec.return_topic),
+            feedback_problem="" if not self.spec.feedback or (fresh and not locating) else
+            "the bridge has not located the face yet (waiting for steady readings on %s)" % self.spec.return_topic
+            if locating else self.feedback.describe_silence(now, self.spec.return_topic),
             following_error=float(self.following.last.error), emergency_stop=self.emergency,
             commissioning=self.commissioning_label)
