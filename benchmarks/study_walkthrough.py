@@ -75,7 +75,9 @@ def screenshots(url, store, out):
         d.find_element(By.ID, "consent-agree").click()
         shots["consent"] = os.path.join(out, "study_consent.png")
         d.save_screenshot(shots["consent"])
-        d.find_element(By.ID, "start").click()
+        d.find_element(By.ID, "new-participant").click()
+        wait_for(d, lambda d: d.find_element(By.ID, "new-confirm").is_displayed())
+        d.find_element(By.ID, "new-yes").click()
         wait_for(d, lambda d: d.find_element(By.ID, "instructions-page").is_displayed())
         d.find_element(By.ID, "begin").click()
         wait_for(d, lambda d: d.find_element(By.ID, "face-page").is_displayed())
@@ -84,6 +86,12 @@ def screenshots(url, store, out):
             d.find_element(By.ID, "r-%s-%d" % (e, v)).click()
         shots["face"] = os.path.join(out, "study_face.png")
         d.save_screenshot(shots["face"])
+        # Nothing answered: a participant with part of the faces would be left out of fit_human_model's study.
+        d.refresh()     # the browser keeps the code: the page continues this participant
+        wait_for(d, lambda d: d.find_element(By.ID, "code-note").text)
+        d.find_element(By.ID, "consent-agree").click()
+        shots["resume"] = os.path.join(out, "study_resume.png")
+        d.save_screenshot(shots["resume"])
     finally:
         d.quit()
     return shots
@@ -152,6 +160,7 @@ def main(argv=None):
         images = os.path.join(common.ROOT, "docs", "images")
         shutil.copyfile(shots["consent"], os.path.join(images, "study_consent.png"))
         shutil.copyfile(shots["face"], os.path.join(images, "study_face.png"))
+        shutil.copyfile(shots["resume"], os.path.join(images, "study_resume.png"))
         shutil.copyfile(os.path.join(analysis, "confusion.png"), os.path.join(images, "study_confusion.png"))
     print("-> %s" % args.out)
     return 0

@@ -12,18 +12,24 @@ page and the instructions, then each participant's faces in their order from
 JSON API (every refusal is a 4xx with ``{"error": reason}``):
 
     GET  /api/study                      title, consent, instructions, emotions, scale labels, faces per participant
-    POST /api/start   {participant?}     start or resume (no code: the next unused one) -> progress
+    POST /api/start   {participant} or {new: true}   resume that code, or start the next unused one -> progress
     POST /api/answer  {participant, stimulus, kind, ratings: {emotion: 1..7}} -> progress
     GET  /api/progress?participant=P01   -> progress
     GET  /stimulus/<name>                the face image of a stimulus of the manifest
 
 progress = {participant, done, total, finished, next: {kind, stimulus, image,
 check, rated, expected} or null}.
+
+A new participant is made only when asked for (``new: true``, the page's
+"New participant" after a confirmation); the page keeps the code in the
+browser's localStorage under the study's ``study_id``, so a reload continues
+the same person.
 """
 
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import os
 import sys
@@ -76,6 +82,12 @@ def study_texts(store):
     return {k: v.format(**fmt) for k, v in texts.items()}
 
 
+def study_id(store):
+    """Names this study (its export and responses folders) in the browser's storage: another study served on
+    the same address has codes P01... too, for other people."""
+    return hashlib.sha256(("%s\0%s" % (store.export_dir, store.dir)).encode("utf-8")).hexdigest()[:12]
+
+
 def _progress_json(p):
     item = p.pop("item")
     nxt = None
@@ -106,7 +118,8 @@ def make_app(store: StudyStore) -> web.Application:
     texts = study_texts(store)
     info = dict(texts, emotions=list(EMOTIONS), adjectives=[QUESTION_ADJECTIVES[e] for e in EMOTIONS],
                 scale_min=RATING_MIN, scale_max=RATING_MAX, min_label=SCALE_MIN_LABEL, max_label=SCALE_MAX_LABEL,
-                faces=max(len(v) for v in store.orders.values()), attention_every=store.attention_every)
+                faces=max(len(v) for v in store.orders.values()), attention_every=store.attention_every,
+                study_id=study_id(store))
 
     async def index(request):
         return web.FileResponse(os.path.join(STATIC, "index.html"), headers={"Cache-Control": "no-store"})
@@ -120,6 +133,10 @@ def make_app(store: StudyStore) -> web.Application:
             code = body.get("participant")
             if code is not None and not isinstance(code, str):
                 raise Refused(400, "participant must be a code such as P01")
+            if body.get("new") is True:
+                if code:
+                    raise Refused(400, "give either a participant code or new: true, not both")
+                return web.json_response(_progress_json(store.start_new()))
             return web.json_response(_progress_json(store.start(code)))
         except Refused as e:
             return _refused(e)

@@ -212,13 +212,18 @@ class StudyStore:
                           % (participant, max(self.orders)))
 
     # -- actions -----------------------------------------------------------------------------------
-    def start(self, participant=None):
-        """Start or resume ``participant``; with None the first participant nobody has started yet."""
+    def start_new(self):
+        """Start the first participant nobody has started yet: only on an explicit choice of a new participant,
+        since a code made up for someone who already answered splits their answers over two codes."""
+        free = [p for p in sorted(self.orders) if p not in self.started and not self.rated[p]]
+        if not free:
+            raise Refused(409, "every participant code of this study has been used: ask the experimenter")
+        return self.start(free[0])
+
+    def start(self, participant):
+        """Start or resume ``participant`` (their code, in any case)."""
         if participant is None or not str(participant).strip():
-            free = [p for p in sorted(self.orders) if p not in self.started and not self.rated[p]]
-            if not free:
-                raise Refused(409, "every participant code of this study has been used: ask the experimenter")
-            participant = free[0]
+            raise Refused(400, "no participant code: give yours to continue, or choose a new participant")
         participant = str(participant).strip().upper()
         self._known(participant)
         if participant in self.finished:

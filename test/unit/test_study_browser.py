@@ -1,4 +1,5 @@
-"""The rating-study questionnaire in real headless Chromium: two participants, one stops and resumes.
+"""The rating-study questionnaire in real headless Chromium: two participants, one stops and resumes;
+a reload continues the same participant, and a new one is made only when asked for.
 
 The ratings file must hold exactly what was clicked, in the participants'
 orders, and analyze_ratings must run on it.
@@ -45,14 +46,29 @@ def visible(driver, i):
     return by_id(driver, i).is_displayed()
 
 
-def open_and_start(driver, url, code=""):
-    driver.get(url)
-    wait_for(driver, lambda d: visible(d, "consent-page"), message="consent page")
-    assert not by_id(driver, "start").is_enabled()          # consent first
+def open_consent(driver, url=None):
+    """Open (or, without ``url``, reload) the page; returns once the consent page shows its code note."""
+    if url:
+        driver.get(url)
+    else:
+        driver.refresh()
+    wait_for(driver, lambda d: visible(d, "consent-page") and by_id(d, "code-note").text, message="consent page")
+    assert not by_id(driver, "start").is_enabled() and not by_id(driver, "new-participant").is_enabled()
     by_id(driver, "consent-agree").click()
-    if code:
-        by_id(driver, "code").send_keys(code)
-    by_id(driver, "start").click()
+
+
+def open_and_start(driver, url, code="", new=False):
+    """Consent, then Start with ``code`` typed in (or the code the browser keeps), or a confirmed new participant."""
+    open_consent(driver, url)
+    if new:
+        by_id(driver, "new-participant").click()
+        wait_for(driver, lambda d: visible(d, "new-confirm"))
+        by_id(driver, "new-yes").click()
+    else:
+        if code:
+            by_id(driver, "code").clear()
+            by_id(driver, "code").send_keys(code)
+        by_id(driver, "start").click()
     wait_for(driver, lambda d: visible(d, "instructions-page") or visible(d, "error"), message="instructions")
 
 
@@ -108,7 +124,7 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
 
     a = new_browser()
     try:
-        open_and_start(a, study["url"])
+        open_and_start(a, study["url"], new=True)
         assert by_id(a, "my-code").text == "P01"                 # the first unused code
         by_id(a, "begin").click()
         rater.answer(a, "P01", 4, wrong_check=True)             # 3 faces and the first check (answered wrong)
@@ -125,7 +141,7 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
 
     b = new_browser()
     try:
-        open_and_start(b, study["url"])
+        open_and_start(b, study["url"], new=True)
         assert by_id(b, "my-code").text == "P02"
         by_id(b, "begin").click()
         rater.answer(b, "P02", n_pages)
@@ -170,6 +186,57 @@ def test_two_participants_one_stops_and_resumes(study, tmp_path):
     summary = open(os.path.join(out, "summary.md")).read()
     assert "participants analysed: 2" in summary
     assert "## Attention checks" in summary and "1 failed (more than the allowed failures): P01" in summary
+
+
+@pytest.mark.slow
+def test_a_reload_continues_the_same_participant(study, tmp_path):
+    """The code field showed a grey placeholder P01 after a reload, and Start made a new participant (P03)."""
+    store = study["store"]
+    rater = Rater(seed=3, plans=store.plans)
+    d = new_browser()
+    try:
+        d.set_window_size(900, 700)
+        open_consent(d, study["url"])
+        assert by_id(d, "code").get_attribute("value") == ""
+        assert not by_id(d, "start").is_enabled()                # no code: Start is not a new participant
+        open_and_start(d, study["url"], new=True)
+        assert by_id(d, "my-code").text == "P01"
+        by_id(d, "begin").click()
+        rater.answer(d, "P01", 2)                                # two faces; the next page is a check
+
+        open_consent(d)                                          # the reload
+        code = by_id(d, "code")
+        assert code.get_attribute("value") == "P01" and not code.get_attribute("placeholder")
+        assert "keeps the code P01 (2 of 6 faces rated)" in by_id(d, "code-note").text
+        d.save_screenshot(str(tmp_path / "study_resume.png"))
+        by_id(d, "start").click()
+        wait_for(d, lambda d: visible(d, "instructions-page"))
+        assert by_id(d, "my-code").text == "P01" and visible(d, "resume-note")
+        by_id(d, "begin").click()
+        rater.answer(d, "P01", 1)                                # P01's next page, the check
+        assert store.started == {"P01"}
+
+        open_consent(d)
+        by_id(d, "new-participant").click()
+        wait_for(d, lambda d: visible(d, "new-confirm"))
+        assert "stay with P01" in by_id(d, "new-confirm-text").text
+        d.save_screenshot(str(tmp_path / "study_new_confirm.png"))
+        by_id(d, "new-cancel").click()
+        assert not visible(d, "new-confirm") and by_id(d, "code").get_attribute("value") == "P01"
+        assert store.started == {"P01"}
+        by_id(d, "new-participant").click()
+        by_id(d, "new-yes").click()
+        wait_for(d, lambda d: visible(d, "instructions-page"))
+        assert by_id(d, "my-code").text == "P02"
+        open_consent(d)
+        assert by_id(d, "code").get_attribute("value") == "P02"  # the browser now keeps the new code
+    finally:
+        d.quit()
+    with open(store.sessions_path, newline="") as f:
+        assert [(r["participant"], r["event"]) for r in csv.DictReader(f)] == [("P01", "started"),
+                                                                              ("P02", "started")]
+    with open(store.ratings_path, newline="") as f:
+        assert {r["participant"] for r in csv.DictReader(f)} == {"P01"}
 
 
 def test_the_page_needs_the_token(study):

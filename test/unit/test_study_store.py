@@ -32,7 +32,12 @@ def ones(v=3):
 
 def test_answers_restart_and_refusals(export):
     s = StudyStore(export, attention_every=4)
-    p = s.start()
+    for no_code in (None, "", "  "):
+        with pytest.raises(Refused, match="no participant code") as e:
+            s.start(no_code)                                    # never a made-up new participant
+        assert e.value.status == 400
+    assert not s.started
+    p = s.start_new()
     assert p["participant"] == "P01" and p["done"] == 0 and p["item"].stimulus == s.orders["P01"][0]
     with pytest.raises(Refused) as e:
         s.answer("P01", s.orders["P01"][1], ones())             # not the next page
@@ -51,7 +56,7 @@ def test_answers_restart_and_refusals(export):
     # A new server on the same folder continues where P01 stopped.
     s2 = StudyStore(export, attention_every=4)
     assert s2.progress("P01")["item"].stimulus == s.orders["P01"][1]
-    assert s2.start()["participant"] == "P02"                   # P01 is taken
+    assert s2.start_new()["participant"] == "P02"               # P01 is taken
     for item in s2.plans["P01"][1:]:
         vals = ones(2)
         if item.kind == "attention":
@@ -98,9 +103,14 @@ def test_http_api_refuses_with_reasons(export):
                     return r.status, json.loads(r.read())
             except urllib.error.HTTPError as e:
                 return e.code, json.loads(e.read())
-        assert call("/api/study")[1]["emotions"] == list(EMOTIONS)
-        status, p = call("/api/start", {})
-        assert status == 200 and p["next"]["image"] == "/stimulus/" + store.orders["P01"][0]
+        info = call("/api/study")[1]
+        assert info["emotions"] == list(EMOTIONS) and len(info["study_id"]) == 12
+        status, err = call("/api/start", {})
+        assert status == 400 and "new participant" in err["error"] and not store.started
+        assert call("/api/start", {"participant": "P01", "new": True})[0] == 400
+        status, p = call("/api/start", {"new": True})
+        assert status == 200 and p["participant"] == "P01"
+        assert p["next"]["image"] == "/stimulus/" + store.orders["P01"][0]
         assert call("/api/answer", {"participant": "P01"})[0] == 400
         status, err = call("/api/answer", {"participant": "P01", "stimulus": store.orders["P01"][1],
                                            "ratings": ones()})

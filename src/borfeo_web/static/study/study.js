@@ -1,5 +1,7 @@
 // The rating-study questionnaire (borfeo_web.study): consent, instructions, one face per page with seven
 // 1..7 scales, attention checks; every answer is sent (and stored) before the next face is shown.
+// The participant code is kept in localStorage, so a reload continues the same person; a new participant
+// is made only when asked for ("New participant", confirmed).
 "use strict";
 
 const state = { info: null, participant: null, next: null, sending: false };
@@ -25,8 +27,50 @@ async function api(method, path, body) {
   const r = await fetch(path, opts);
   let data = null;
   try { data = await r.json(); } catch (e) { data = { error: "unexpected answer from the server (" + r.status + ")" }; }
-  if (!r.ok) throw new Error(data.error || ("error " + r.status));
+  if (!r.ok) {
+    const err = new Error(data.error || ("error " + r.status));
+    err.status = r.status;
+    throw err;
+  }
   return data;
+}
+
+// Per study: another study served on this address has codes P01... too, for other people.
+function codeKey() { return "borfeo-study:" + state.info.study_id + ":participant"; }
+
+function keptCode() {
+  try { return localStorage.getItem(codeKey()) || ""; } catch (e) { return ""; }
+}
+
+function keepCode(code) {
+  try {
+    if (code) localStorage.setItem(codeKey(), code); else localStorage.removeItem(codeKey());
+  } catch (e) { /* storage refused (private window): the code is shown on the pages to note down */ }
+}
+
+const FIRST_TIME = "First time here? Choose New participant. Continuing an earlier session? Enter your code.";
+
+async function describeKeptCode(code) {
+  const note = $("code-note");
+  if (!code) { note.textContent = FIRST_TIME; return; }
+  try {
+    const p = await api("GET", "/api/progress?participant=" + encodeURIComponent(code));
+    note.textContent = p.finished
+      ? "Participant " + code + " has finished the study. For the next person, choose New participant."
+      : "This browser keeps the code " + code + " (" + p.done + " of " + p.total + " faces rated): Start " +
+        "continues with it. Someone else? Choose New participant.";
+  } catch (e) {
+    if (e.status !== 404) { note.textContent = "This browser keeps the code " + code + "."; return; }
+    keepCode("");            // not a code of this study (its orders changed): offering it would fail
+    $("code").value = "";
+    note.textContent = FIRST_TIME;
+  }
+}
+
+function updateConsentButtons() {
+  const agreed = $("consent-agree").checked;
+  $("start").disabled = !agreed || !$("code").value.trim();
+  $("new-participant").disabled = !agreed || !$("new-confirm").hidden;
 }
 
 function buildScales() {
@@ -106,12 +150,14 @@ function render(progress) {
   window.scrollTo(0, 0);
 }
 
-async function start() {
+async function start(body) {
   showError("");
   $("start").disabled = true;
+  $("new-participant").disabled = true;
   try {
-    const code = $("code").value.trim();
-    const p = await api("POST", "/api/start", { participant: code || null });
+    const p = await api("POST", "/api/start", body);
+    keepCode(p.participant);
+    $("code").value = p.participant;
     $("my-code").textContent = p.participant;
     $("resume-note").hidden = p.done === 0;
     state.participant = p.participant;
@@ -119,8 +165,24 @@ async function start() {
     show("instructions-page");
   } catch (e) {
     showError(e.message);
-    $("start").disabled = !$("consent-agree").checked;
+    updateConsentButtons();
   }
+}
+
+function askNewParticipant() {
+  const code = $("code").value.trim();
+  $("new-confirm-text").textContent = code
+    ? "Start as a new participant? The answers given under " + code + " stay with " + code + "; you get a new " +
+      "code, and this browser keeps it instead. Choose this only if you have not taken part before."
+    : "Start as a new participant? You get a new code; this browser keeps it, so a reload continues where you are.";
+  $("new-confirm").hidden = false;
+  updateConsentButtons();
+}
+
+function answerNewParticipant(yes) {
+  $("new-confirm").hidden = true;
+  updateConsentButtons();
+  if (yes) start({ new: true });
 }
 
 async function next() {
@@ -154,11 +216,19 @@ async function init() {
   $("consent-text").textContent = state.info.consent;
   $("instructions-text").textContent = state.info.instructions;
   buildScales();
-  $("consent-agree").addEventListener("change", () => { $("start").disabled = !$("consent-agree").checked; });
-  $("start").addEventListener("click", start);
+  $("consent-agree").addEventListener("change", updateConsentButtons);
+  $("code").addEventListener("input", updateConsentButtons);
+  $("start").addEventListener("click", () => start({ participant: $("code").value.trim() }));
+  $("new-participant").addEventListener("click", askNewParticipant);
+  $("new-yes").addEventListener("click", () => answerNewParticipant(true));
+  $("new-cancel").addEventListener("click", () => answerNewParticipant(false));
   $("begin").addEventListener("click", () => render(state.pending));
   $("next").addEventListener("click", next);
   $("stop").addEventListener("click", () => { $("stopped-code").textContent = state.participant; show("stopped-page"); });
+  const kept = keptCode();
+  $("code").value = kept;          // a real value, not a placeholder that looks filled in
+  await describeKeptCode(kept);
+  updateConsentButtons();
   show("consent-page");
 }
 
