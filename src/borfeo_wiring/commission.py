@@ -149,11 +149,12 @@ class BridgePort:
         return self.rospy.get_time()
 
     def sleep(self, seconds):
-        if self.rospy.is_shutdown():
-            raise CommissioningAborted("shutting down")
         if self.client.lost:
             raise CommissioningAborted("the face was taken back: %s" % self.client.lost)
-        self.rospy.sleep(seconds)
+        try:
+            self.rospy.sleep(seconds)
+        except self.rospy.ROSInterruptException:
+            raise CommissioningAborted("interrupted (ROS is shutting down)") from None
 
     def samples(self, since):
         with self.lock:

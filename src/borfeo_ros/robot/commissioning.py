@@ -329,7 +329,7 @@ class CommissionSettings:
     saturated_slope: float = 0.3         # a top segment rising less than this share of the others: saturated
     coupling_units: float = 5.0          # another axis's reading moving more than these raw units ...
     coupling_noise: float = 5.0          # ... and this many of its noise stds: coupled
-    moved_noise: float = 3.0             # a deadband step moved: the held means differ by this many stds
+    moved_noise: float = 4.0             # a deadband step moved: the held means differ by this many stds
 
 
 PRELOAD = 0.1       # share of the range a step starts above the bottom, approached from below
@@ -526,7 +526,8 @@ class _Procedure:
 
         # Baseline: every reading at rest, for noise and coupling.
         self.go(robot.neutral)
-        base_mean, base_std = _column_stats(self.hold(max(s.rest, s.window)))
+        rest = self.hold(max(s.rest, s.window), max(s.rest, s.window))
+        base_mean, base_std = _column_stats(rest)
 
         # Step response: up the range, as fast as the speed limits allow.
         preload = lo + int(round(PRELOAD * (hi - lo)))
@@ -534,7 +535,7 @@ class _Procedure:
         # Every later hold: long enough for what was measured (a dead axis has nothing to wait for).
         settle = s.min_hold if step is None else max(s.min_hold, step[1] + s.hold_taus * step[0])
         self.port.sleep(max(0.0, t_ramp + settle - self.port.now()))
-        held = {("up", hi): self.hold(s.window)}
+        held = {("rest", axis.neutral): rest, ("up", hi): self.hold(s.window)}
 
         # Static map: down the levels from the top, then up again (deadband test on the way).
         for v in levels[-2::-1]:
@@ -546,8 +547,10 @@ class _Procedure:
             self.go(pose(v))
             held[("up", v)] = self.hold(settle + s.window)
             if v == middle:
+                # Which way the reading goes as the command rises: the top's held reading against the bottom's.
+                rising = robust_mean_std(held[("up", hi)][:, i])[0] >= robust_mean_std(held[("down", lo)][:, i])[0]
                 trials = self._deadband_trials(i, v, levels, settle, _pooled_std(
-                    [rows[:, i] for rows in held.values()], base_std[i]))
+                    [rows[:, i] for rows in held.values()], base_std[i]), 1.0 if rising else -1.0)
         result = self._measure(axis, levels, held, step, trials, base_mean, base_std)
         if step is not None and preload < result.reached < hi:
             # The top readings were clipped by the sensor or stopped rising: the step again,
@@ -599,13 +602,14 @@ class _Procedure:
                           command_v=[float(v) for v in command_v], before=float(before))
         return tau, dead_time, trace
 
-    def _deadband_trials(self, i, level, levels, settle, noise):
+    def _deadband_trials(self, i, level, levels, settle, noise, direction):
         """Small steps up from rest at `level` until the reading moves: [(offset, moved)].
         Upwards, the way the level was approached, so the backlash is already taken up
         and only stiction holds the axis; after twice the settle time, as an axis still
-        creeping towards its level has no stiction yet. Moved: the held mean differs from
-        the rest's by more than moved_noise stds of such a difference (and half a unit:
-        the readings are integers), `noise` being the readings' std."""
+        creeping towards its level has no stiction yet. Moved: the held mean went the way
+        of the step (`direction`: the sign of the reading's gain) from the rest's by more
+        than moved_noise stds of such a difference (and half a unit: the readings are
+        integers), `noise` being the readings' std."""
         s = self.settings
         rest = self.hold(settle + s.deadband_window, s.deadband_window)[:, i]
         ref = robust_mean_std(rest)[0]
@@ -619,7 +623,7 @@ class _Procedure:
             self.go(p)
             rows = self.hold(max(0.3, settle) + s.deadband_window, s.deadband_window)[:, i]
             spread = noise * math.sqrt(1.0 / len(rest) + 1.0 / len(rows))
-            moved = abs(robust_mean_std(rows)[0] - ref) > max(0.5, s.moved_noise * spread)
+            moved = direction * (robust_mean_std(rows)[0] - ref) > max(0.5, s.moved_noise * spread)
             trials.append((offset, moved))
             if moved:
                 break
@@ -634,7 +638,7 @@ class _Procedure:
                    if not SENSOR_LIMITS[0] + 1.5 <= m[i] <= SENSOR_LIMITS[1] - 1.5}
         flags = []
         points = [(v, way, m[i]) for (way, v), (m, _) in sorted(means.items(), key=lambda kv: kv[0][1])
-                  if (way, v) not in clipped]
+                  if way != "rest" and (way, v) not in clipped]
         readings = [r for _, _, r in points]
         command_span = levels[-1] - levels[0]
         dead = not readings or max(readings) - min(readings) < s.dead_span * command_span
@@ -679,10 +683,11 @@ class _Procedure:
 
 
 def _pooled_std(windows, otherwise):
-    """The readings' std pooled over held windows (their variances averaged: one window
-    has a few readings only); `otherwise` when there are none."""
-    variances = [robust_mean_std(w)[1] ** 2 for w in windows if len(w) > 1]
-    return float(math.sqrt(np.mean(variances))) if variances else float(otherwise)
+    """The readings' std pooled over held windows (their variances, weighted by their
+    degrees of freedom: one window has a few readings only); `otherwise` when there are none."""
+    pairs = [(len(w) - 1, robust_mean_std(w)[1] ** 2) for w in windows if len(w) > 1]
+    dof = sum(d for d, _ in pairs)
+    return float(math.sqrt(sum(d * v for d, v in pairs) / dof)) if dof else float(otherwise)
 
 
 def _static_fit(points):
