@@ -84,6 +84,43 @@ def test_a_replaced_entry_can_be_restored_from_the_command_line(lib, tmp_path, c
     assert expressions_cli(["--runs-root", root, "--robot", NIKOLA, "restore", "borfeo_fear"]) == 2
 
 
+@pytest.mark.parametrize("before", [True, False])
+def test_the_cli_takes_the_runs_root_anywhere_and_says_where_names_come_from(lib, tmp_path, capsys, before):
+    save_to_library(lib, record(0.7), "/runs/new", "m 1")
+    where = ["--runs-root", str(tmp_path), "--robot", NIKOLA]
+    assert expressions_cli(where + ["list"] if before else ["list"] + where) == 0
+    listing = capsys.readouterr().out
+    assert listing.splitlines()[0] == "runs root: %s (from --runs-root)" % tmp_path
+    assert ("sadness    -> borfeo_sadness: a saved best in %s, from run /runs/new (trial 7)" % lib.saved_file
+            in listing)
+    assert "fear       -> prototype_fear: the robot's named poses in %s" % EXPRESSIONS in listing
+    assert expressions_cli(["show", "sadness"] + where) == 0
+    shown = capsys.readouterr().out
+    assert "sadness resolves to borfeo_sadness: a saved best in %s, from run /runs/new" % lib.saved_file in shown
+    assert "1 of 35 axes away from neutral" in shown and "100 (neutral" in shown
+    assert expressions_cli(["show", "AU12"] + where) == 0
+    assert "AU12 resolves to AU12: the robot's named poses in %s" % EXPRESSIONS in capsys.readouterr().out
+    assert expressions_cli(["show", "nope"] + where) == 2
+    assert "unknown expression 'nope'" in capsys.readouterr().err
+
+
+def test_the_cli_reads_the_graphs_runs_root_else_the_default_and_says_which(lib, tmp_path, capsys):
+    save_to_library(lib, record(0.7), "/runs/graph", "m 1")
+    graph = lambda: (str(tmp_path), "the ROS param /borfeo/runs_root of the master at http://m:11311")  # noqa: E731
+    assert expressions_cli(["list", "--robot", NIKOLA], graph_runs_root=graph) == 0
+    listing = capsys.readouterr().out
+    assert listing.startswith("runs root: %s (the ROS param /borfeo/runs_root of the master at http://m:11311)"
+                              % tmp_path)
+    assert "/runs/graph" in listing
+    elsewhere = str(tmp_path / "given")
+    assert expressions_cli(["list", "--robot", NIKOLA, "--runs-root", elsewhere], graph_runs_root=graph) == 0
+    assert capsys.readouterr().out.startswith("runs root: %s (from --runs-root)" % elsewhere)
+    no_master = lambda: (None, "no ROS master answered at http://m:11311 within 1 s")  # noqa: E731
+    assert expressions_cli(["show", "fear", "--robot", NIKOLA], graph_runs_root=no_master) == 0
+    assert capsys.readouterr().out.startswith("runs root: %s (the default: no ROS master answered at "
+                                              "http://m:11311 within 1 s)" % os.path.expanduser("~/borfeo_runs"))
+
+
 def test_shared_files_get_the_users_umask_not_0600(lib, tmp_path):
     old = os.umask(0o002)
     try:

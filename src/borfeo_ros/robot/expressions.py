@@ -104,14 +104,24 @@ class ExpressionLibrary:
         aliases = [e for e in EMOTIONS if e != "neutral" and self._resolve(e) is not None]
         return sorted(set(self._static) | set(self._saved) | set(aliases))
 
-    def _resolve(self, name):
-        if name in self._saved:
-            return self._saved[name]
-        if name in self._static:
-            return self._static[name]
-        if name in EMOTIONS:
-            return self._saved.get("borfeo_" + name, self._static.get("prototype_" + name))
+    def resolve(self, name):
+        """(entry, source) of the pose `name` stands for, or None: source "saved"
+        (an optimized best in saved_file) or "robot" (the robot's named poses,
+        expression_file). A bare emotion stands for its saved best, else its prototype."""
+        candidates = [name] + (["borfeo_" + name, "prototype_" + name] if name in EMOTIONS else [])
+        for entry in candidates:
+            if entry in self._saved:
+                return entry, "saved"
+            if entry in self._static:
+                return entry, "robot"
         return None
+
+    def _resolve(self, name):
+        found = self.resolve(name)
+        if found is None:
+            return None
+        entry, source = found
+        return (self._saved if source == "saved" else self._static)[entry]
 
     def get(self, name):
         """The 35 values of a named pose; KeyError lists the known names."""
