@@ -1,6 +1,7 @@
 """The export as one study path: render_prototypes' names, computed prototype scores, filters, face crops."""
 
 import os
+import sys
 
 import cv2
 import numpy as np
@@ -146,8 +147,21 @@ def test_alignment_maps_eyes_to_their_places():
         C.alignment((5, 5), (5.5, 5), size=100)
 
 
-def test_face_crop_of_the_simulated_face():
-    """The real landmark model on two framings of the simulated face: the eyes land at one place."""
+def test_native_stderr_keeps_what_is_not_noise(capfd):
+    with C.native_stderr_without(C.MEDIAPIPE_NOISE):
+        os.write(2, b"INFO: Created TensorFlow Lite XNNPACK delegate for CPU.\n"
+                    b"W0000 00:00:1797781331.165193   20294 inference_feedback_manager.cc:114] Feedback manager "
+                    b"requires a model with a single signature inference.\n"
+                    b"E0000 00:00:1797781331.2   20294 calculator_graph.cc:887] a real error\n")
+        sys.stderr.write("a Python warning\n")
+    err = capfd.readouterr().err.splitlines()
+    assert sorted(err) == ["E0000 00:00:1797781331.2   20294 calculator_graph.cc:887] a real error",
+                           "a Python warning"]
+
+
+def test_face_crop_of_the_simulated_face(capfd):
+    """The real landmark model on two framings of the simulated face: the eyes land at one place,
+    without mediapipe's log lines (export_stimuli printed 27 of them for 12 stimuli)."""
     pytest.importorskip("mediapipe")
     from borfeo_ros.robot.robot_file import load_robot
     from borfeo_ros.simface import FaceRenderer
@@ -164,3 +178,5 @@ def test_face_crop_of_the_simulated_face():
     target = np.array([[150 - half, C.EYE_Y * 300], [150 + half, C.EYE_Y * 300]])
     for e in eyes:
         assert np.abs(e - target).max() < 6
+    err = capfd.readouterr().err
+    assert "inference_feedback_manager" not in err and "TensorFlow Lite" not in err and "absl" not in err, err

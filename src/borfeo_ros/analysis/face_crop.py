@@ -12,6 +12,12 @@ or an open mouth does to the face's outline.
 No ROS here.
 """
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
+
 import cv2
 import numpy as np
 
@@ -22,6 +28,12 @@ DEFAULT_SIZE = 400
 EYE_Y = 0.38
 EYE_DISTANCE = 0.42
 RIGHT_EYE_OUTER, LEFT_EYE_OUTER = 33, 263
+# What mediapipe's native loggers (absl, TFLite) print on every face-mesh load: about the model's
+# graph, not the image, and no environment variable (GLOG_minloglevel, TF_CPP_MIN_LOG_LEVEL) stops it.
+MEDIAPIPE_NOISE = re.compile(
+    r"W\d{4} [\d:.]+ +\d+ (inference_feedback_manager|landmark_projection_calculator)\.cc:\d+\] "
+    r"|INFO: Created TensorFlow Lite XNNPACK delegate for CPU\.$"
+    r"|WARNING: All log messages before absl::InitializeLog\(\) is called are written to STDERR$")
 CROP_MODES = ("face", "frame")
 
 
@@ -36,11 +48,41 @@ def eye_corners(bgr, landmarks=None):
     of ``simface.twin.detect_landmarks`` (mediapipe).
     """
     if landmarks is None:
-        from borfeo_ros.simface.twin import detect_landmarks as landmarks
-    lm = np.asarray(landmarks(bgr), dtype=float)
+        from borfeo_ros.simface.twin import detect_landmarks
+        with native_stderr_without(MEDIAPIPE_NOISE):
+            lm = detect_landmarks(bgr)
+    else:
+        lm = landmarks(bgr)
+    lm = np.asarray(lm, dtype=float)
     if lm.ndim != 2 or lm.shape[0] <= LEFT_EYE_OUTER or lm.shape[1] < 2:
         raise FaceCropError("expected (478, 2+) landmarks, got shape %s" % (lm.shape,))
     return lm[RIGHT_EYE_OUTER, :2], lm[LEFT_EYE_OUTER, :2]
+
+
+@contextlib.contextmanager
+def native_stderr_without(noise):
+    """Run the block with the process's stderr (file descriptor 2, where C++ libraries write) caught, then
+    write on every line of it that ``noise`` does not match: real errors still show, after the block."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:             # no stderr at all: nothing to keep clean
+        yield
+        return
+    with tempfile.TemporaryFile() as caught:
+        os.dup2(caught.fileno(), 2)
+        try:
+            yield
+        finally:
+            sys.stderr.flush()
+            os.dup2(saved, 2)
+            os.close(saved)
+            caught.seek(0)
+            lines = caught.read().decode("utf-8", "replace").splitlines(True)
+            kept = "".join(line for line in lines if not noise.match(line))
+            if kept:
+                sys.stderr.write(kept)
+                sys.stderr.flush()
 
 
 def alignment(p_right, p_left, size=DEFAULT_SIZE):
