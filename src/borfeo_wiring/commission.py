@@ -71,6 +71,12 @@ def _git_commit():
     return out.stdout.strip() if out.returncode == 0 else ""
 
 
+def _shown(path):
+    """A path as the source text names it: from the package when inside it, else absolute."""
+    path, root = os.path.abspath(path), package_dir()
+    return os.path.relpath(path, root) if path.startswith(root + os.sep) else path
+
+
 def command_line(prog, argv):
     """The command as typed: a script named by an absolute path came through rosrun."""
     prog = "rosrun borfeo commission" if not prog or os.path.isabs(prog) else prog
@@ -86,7 +92,7 @@ def run_on_plant(robot, plant_path, axes, seed, command, log):
     commit = _git_commit()
     source = ("`%s`: the simulated plant %s (sha256 %s), noise seed %d, in virtual time (readings at %g Hz, "
               "steps at the robot file's %g Hz)%s"
-              % (command, os.path.relpath(os.path.abspath(plant_path), package_dir()),
+              % (command, _shown(plant_path),
                  _sha256(plant_path), seed, FEEDBACK_RATE, robot.controller.output_rate,
                  ", borfeo %s" % commit if commit else ""))
     return commission(port, robot, axes, log=log, source=source), port.now()

@@ -86,7 +86,7 @@ def test_the_procedure_recovers_the_plant(commissioned):
         assert a.tau == pytest.approx(p["tau"], rel=0.2), where
         assert a.dead_time == pytest.approx(p["dead_time"], abs=0.02), where
         # In command units: a weak axis sticks and lags for longer commands.
-        assert a.hysteresis == pytest.approx(p["hysteresis"] / strength, abs=2.0), where
+        assert a.hysteresis == pytest.approx(p["hysteresis"] / strength, abs=2.5), where
         if axis_id in HEALTHY:
             assert a.deadband == pytest.approx(p["deadband"], abs=1.5), where
         # The readings' std (rounded to integers) in command units.

@@ -48,6 +48,7 @@ def axis_png(a):
                     label="fit: %.1f %+.3f \u00d7 command" % (a.reading_offset, a.reading_gain))
     static.set_xlabel("command")
     static.set_ylabel("reading")
+    static.set_ylim(-8, 263)        # the sensor's whole range: a dead axis shows flat, not as noise
     static.set_title("static map", fontsize=10)
     static.legend(fontsize=7, loc="best")
     if a.step is not None:
