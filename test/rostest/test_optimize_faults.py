@@ -1,8 +1,11 @@
 #!/usr/bin/env python3
-"""Faults during a run, as a lab would hit them: a covered camera, a scorer
-that dies, a controller that freezes, sends garbage, reports an error or
-restarts, outside commands during a trial, a second optimizer, a node that
-publishes on the controller's topic directly.
+"""Faults during a run, as a lab would hit them, on the simulated Nikola's
+pneumatic plant (lag, dead time, stiction, its own potentiometer scale,
+commissioned): a covered camera, a scorer that dies, a controller that
+freezes, sends garbage, reports an error, restarts slowly or in a quarter of
+a second, echoes the commands, a reading glitch, a node that publishes
+readings or commands besides the controller, outside commands during a trial,
+a second optimizer, the operator's emergency stop, a bridge killed mid-move.
 
 Each ends as a clear state with every trial it paid for on disk, and no
 fault ever passes as a good trial: every trial logged ok was measured at
@@ -28,18 +31,21 @@ from actionlib_msgs.msg import GoalStatus
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from borfeo.msg import ActuatorCommand, OptimizeAction, OptimizeGoal, Trial
+from borfeo.msg import ActuatorCommand, ActuatorState, OptimizeAction, OptimizeGoal, Trial
 from borfeo.srv import SetExpression
 from borfeo_ros.robot import nikola_protocol
+from borfeo_ros.robot.commissioning import load_commissioning
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer
-from rostest_utils import Latest
+from rostest_utils import Latest, node_pid
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
 MAX_STEP = max(max_steps_per_tick(ROBOT, ROBOT.controller.output_rate))
-TOLERANCE = max(ROBOT.arrival_tolerance.values())
+# The bridge's commissioning (the launch file's): readings in command units, its tolerances.
+COMMISSIONING = load_commissioning(os.path.join(PKG, "config", "commissioning", "sim_nikola.yaml"), ROBOT)
+TOLERANCE = [COMMISSIONING.tolerance(a.id, ROBOT.arrival_tolerance[a.id]) for a in ROBOT.axes]
 # Mean absolute pixel difference between a camera frame and a noise-free
 # render of the same pose: ~1.6 (sensor noise and lighting jitter); a
 # prototype against neutral: 4-8.
@@ -72,11 +78,16 @@ def pose_of(msg):
 
 
 def measured_pose(msg):
-    """The positions in a feedback message; None for an error report or garbage."""
+    """The positions in a feedback message, in command units; None for an error report or garbage."""
     try:
-        return nikola_protocol.parse_return(msg.data, len(ROBOT.axes)).values
+        values = nikola_protocol.parse_return(msg.data, len(ROBOT.axes)).values
     except nikola_protocol.ProtocolError:
         return None
+    return None if values is None else [int(round(v)) for v in COMMISSIONING.to_command_units(values)]
+
+
+def at_neutral(pose):
+    return pose is not None and all(abs(p - n) <= t for p, n, t in zip(pose, ROBOT.neutral, TOLERANCE))
 
 
 def clear_fault(timeout=15.0):
@@ -112,6 +123,7 @@ class OptimizeFaults(unittest.TestCase):
             rospy.set_param("/sim_nikola/" + p, False)
         rospy.set_param("/sim_nikola/feedback_fault", "")
         rospy.set_param("/sim_nikola/error", "")
+        clear_fault()          # a fault a test left (a restart, an echo, the operator's stop) is cleared
 
     # ---- what every run must satisfy -----------------------------------------
     def assert_trusted(self, run_dir, trials):
@@ -121,7 +133,8 @@ class OptimizeFaults(unittest.TestCase):
                 self.assertIsNone(t["objective"])
                 continue
             self.assertEqual(len(t["measured"]), 35, "trial %d has no measured pose" % t["index"])
-            off = [i + 1 for i, (m, v) in enumerate(zip(t["measured"], t["values"])) if abs(m - v) > TOLERANCE]
+            off = [i + 1 for i, (m, v, tol) in enumerate(zip(t["measured"], t["values"], TOLERANCE))
+                   if abs(m - v) > tol]
             self.assertEqual(off, [], "trial %d was scored away from its pose on %s" % (t["index"], off))
             image = cv2.imread(os.path.join(run_dir, t["image"]))
             diff = float(np.mean(np.abs(image.astype(float) - self.renderer.render(t["values"]).astype(float))))
@@ -156,12 +169,13 @@ class OptimizeFaults(unittest.TestCase):
                 starts = [restarted[-1]] if restarted else [a] + outside + [
                     p for t, p in measured if t0 - FEEDBACK_LAG <= t <= t1]
                 step = min(max(abs(x - y) for x, y in zip(start, b)) for start in starts)
-                self.assertLessEqual(step, MAX_STEP + TOLERANCE, "a jump of %d units on rc/command" % step)
+                self.assertLessEqual(step, MAX_STEP + max(TOLERANCE), "a jump of %d units on rc/command" % step)
             previous, outside = (t1, b), []
 
     # ---- running into a fault --------------------------------------------------
     def start_run(self, seed, trials_before_fault, n_trials=40):
         """A scorer of our own (so it can be killed) and a run that got going."""
+        clear_fault()          # what the previous fault left (seen after its test ended) is not this test's
         scorer = start_scorer()
         rospy.wait_for_service("/borfeo/score", 60)
         self.trials.clear()
@@ -296,10 +310,14 @@ class OptimizeFaults(unittest.TestCase):
                 ["rostopic", "pub", "-r", "5", "/rc/command", "std_msgs/String",
                  "data: '{\"Command\": \"MoveAllAxes\", \"Vals\": \"%s\"}'" % happy, "__name:=hijacker"])
 
+        state = Latest("/borfeo/actuator_state", ActuatorState)
         result, trials = self.run_with("direct publisher on rc/command", 9, 2, hijack,
                                        undo=lambda: stop(hijacker["proc"]))
-        self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate")
-        self.assertIn("/hijacker", result.message)
+        # The face moved by the hijacker's commands may be seen first (it does not follow the
+        # bridge's); the master's list then names the publisher within a second.
+        self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate"
+                                               if "bypassing" in result.message else "does not follow")
+        self.assertIsNotNone(state.wait_for(lambda m: "/hijacker" in m.fault, 5), "the publisher was never named")
 
     def test_8_controller_restart_mid_run(self):
         """Kill and respawn the controller: the face restarts at neutral; no trial is scored there."""
@@ -321,6 +339,97 @@ class OptimizeFaults(unittest.TestCase):
                                        expect=(GoalStatus.SUCCEEDED, GoalStatus.ABORTED))
         self.restarts = []
         self.assertTrue(any(t["status"] == "failed" for t in trials) or result.trials_done == 10)
+
+    # ---- the pneumatic face and the operator ------------------------------------
+    def test_9_emergency_neutral_between_trials_ends_the_run_and_holds(self):
+        """The operator's stop: the run ends, its next pose is never sent, the face stays at neutral."""
+        stopped = {}
+        stop_service = rospy.ServiceProxy("/borfeo/emergency_neutral", Trigger)
+
+        def emergency(scorer):
+            self.trials.wait_for(lambda m: True, 30)      # just after a trial: the face goes back, the next is asked
+            stopped["at"] = time.monotonic()
+            self.assertTrue(stop_service().success)
+
+        result, trials = self.run_with("emergency neutral between trials", 11, 2, emergency)
+        self.assertIn("emergency neutral", result.message)
+        after = [pose_of(m) for t, m in self.rc.history if t > stopped["at"] + 0.2]
+        # Only the bridge's own ramp to neutral after the stop: every step on the way there, none away.
+        self.assertTrue(after and after[-1] == list(ROBOT.neutral), "the face was not brought to neutral")
+        time.sleep(2.0)
+        self.assertTrue(at_neutral(measured_pose(self.feedback.msg)), "the face left neutral after the stop")
+        refused = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)(name="happiness")
+        self.assertFalse(refused.success)
+        self.assertEqual(refused.refused, "emergency")
+
+    def test_10_a_reading_glitch_before_each_move_moves_nothing(self):
+        """One in-range outlier on rc/return just before moves: no jump, the run goes on."""
+        stop_flag = threading.Event()
+
+        def glitches():
+            k = 0
+            while not stop_flag.is_set():
+                k += 1
+                rospy.set_param("/sim_nikola/glitch", "%d:%d" % (14, 240 - k % 2))
+                time.sleep(0.7)
+
+        thread = threading.Thread(target=glitches)
+        result, trials = self.run_with("one outlier reading before moves", 12, 1, lambda s: thread.start(),
+                                       undo=lambda: (stop_flag.set(), thread.join()), n_trials=8,
+                                       expect=(GoalStatus.SUCCEEDED,))
+        self.assert_undisturbed(trials, 8)
+
+    def test_11_a_restart_faster_than_the_feedback_timeout_is_a_fault(self):
+        """The controller drops to neutral and is silent for 0.25 s mid-move."""
+        def restart(scorer):
+            # mid-move: just after a trial, on the way back to neutral or to the next pose
+            self.trials.wait_for(lambda m: True, 30)
+            time.sleep(0.5)
+            rospy.set_param("/sim_nikola/restart", 0.25 + 0.001 * (time.monotonic() % 1))
+
+        result, trials = self.run_with("controller restart in 0.25 s", 13, 2, restart)
+        self.assertIn("restart", result.message)
+
+    def test_12_readings_that_echo_the_commands_are_a_fault(self):
+        result, trials = self.run_with(
+            "feedback: echo of the commands", 14, 2, lambda s: rospy.set_param("/sim_nikola/feedback_fault", "echo"),
+            undo=lambda: rospy.set_param("/sim_nikola/feedback_fault", ""))
+        self.assertIn("does not follow", result.message)
+
+    def test_13_another_node_publishing_readings_is_a_fault(self):
+        replay = {}
+
+        def play(scorer):
+            vals = ",".join(str(v) for v in ROBOT.neutral)
+            replay["proc"] = subprocess.Popen(
+                ["rostopic", "pub", "-r", "20", "/rc/return", "std_msgs/String",
+                 "data: '{\"Message\": \"PotentioVals\", \"Vals\": \"%s\"}'" % vals, "__name:=replay"])
+
+        state = Latest("/borfeo/actuator_state", ActuatorState)
+        result, trials = self.run_with("another publisher on rc/return", 15, 2, play,
+                                       undo=lambda: stop(replay["proc"]))
+        # The replayed readings, mixed with the controller's, may trip the lag model first.
+        self.assert_robot_failure_ends_the_run(result, trials, "not believed"
+                                               if "not believed" in result.message else "does not follow")
+        self.assertIsNotNone(state.wait_for(lambda m: "/replay" in m.fault, 5), "the publisher was never named")
+
+    def test_14_a_killed_bridge_leaves_a_face_the_next_bridge_brings_to_neutral(self):
+        """kill -9 of robot_bridge mid-move; its respawn locates the face and ramps it to neutral."""
+        killed = {}
+
+        def kill(scorer):
+            self.trials.wait_for(lambda m: True, 30)
+            time.sleep(0.3)
+            pid = node_pid("/robot_bridge")
+            killed["at"] = time.monotonic()
+            os.kill(pid, signal.SIGKILL)
+
+        # The run ends (the lease is gone with the bridge) or goes on with the new bridge: both
+        # are clear states; a trial scored away from its pose is not (run_with's checks).
+        result, trials = self.run_with("robot_bridge killed mid-move", 16, 2, kill, n_trials=6,
+                                       expect=(GoalStatus.ABORTED, GoalStatus.SUCCEEDED))
+        self.assertTrue(self.feedback.wait_for(lambda m: at_neutral(measured_pose(m)), 20),
+                        "the face was not brought back to neutral after the bridge was killed")
 
 
 if __name__ == "__main__":

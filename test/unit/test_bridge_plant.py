@@ -49,6 +49,7 @@ class PlantFace:
         self.now, self.next_reading = 0.0, 0.0
         self.sent = []             # (time, pose sent, the face's pose then)
         self.silent = False        # the controller neither reads commands nor sends readings
+        self.frozen = False        # silent, and the face stands still
         self.echo = False          # the readings are the last command, the face does not move
         self.glitch = None         # (axis, raw value) for the next reading only
         self.face = []             # (time, pose) every 5 ms
@@ -64,7 +65,7 @@ class PlantFace:
         end = self.now + seconds
         while self.now < end - 1e-9:
             self.now += dt
-            if self.echo:
+            if self.echo or self.frozen:
                 self.plant.hold(self.now)
             else:
                 self.plant.step(self.now)
@@ -72,11 +73,11 @@ class PlantFace:
             pose = self.core.tick(self.now)
             if pose is not None:
                 self.sent.append((self.now, pose, self.plant.pose()))
-                if not self.silent:        # a silent controller (restarting) hears nothing either
+                if not (self.silent or self.frozen):   # a silent controller hears nothing either
                     self.plant.set_target(pose, self.now)
             if self.now >= self.next_reading - 1e-9:
                 self.next_reading += 0.05
-                if not self.silent:
+                if not (self.silent or self.frozen):
                     self.core.on_feedback(self.reading(), self.now)
             self.core.status(self.now)
         return self.core.status(self.now)
@@ -266,3 +267,22 @@ def test_keepalive_repeats_the_held_pose_at_rest_and_stops_under_a_fault():
     n = len(face.sent)
     face.run(2.0)
     assert face.sent[n:] == []                      # a controller watchdog may take the face now
+
+
+def test_after_a_lapse_a_face_still_finishing_its_command_is_located_once_it_rests():
+    """A controller that froze mid-move and answers again finishes the command it had: the
+    bridge waits for steady readings instead of taking the moving face to be at rest."""
+    face = PlantFace()
+    face.run(0.5)
+    face.move(pose_with(x10=250, x14=250), 0.8)
+    face.run(0.4)
+    face.frozen = True
+    status = face.run(1.0)
+    assert status.arrival == "no_feedback" and status.move_source == "bridge: feedback lost"
+    face.frozen = False
+    status = face.run(0.2)
+    assert status.arrival == "no_feedback" and "not located" in status.feedback_problem
+    status = face.run(2.0)
+    assert face.core.fault == "" and status.arrival == "interrupted" and status.feedback_problem == ""
+    face.move(pose_with(x10=250, x14=250), 0.8)      # the run's retry goes on from where the face is
+    assert face.run(2.5).arrival == "arrived" and face.core.fault == ""

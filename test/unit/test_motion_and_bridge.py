@@ -5,7 +5,7 @@ import re
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from borfeo_ros.robot.bridge_core import BridgeCore
+from borfeo_ros.robot.bridge_core import STEADY_READINGS, BridgeCore
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.robot.motion import MotionPlayer, max_steps_per_tick, plan_move, safe_start
 from borfeo_ros.robot.robot_file import load_robot
@@ -18,6 +18,8 @@ SPACE = ParameterSpace(ROBOT, "asymmetric")
 RATE = ROBOT.controller.output_rate
 MAX_STEP = max_steps_per_tick(ROBOT, RATE)
 PERIOD = 1.0 / RATE
+# Readings before the bridge has located the face: the filter full, then steady poses.
+LOCATING_READINGS = 3 + STEADY_READINGS - 1
 
 
 def pose_with(**axes):
@@ -115,7 +117,7 @@ class Clock:
         self.before = []        # where the actuators were when each pose was sent
         self.stuck = {}         # axis index -> the value it is stuck at
         if feedback:       # a few readings: the bridge locates the face from steady ones
-            for _ in range(3):
+            for _ in range(LOCATING_READINGS):
                 core.on_feedback(self.pose, self.now)
 
     def run(self, seconds, dt=0.005):
@@ -267,7 +269,7 @@ def test_after_a_controller_restart_the_next_move_ramps_from_the_measured_pose()
     core.on_feedback(clock.pose, clock.now)
     refused = core.request(pose, 0.8, clock.now, "test")     # one reading does not locate the face
     assert not refused.ok and "not located the face yet" in refused.message
-    for _ in range(2):
+    for _ in range(LOCATING_READINGS - 1):
         core.on_feedback(clock.pose, clock.now)
     assert core.request(pose, 0.8, clock.now, "test").ok
     sent_before = len(clock.sent)

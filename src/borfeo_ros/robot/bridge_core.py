@@ -24,6 +24,7 @@ Every change a client did not make itself shows in a counter of the status
 nothing happened between two looks.
 """
 
+import collections
 import math
 from dataclasses import dataclass, field
 from typing import List, Optional
@@ -42,6 +43,11 @@ ON_START = ("neutral", "hold")
 # Feedback older than this many reading periods holds the next step (a controller
 # that restarts or hangs answers nothing; the move waits instead of running blind).
 STALL_PERIODS = 2.0
+# The face is located only from steady readings: the last few filtered poses within this
+# many arrival tolerances of each other (a face still finishing a command, after a lapse,
+# is waited for rather than taken to be at rest).
+STEADY_READINGS = 5
+STEADY_SPREAD = 1.0
 
 
 def describe_off(axes, target, measured, most=8):
@@ -137,6 +143,7 @@ class BridgeCore:
         self._located = not ctl.feedback
         self._ever_located = self._located
         self._gate_since = None          # when the current hand-over started waiting
+        self._recent_poses = collections.deque(maxlen=STEADY_READINGS)   # filtered, for steadiness
         self.last_error, self.last_error_stamp = "", None
         self.refused = 0
         self.move_id, self.move_source = 0, "start"
@@ -347,7 +354,10 @@ class BridgeCore:
             values = [min(max(int(round(v)), 0), 255) for v in self.commissioning.to_command_units(values)]
         if self.feedback.last is not None and not self.feedback.fresh(now):
             self._located = False     # after a lapse (a restart?) the face is located anew
+            self._recent_poses.clear()
         self.feedback.on_values(values, now)
+        if self.feedback.filled:
+            self._recent_poses.append(list(self.feedback.measured))
         self._locate(now)
         if not self._located or not self.feedback.filled:
             return
@@ -358,7 +368,7 @@ class BridgeCore:
     def _locate(self, now):
         """Take the face's pose from steady readings: at start (then ramp to neutral or
         hold), after a feedback lapse and after a cleared fault."""
-        if self._located or not (self.feedback.filled and self.feedback.fresh(now)):
+        if self._located or not (self.feedback.filled and self.feedback.fresh(now)) or not self._steady():
             return
         measured = list(self.feedback.measured)
         self._located = True
@@ -419,6 +429,13 @@ class BridgeCore:
         if not self.player.moving:
             self.move_end = now
         return pose
+
+    def _steady(self):
+        """The last few filtered poses agree: the face is at rest, not finishing a command."""
+        if len(self._recent_poses) < STEADY_READINGS:
+            return False
+        spread = [max(c) - min(c) for c in zip(*self._recent_poses)]
+        return all(s <= STEADY_SPREAD * tol for s, tol in zip(spread, self.tolerance))
 
     def _following_now(self, now):
         """The next step may go: the latest readings are recent and where the lag model says."""
