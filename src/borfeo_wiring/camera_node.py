@@ -11,6 +11,9 @@ calibration published on camera/camera_info; ~camera_name (default
 URL, camera/camera_info is a fixed pinhole model (fx = fy = image width,
 principal point at the centre, no distortion): enough to score faces.
 
+camera/image_raw/compressed carries the frames as JPEG (~jpeg_quality) for
+tools on other machines, encoded only while someone subscribes.
+
 The node's body; nodes/camera_node is its entry point.
 """
 
@@ -21,7 +24,7 @@ from sensor_msgs.msg import CameraInfo, Image
 
 from borfeo_ros.scoring.frame_source import Backoff, DeviceSource, RateMeter, SourceError, make_source
 from borfeo_wiring.camera_info import CameraInfoError, load_camera_info, size_mismatch, stamped
-from borfeo_wiring.images import bgr_to_image_msg, camera_info
+from borfeo_wiring.images import DEFAULT_JPEG_QUALITY, CompressedImagePublisher, bgr_to_image_msg, camera_info
 
 
 def optional(name):
@@ -52,6 +55,11 @@ def main():
                       calibration.height, calibration.K[0], calibration.K[4])
     size_checked = False
     image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2)
+    try:
+        jpeg_pub = CompressedImagePublisher("camera/image_raw", p("~jpeg_quality", DEFAULT_JPEG_QUALITY))
+    except ValueError as e:
+        rospy.logfatal("camera_node: %s", e)
+        raise SystemExit(2)
     info_pub = rospy.Publisher("camera/camera_info", CameraInfo, queue_size=2)
     backoff, meter = Backoff(), RateMeter()
     # Replayed footage is paced at ~fps (a webcam paces itself).
@@ -81,6 +89,7 @@ def main():
             continue
         stamp = rospy.Time.now()
         image_pub.publish(bgr_to_image_msg(frame, stamp, frame_id))
+        jpeg_pub.publish(frame, stamp, frame_id)
         if calibration is None:
             info_pub.publish(camera_info(frame.shape[1], frame.shape[0], stamp, frame_id))
         else:

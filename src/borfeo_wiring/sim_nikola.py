@@ -4,7 +4,8 @@ Speaks the controller's JSON protocol on rc/command and rc/return, moves a plant
 the pneumatic face (~plant_file, default config/plants/pneumatic.yaml: lag, dead time,
 stiction, hysteresis, potentiometers on their own scale; "" gives the ideal lag of earlier
 versions with ~tau and ~noise), and (unless ~camera is false) films the simulated face on
-camera/image_raw. ~watchdog (s, 0: off): after that long without a command the controller
+camera/image_raw (and, while someone subscribes, as JPEG on camera/image_raw/compressed,
+~jpeg_quality). ~watchdog (s, 0: off): after that long without a command the controller
 ramps the face to neutral by itself (20 units per 40 ms), as a face left without a live
 bridge would be.
 
@@ -33,7 +34,7 @@ from std_msgs.msg import String, UInt8MultiArray, UInt32
 from borfeo_ros.robot import nikola_protocol as proto
 from borfeo_ros.simface.controller import SimulatedController, parse_glitch
 from borfeo_ros.simface.plant import PlantFileError, ideal_plant, load_plant
-from borfeo_wiring.images import bgr_to_image_msg, camera_info
+from borfeo_wiring.images import DEFAULT_JPEG_QUALITY, CompressedImagePublisher, bgr_to_image_msg, camera_info
 from borfeo_wiring.params import load_robot_param, resolve
 
 
@@ -179,6 +180,11 @@ class VirtualCamera:
         self.period = 1.0 / float(p("~camera_rate", 30.0))
         self.frame_id = p("~frame_id", "camera")
         self.image_pub = rospy.Publisher("camera/image_raw", Image, queue_size=2)
+        try:
+            self.jpeg_pub = CompressedImagePublisher("camera/image_raw", p("~jpeg_quality", DEFAULT_JPEG_QUALITY))
+        except ValueError as e:
+            rospy.logfatal("sim_nikola: %s", e)
+            raise SystemExit(2)
         self.info_pub = rospy.Publisher("camera/camera_info", CameraInfo, queue_size=2)
         self.thread = threading.Thread(target=self.run, daemon=True)
         self.thread.start()
@@ -197,6 +203,7 @@ class VirtualCamera:
                 frame = (frame // 32).astype(frame.dtype)   # a covered lens: dark, no face
             seed += 1
             self.image_pub.publish(bgr_to_image_msg(frame, stamp, self.frame_id))
+            self.jpeg_pub.publish(frame, stamp, self.frame_id)
             self.info_pub.publish(camera_info(frame.shape[1], frame.shape[0], stamp, self.frame_id))
             next_frame += self.period
             delay = next_frame - time.monotonic()
