@@ -78,7 +78,11 @@ def test_a_timed_out_trial_fails_untold_and_a_resumed_human_run_goes_on(tmp_path
     trials = read_trials(log.run_dir)[0]
     assert [t["status"] for t in trials] == ["ok", "ok", "failed", "ok", "ok"]
     assert "0 of 1 raters rated trial 2 within 1 s" in trials[2]["failure"]
-    assert trials[2]["objective"] is None and "ratings" not in trials[2]
+    # Its own cause, and nothing the face showed is lost: the frame and the machine's scores.
+    assert trials[2]["failure_cause"] == "rating" and trials[2]["face_found"]
+    assert trials[2]["image"] and os.path.isfile(os.path.join(log.run_dir, trials[2]["image"]))
+    assert trials[2]["machine"]["scores"] == trials[2]["scores"] and trials[2]["scores"]["sadness"] > 0
+    assert trials[2]["objective"] is None and trials[2]["ratings"] == []
     assert run.optimizer.n_told == 4
 
     log2, _, earlier, _ = RunLog.resume(log.run_dir)

@@ -10,7 +10,7 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.objective import objective_value
 from borfeo_ros.run.ratings_collector import (RatedScorer, RatingCollector, RatingRefused, RatingsTimedOut,
                                           rating_to_unit, summarize)
-from borfeo_ros.run.loop import RunCancelled, Score, ScorerUnavailable
+from borfeo_ros.run.loop import RunCancelled, Score
 
 SAD = EMOTIONS.index("sadness")
 
@@ -94,17 +94,20 @@ def test_a_trial_waits_for_min_raters():
     assert not c.snapshot()["awaiting"]
 
 
-def test_a_timeout_fails_the_trial_and_later_ratings_are_late():
+def test_a_timeout_fails_the_trial_keeps_what_came_and_later_ratings_are_late():
     c = RatingCollector()
-    c.open(2, "sadness", ["sadness"], min_raters=2)
-    c.submit(2, "R1", {"sadness": 3})
+    c.open(2, "sadness", ["sadness"], min_raters=2, timeout=0.3)
+    snap = c.snapshot()
+    assert snap["timeout_s"] == 0.3 and 0 <= snap["waiting_s"] < 0.3  # the pages' countdown
+    entry = c.submit(2, "R1", {"sadness": 3})
     t0 = time.monotonic()
-    with pytest.raises(RatingsTimedOut, match="1 of 2 raters rated trial 2 within 0.3 s"):
-        c.wait_for(2, timeout=0.3)
-    assert 0.25 < time.monotonic() - t0 < 2
+    with pytest.raises(RatingsTimedOut, match="1 of 2 raters rated trial 2 within 0.3 s") as info:
+        c.wait_for(2)
+    assert time.monotonic() - t0 < 2
+    assert info.value.ratings == [entry]
     assert refused(c, 2, "R2", {"sadness": 3}) == (
         "late", "trial 2 is finished (timed out); no trial awaits ratings now")
-    assert issubclass(RatingsTimedOut, ScorerUnavailable)  # the loop writes a failed trial
+    assert c.snapshot()["last_outcome"] == "timed out"
 
 
 def test_a_cancelled_run_stops_waiting():
@@ -182,17 +185,22 @@ def test_blend_without_a_face_asks_nobody():
     assert not score.face_found and not c.snapshot()["awaiting"] and c.snapshot()["last_trial"] is None
 
 
-def test_a_timed_out_trial_is_not_asked_again_on_the_loops_retry():
+@pytest.mark.parametrize("machine_saw_a_face", [True, False])
+def test_a_timed_out_trial_is_scored_without_an_objective_and_keeps_the_frame(machine_saw_a_face):
     c = RatingCollector()
-    machine = Machine()
-    scorer = RatedScorer(c, machine, "sadness", timeout=0.2, trial_index=lambda: 3)
-    with pytest.raises(RatingsTimedOut) as first:
-        scorer(0.0)
-    t0 = time.monotonic()
-    with pytest.raises(RatingsTimedOut) as again:
-        scorer(0.0)
-    assert time.monotonic() - t0 < 0.1 and str(again.value) == str(first.value)
-    assert len(machine.calls) == 1
+    machine = Machine(face_found=machine_saw_a_face)
+    scorer = RatedScorer(c, machine, "sadness", min_raters=2, timeout=0.2, trial_index=lambda: 3)
+    rate_when_open(c, 3, [("R1", {"sadness": 6})])
+    score = scorer(0.0)
+    assert score.failure_cause == "rating" and "1 of 2 raters rated trial 3 within 0.2 s" in score.message
+    # People saw the face: the loop must not look for it again (it would ask them twice).
+    assert score.face_found
+    assert np.allclose(score.scores, machine.scores) and score.backend == "fake-machine"
+    rec = score.record
+    assert [(r["rater"], r["ratings"]) for r in rec["ratings"]] == [("R1", {"sadness": 6})]
+    assert rec["human"]["summary"]["sadness"]["n"] == 1 and "scores" not in rec["human"]
+    assert rec["human"]["min_raters"] == 2
+    assert rec["machine"]["face_found"] is machine_saw_a_face and len(machine.calls) == 1
 
 
 @pytest.mark.parametrize("kwargs,words", [(dict(mode="crowd"), "mode"), (dict(human_weight=1.5), "human_weight"),

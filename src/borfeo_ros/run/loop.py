@@ -18,6 +18,8 @@ A trial whose frames show no face is written after one more look, at
 neutral: found there, the pose hid the face (failure_cause "pose", told to
 the optimizer as a bad point); not found, the camera or the scene is at
 fault (failure_cause "setup", not told). Only the face moved in between.
+A frame scored but given no objective (too few people rated it in time,
+failure_cause "rating") is written with its image and scores, and not told.
 """
 
 import itertools
@@ -92,6 +94,9 @@ class Score:
     # 1 - correlation of the scored frames' locked face crop with the neutral one
     # (None: the scorer locks no face box): the camera's own look at whether the face moved.
     change_from_neutral: Optional[float] = None
+    # A frame that was scored but gives no objective (e.g. "rating": too few people rated
+    # it in time): the trial fails with this cause and `message`, and keeps its image and scores.
+    failure_cause: Optional[str] = None
 
 
 @dataclass
@@ -293,14 +298,18 @@ class OptimizationRun:
         timings["tell_previous"] = self._last_tell
         if robot_error is not None:
             score, error = None, "robot: " + robot_error
-        ok = score is not None and score.face_found
+        unscored = getattr(score, "failure_cause", None) is not None
+        if unscored:
+            error = score.message
+        ok = score is not None and score.face_found and not unscored
         face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
         objective = objective_value(scores, self.settings.emotion, self.settings.objective,
                                     self.settings.objective_model) if ok else None
         record = new_trial(
             index, phase, self.settings.emotion, params, values, scores, objective, measured=measured,
-            arrival=arrival, failure=error, failure_cause="robot" if robot_error is not None else "setup",
+            arrival=arrival, failure=error, failure_cause="robot" if robot_error is not None else
+            score.failure_cause if unscored else "setup", face_found=score is not None and score.face_found,
             backend=score.backend if score is not None else "", stamp=utc_now(), timings=timings,
             seed=seed_label)
         # Ratings and the machine/human parts, when people score (ratings_collector.RatedScore).

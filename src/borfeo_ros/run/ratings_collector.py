@@ -14,8 +14,9 @@ Rules, one place for all of them:
   7 = very much, as in the paper's study); only the emotions the trial asks
   for are accepted;
 * a trial closes when `min_raters` raters have rated it; with a timeout and
-  too few raters it closes as failed: the loop writes a failed trial and the
-  model is told nothing (never a made-up score);
+  too few raters it closes as failed: the loop writes a failed trial
+  (failure_cause "rating") with its image, the machine's scores and the
+  ratings that came, and the model is told nothing (never a made-up score);
 * a rating r maps to (r - 1) / 6 in 0..1, the scale of the machine scores, so
   the loop's objectives (target, normalized, margin) apply unchanged.
 
@@ -41,7 +42,7 @@ import numpy as np
 
 from ..emotions import EMOTIONS, emotion_index
 from .objective import OBJECTIVES, RATED_OBJECTIVES
-from .loop import RunCancelled, Score, ScorerUnavailable
+from .loop import RunCancelled, Score
 from .trial_log import utc_now
 
 RATING_MIN = 1
@@ -80,8 +81,12 @@ def check_value(emotion: str, value) -> int:
     return int(value)
 
 
-class RatingsTimedOut(ScorerUnavailable):
-    """Too few raters before the timeout: the trial fails, nothing is told to the model."""
+class RatingsTimedOut(Exception):
+    """Too few raters before the timeout; `ratings` are those that came (kept in the trial)."""
+
+    def __init__(self, message: str, ratings: Sequence[dict] = ()):
+        super().__init__(message)
+        self.ratings = list(ratings)
 
 
 @dataclass
@@ -91,6 +96,7 @@ class _OpenTrial:
     emotions: List[str]
     min_raters: int
     opened: float
+    timeout: Optional[float] = None
     ratings: List[dict] = field(default_factory=list)
 
 
@@ -107,8 +113,10 @@ class RatingCollector:
         self._last: Optional[int] = None
 
     # -- the loop's side -----------------------------------------------------------------------
-    def open(self, trial: int, emotion: str, emotions: Sequence[str], min_raters: int = 1) -> None:
-        """Start collecting for `trial` (the face now holds its pose)."""
+    def open(self, trial: int, emotion: str, emotions: Sequence[str], min_raters: int = 1,
+             timeout: Optional[float] = None) -> None:
+        """Start collecting for `trial` (the face now holds its pose); `timeout`: s to wait
+        for `min_raters` (None: as long as it takes), shown as a countdown by the pages."""
         emotion_index(emotion)
         emotions = list(emotions)
         for e in emotions:
@@ -122,21 +130,23 @@ class RatingCollector:
                 raise RuntimeError("trial %d is still open for ratings" % self._open.trial)
             if trial in self._finished:
                 raise ValueError("trial %d was rated already" % trial)
-            self._open = _OpenTrial(int(trial), emotion, emotions, int(min_raters), self._clock())
+            self._open = _OpenTrial(int(trial), emotion, emotions, int(min_raters), self._clock(),
+                                    None if timeout is None else float(timeout))
             snapshot = self._snapshot()
         self._on_change(snapshot)
 
-    def wait_for(self, trial: int, timeout: Optional[float] = None,
-                 should_stop: Callable[[], bool] = lambda: False, poll: float = 0.2) -> List[dict]:
+    def wait_for(self, trial: int, should_stop: Callable[[], bool] = lambda: False,
+                 poll: float = 0.2) -> List[dict]:
         """Block until the open trial has its raters; return its ratings and close it.
 
-        Raises RatingsTimedOut after `timeout` s (None: wait as long as it
-        takes) and RunCancelled when `should_stop()` says so; either closes
+        Raises RatingsTimedOut when the trial's timeout (given to `open`) has
+        passed and RunCancelled when `should_stop()` says so; either closes
         the trial, so ratings arriving later are refused as late."""
-        deadline = None if timeout is None else self._clock() + float(timeout)
         failure = None
         with self._cond:
             current = self._require_open(trial)
+            timeout = current.timeout
+            deadline = None if timeout is None else current.opened + timeout
             while len(current.ratings) < current.min_raters:
                 if should_stop():
                     failure = ("cancelled", RunCancelled())
@@ -144,7 +154,7 @@ class RatingCollector:
                 remaining = poll if deadline is None else min(poll, deadline - self._clock())
                 if remaining <= 0:
                     failure = ("timed out", RatingsTimedOut("%d of %d raters rated trial %d within %g s" % (
-                        len(current.ratings), current.min_raters, trial, timeout)))
+                        len(current.ratings), current.min_raters, trial, timeout), current.ratings))
                     break
                 self._cond.wait(remaining)
             ratings = list(current.ratings)
@@ -227,7 +237,8 @@ class RatingCollector:
         return {"awaiting": True, "trial": current.trial, "emotion": current.emotion,
                 "emotions": list(current.emotions), "min_raters": current.min_raters,
                 "raters": [r["rater"] for r in current.ratings],
-                "waiting_s": round(self._clock() - current.opened, 3), "last_trial": self._last,
+                "waiting_s": round(self._clock() - current.opened, 3), "timeout_s": current.timeout,
+                "last_trial": self._last,
                 "last_outcome": self._finished.get(self._last)}
 
 
@@ -254,8 +265,9 @@ class RatedScorer:
 
     `machine_score(not_before)` is the machine scorer (a Score or
     ScorerUnavailable); `trial_index()` the index of the trial being scored
-    (the loop's len(state.trials)). A retry for a trial whose ratings timed
-    out fails again at once: people are not asked twice for one pose."""
+    (the loop's len(state.trials)). A trial whose ratings timed out is
+    returned as scored without an objective (failure_cause "rating"): the
+    loop keeps its frame, the machine's scores and the ratings that came."""
 
     def __init__(self, collector: RatingCollector, machine_score: Callable[[float], Score], emotion: str,
                  mode: str = "human", human_weight: float = 0.5, min_raters: int = 1,
@@ -286,21 +298,22 @@ class RatedScorer:
         self.emotions = list(EMOTIONS) if rate_all_emotions else [emotion]
         self.trial_index = trial_index
         self.should_stop = should_stop
-        self._timed_out = {}    # trial -> why
 
     def __call__(self, not_before: float) -> RatedScore:
         index = self.trial_index()
-        if index in self._timed_out:
-            raise RatingsTimedOut(self._timed_out[index])
         machine = self.machine_score(not_before)
         if self.mode == "blend" and not machine.face_found:
             return RatedScore(**_score_fields(machine))  # the loop looks again, as without people
-        self.collector.open(index, self.emotion, self.emotions, self.min_raters)
+        self.collector.open(index, self.emotion, self.emotions, self.min_raters, self.timeout)
+        fields = _score_fields(machine)
+        # People were shown the face: a rating failure is not a lost face.
+        fields["face_found"] = True
         try:
-            ratings = self.collector.wait_for(index, self.timeout, self.should_stop)
+            ratings = self.collector.wait_for(index, self.should_stop)
         except RatingsTimedOut as e:
-            self._timed_out[index] = str(e)
-            raise
+            fields.update(failure_cause="rating", message="too few ratings: %s" % e)
+            return RatedScore(record=self._record(e.ratings, summarize(e.ratings, self.emotions), machine, None),
+                              **fields)
         summary = summarize(ratings, self.emotions)
         human = np.array([rating_to_unit(summary[e]["mean"]) if e in summary else np.nan for e in EMOTIONS])
         machine_scores = np.asarray(machine.scores, dtype=float)
@@ -309,17 +322,21 @@ class RatedScorer:
         else:
             w = self.human_weight
             scores = np.where(np.isnan(human), machine_scores, (1 - w) * machine_scores + w * human)
-        fields = _score_fields(machine)
-        fields.update(scores=scores, face_found=True)
-        record = {
-            "ratings": ratings,
-            "human": {"emotions": list(self.emotions), "summary": summary,
-                      "scores": {e: float(h) for e, h in zip(EMOTIONS, human) if not np.isnan(h)},
-                      "weight": 1.0 if self.mode == "human" else self.human_weight},
-            "machine": {"scores": {e: float(s) for e, s in zip(EMOTIONS, machine_scores)},
-                        "face_found": bool(machine.face_found), "backend": machine.backend},
-        }
-        return RatedScore(record=record, **fields)
+        fields["scores"] = scores
+        return RatedScore(record=self._record(ratings, summary, machine, human), **fields)
+
+    def _record(self, ratings, summary, machine, human):
+        """The trial's people and machine parts; `human`: the mapped mean ratings, None when the
+        trial got too few to count (its summary still says what came)."""
+        part = {"emotions": list(self.emotions), "summary": summary,
+                "weight": 1.0 if self.mode == "human" else self.human_weight}
+        if human is not None:
+            part["scores"] = {e: float(h) for e, h in zip(EMOTIONS, human) if not np.isnan(h)}
+        else:
+            part["min_raters"] = self.min_raters
+        return {"ratings": list(ratings), "human": part,
+                "machine": {"scores": {e: float(s) for e, s in zip(EMOTIONS, np.asarray(machine.scores, float))},
+                            "face_found": bool(machine.face_found), "backend": machine.backend}}
 
 
 def _score_fields(score: Score) -> dict:

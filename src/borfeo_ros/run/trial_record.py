@@ -30,8 +30,9 @@ DEFAULT_MIN_DISTANCE = 60.0
 STATUS_OK = "ok"
 STATUS_FAILED = "failed"
 # failure_cause of a failed trial: the robot did not do what it was told;
-# the pose hid the face (found again at neutral); no face even at neutral.
-FAILURE_CAUSES = ("robot", "pose", "setup")
+# the pose hid the face (found again at neutral); no face even at neutral
+# (or the scorer gone); too few people rated the face before rating_timeout.
+FAILURE_CAUSES = ("robot", "pose", "setup", "rating")
 
 FIELDS = {
     "index": "0-based trial number within the run",
@@ -44,10 +45,11 @@ FIELDS = {
     "arrival": "{feedback, seconds, max_error} of the move, or null when the robot never arrived",
     "scores": "the scorer's seven emotion scores (zeros when nothing was scored)",
     "objective": "the value told to the optimizer, or null for a failed trial",
-    "face_found": "whether the scored frames showed a face",
+    "face_found": "whether the scored frames showed a face (true for a rating failure: the machine saw it)",
     "status": "ok or failed",
     "failure": "what went wrong (null when ok)",
-    "failure_cause": "robot, pose or setup (null when ok)",
+    "failure_cause": "robot, pose, setup or rating (null when ok); rating keeps the image, the machine's "
+                     "scores and the ratings that came",
     "image": "the scored frame, relative to the run directory, or null",
     "backend": "the scorer backend that scored the trial",
     "stamp": "UTC time the record was written (ISO 8601)",
@@ -64,8 +66,12 @@ class TrialFileError(ValueError):
 # --------------------------------------------------------------------------
 
 def new_trial(index, phase, emotion, params, values, scores, objective, *, measured=None, arrival=None,
-              failure=None, failure_cause=None, backend="", stamp="", timings=None, seed=None, extra=None):
+              failure=None, failure_cause=None, face_found=None, backend="", stamp="", timings=None, seed=None,
+              extra=None):
     """One trial record (see :data:`FIELDS`). A trial is ok when it has an objective.
+
+    ``face_found`` defaults to whether it is ok; a failed trial whose frame
+    showed a face (a rating failure) says so.
 
     ``scores`` is a sequence of seven numbers in :data:`EMOTIONS` order;
     ``arrival`` an object with ``measured``, ``seconds`` and ``max_error``
@@ -85,7 +91,7 @@ def new_trial(index, phase, emotion, params, values, scores, objective, *, measu
             "feedback": arrival.measured is not None, "seconds": round(arrival.seconds, 3),
             "max_error": arrival.max_error},
         "scores": {e: float(s) for e, s in zip(EMOTIONS, scores)},
-        "objective": objective, "face_found": ok,
+        "objective": objective, "face_found": ok if face_found is None else bool(face_found),
         "status": STATUS_OK if ok else STATUS_FAILED, "failure": None if ok else failure,
         "failure_cause": None if ok else failure_cause,
         "image": None, "backend": backend,
