@@ -15,6 +15,7 @@ add_message_files(FILES
   ActuatorState.msg
   EmotionScores.msg
   RatingRequest.msg
+  RunState.msg
   Trial.msg
 )
 add_service_files(FILES

@@ -13,3 +13,6 @@ float32 waiting_seconds
 # The last closed trial (-1: none yet) and how it closed: rated | timed out | cancelled.
 int32 last_trial
 string last_outcome
+# Seconds the trial waits for min_raters in all (0: as long as it takes); what is left
+# is timeout_seconds - waiting_seconds at the time of this message.
+float32 timeout_seconds

@@ -24,6 +24,7 @@ def request_msg(snapshot):
                          min_raters=int(snapshot.get("min_raters") or 0),
                          raters=list(snapshot.get("raters") or []),
                          waiting_seconds=float(snapshot.get("waiting_s") or 0.0),
+                         timeout_seconds=float(snapshot.get("timeout_s") or 0.0),
                          last_trial=-1 if last is None else int(last),
                          last_outcome=snapshot.get("last_outcome") or "")
 
@@ -35,7 +36,8 @@ def snapshot_from_msg(msg):
                 "last_outcome": msg.last_outcome or None}
     if msg.awaiting:
         snapshot.update(emotion=msg.emotion, emotions=list(msg.emotions), min_raters=int(msg.min_raters),
-                        raters=list(msg.raters), waiting_s=float(msg.waiting_seconds))
+                        raters=list(msg.raters), waiting_s=float(msg.waiting_seconds),
+                        timeout_s=float(msg.timeout_seconds) or None)
     return snapshot
 
 
