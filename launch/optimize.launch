@@ -23,6 +23,7 @@
   <arg name="web" default="false" doc="true: start the live web console (web.launch) beside the run"/>
   <arg name="web_host" default="127.0.0.1" doc="web:=true: address to bind (0.0.0.0: the LAN, behind a printed access token)"/>
   <arg name="web_port" default="8080" doc="web:=true: the console's TCP port"/>
+  <arg name="web_token" default="saved" doc="web:=true, a LAN bind: the access token; saved: the one kept in runs_root/web_token (made the first time), so a tablet's URL works every day; new: a new one every launch"/>
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
   <arg name="acquisition" default="ucb" doc="ucb: GP-UCB, the paper's (kappa, kappa_exploit, thompson_every); logei: log expected improvement, the kappas and thompson_every unused; measured with n_initial:=10, which it needs (with 7 it is behind on happiness and sadness; docs/benchmarks.md, tenth and eleventh passes)"/>
@@ -111,10 +112,13 @@
     <param name="min_raters" value="$(arg min_raters)"/>
     <param name="rating_timeout" value="$(arg rating_timeout)"/>
     <param name="rate_all_emotions" value="$(arg rate_all_emotions)"/>
+    <!-- web:=true: a one-run launch stays up after the run, so the console shows how it ended. -->
+    <param name="stay_after_run" value="$(arg web)"/>
   </node>
 
   <include if="$(arg web)" file="$(find borfeo)/launch/web.launch">
     <arg name="host" value="$(arg web_host)"/>
     <arg name="port" value="$(arg web_port)"/>
+    <arg name="token" value="$(arg web_token)"/>
   </include>
 </launch>

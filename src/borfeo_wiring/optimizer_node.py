@@ -42,6 +42,7 @@ from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.trial_log import RUN, RunLog, read_run_config
 from borfeo_wiring.clients import BridgeClient, ScorerClient
 from borfeo_wiring.params import load_library, load_robot_param, runs_root
+from borfeo_wiring.run_state import RunStatus
 from borfeo_wiring.web_ratings import RatingService
 
 # Exit status of a one-run node (also in outcome.yaml): scripts can tell how the run ended.
@@ -115,6 +116,7 @@ class OptimizerNode:
         self.scorer = ScorerClient(self.base.n_frames, self.base.score_timeout)
         self.trials_pub = rospy.Publisher("borfeo/trials", Trial, queue_size=100)
         self.ratings = RatingService()
+        self.status = RunStatus()     # borfeo/run_state and borfeo/cancel_run
         self.server = None
         self.face_box = None       # the box the scorer holds for the run in progress, if locked
 
@@ -203,18 +205,23 @@ class OptimizerNode:
         return cfg.face_lock == "on" or (cfg.face_lock == "auto" and self.robot.head_fixed)
 
     # ---- a run ------------------------------------------------------------------
-    def execute(self, plan, should_stop, feedback=lambda msg: None):
+    def execute(self, plan, should_stop, feedback=lambda msg: None, source="goal"):
         """Take the face, check the set-up, run, finish: (outcome, OptimizeResult)."""
         cfg = plan.cfg
+        cancel = self.status.begin(cfg.emotion, cfg.n_trials, source)
         for w in plan.warnings:
             rospy.logwarn("optimizer: %s", w)
-        self.bridge.take_face("%s (%s run)" % (rospy.get_name(), cfg.emotion))
         try:
-            self.preflight(cfg)
-            return self._run(plan, should_stop, feedback)
-        finally:
-            self.scorer.release_face_lock()
-            self.bridge.release_face()
+            self.bridge.take_face("%s (%s run)" % (rospy.get_name(), cfg.emotion))
+            try:
+                self.preflight(cfg)
+                return self._run(plan, lambda: should_stop() or cancel.is_set(), feedback)
+            finally:
+                self.scorer.release_face_lock()
+                self.bridge.release_face()
+        except Exception as e:
+            self.status.ended("failed", str(e))
+            raise
 
     def _seeds(self, cfg, library):
         seeds = []
@@ -256,6 +263,7 @@ class OptimizerNode:
         cfg = plan.cfg
         self.scorer.n_frames = cfg.n_frames          # a resumed run's own
         log, earlier = self._open_log(plan)
+        self.status.running(log.run_dir, len(earlier))
         # The library of the runs root that holds the run (a resumed run's own).
         library = load_library(self.robot, os.path.dirname(log.run_dir))
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
@@ -332,8 +340,10 @@ class OptimizerNode:
                                                     self.robot.controller.feedback))
         result.message = message or "%d trials; best %.3f" % (
             len(trials), record["objective"] if record else float("nan"))
+        self.status.writing_report(len(trials), record)
         report = self._report(log.run_dir)
         write_outcome(log.run_dir, outcome, result.message, len(trials), record, saved, why, report)
+        self.status.ended(outcome, result.message, report, record)
         rospy.loginfo("run %s: %s (%s)", outcome, result.message, log.run_dir)
         return outcome, result
 
@@ -404,6 +414,7 @@ class OptimizerNode:
         with self.goal_lock:
             if self.current is not None and self.current[0] == gh:
                 self.current[1].set()
+                self.status.cancelling("by an actionlib cancel")
                 return
             waiting = []
             while not self.goals.empty():
@@ -475,14 +486,19 @@ def main():
         return
     try:
         plan = node.prepare(emotion, resume_dir=resume, extend_to=int(rospy.get_param("~extend_to", 0) or 0))
-        outcome, _ = node.execute(plan, rospy.is_shutdown)
+        outcome, _ = node.execute(plan, rospy.is_shutdown, source="launch")
     except RunConfigError as e:
         rospy.logfatal("optimizer: %s", e)
         outcome = "refused"
     except (RobotUnavailable, ScorerUnavailable, TrialInvalid) as e:
         rospy.logfatal("optimizer: %s", e)
         outcome = "failed"
-    # The launch ends with the run: stop it cleanly (a cancel or Ctrl-C is no error).
-    end_launch()
+    if rospy.get_param("~stay_after_run", False) and not rospy.is_shutdown():
+        # web:=true: the console shows how the run ended until the launch is stopped.
+        rospy.loginfo("run %s; the launch stays up for the console: Ctrl-C ends it", outcome)
+        rospy.spin()
+    else:
+        # The launch ends with the run: stop it cleanly (a cancel or Ctrl-C is no error).
+        end_launch()
     rospy.signal_shutdown("run %s" % outcome)
     raise SystemExit(EXIT[outcome])
