@@ -92,8 +92,8 @@ class SimNikola:
             elif values is not None:
                 self.last_pub.publish(UInt8MultiArray(data=bytes(values)))
                 self.count_pub.publish(UInt32(received))
-        except rospy.ROSException:
-            if not rospy.is_shutdown():    # a command that arrives as the node shuts down: nothing to tell
+        except rospy.ROSException as e:   # a command that arrives as the node shuts down: nothing to tell
+            if "closed topic" not in str(e):
                 raise
 
     def pose(self):

@@ -172,6 +172,23 @@ class OptimizeFaults(unittest.TestCase):
                 self.assertLessEqual(step, MAX_STEP + max(TOLERANCE), "a jump of %d units on rc/command" % step)
             previous, outside = (t1, b), []
 
+    @staticmethod
+    def named_while_there(node):
+        """An undo that stops `node`'s process only once the bridge's fault names it
+        (the master is asked once a second; the run may have ended before that)."""
+        state = Latest("/borfeo/actuator_state", ActuatorState)
+
+        def undo(proc):
+            undo.seen = state.wait_for(lambda m: node in m.fault, 5) is not None
+            stop(proc)
+        undo.seen = False
+        return undo
+
+    def wait_for_next_trial(self):
+        """Just after the run logs a trial: the face on its way back, the next pose being asked."""
+        self.trials.clear()
+        self.assertIsNotNone(self.trials.wait_for(lambda m: True, 60), "no trial came")
+
     # ---- running into a fault --------------------------------------------------
     def start_run(self, seed, trials_before_fault, n_trials=40):
         """A scorer of our own (so it can be killed) and a run that got going."""
@@ -310,14 +327,14 @@ class OptimizeFaults(unittest.TestCase):
                 ["rostopic", "pub", "-r", "5", "/rc/command", "std_msgs/String",
                  "data: '{\"Command\": \"MoveAllAxes\", \"Vals\": \"%s\"}'" % happy, "__name:=hijacker"])
 
-        state = Latest("/borfeo/actuator_state", ActuatorState)
+        named = self.named_while_there("/hijacker")
         result, trials = self.run_with("direct publisher on rc/command", 9, 2, hijack,
-                                       undo=lambda: stop(hijacker["proc"]))
+                                       undo=lambda: named(hijacker["proc"]))
         # The face moved by the hijacker's commands may be seen first (it does not follow the
-        # bridge's); the master's list then names the publisher within a second.
+        # bridge's); the master's list names the publisher within a second.
         self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate"
                                                if "bypassing" in result.message else "does not follow")
-        self.assertIsNotNone(state.wait_for(lambda m: "/hijacker" in m.fault, 5), "the publisher was never named")
+        self.assertTrue(named.seen, "the publisher was never named")
 
     def test_8_controller_restart_mid_run(self):
         """Kill and respawn the controller: the face restarts at neutral; no trial is scored there."""
@@ -347,15 +364,18 @@ class OptimizeFaults(unittest.TestCase):
         stop_service = rospy.ServiceProxy("/borfeo/emergency_neutral", Trigger)
 
         def emergency(scorer):
-            self.trials.wait_for(lambda m: True, 30)      # just after a trial: the face goes back, the next is asked
-            stopped["at"] = time.monotonic()
+            self.wait_for_next_trial()
             self.assertTrue(stop_service().success)
+            stopped["at"] = time.monotonic()       # from here on only the bridge's ramp to neutral
 
         result, trials = self.run_with("emergency neutral between trials", 11, 2, emergency)
         self.assertIn("emergency neutral", result.message)
-        after = [pose_of(m) for t, m in self.rc.history if t > stopped["at"] + 0.2]
+        with self.rc.lock:
+            after = [pose_of(m) for t, m in self.rc.history if t > stopped["at"]]
         # Only the bridge's own ramp to neutral after the stop: every step on the way there, none away.
-        self.assertTrue(after and after[-1] == list(ROBOT.neutral), "the face was not brought to neutral")
+        away = [max(abs(v - n) for v, n in zip(p, ROBOT.neutral)) for p in after]
+        self.assertEqual(away, sorted(away, reverse=True), "a step after the stop went away from neutral")
+        self.assertTrue(not after or after[-1] == list(ROBOT.neutral), "the ramp did not end at neutral")
         time.sleep(2.0)
         self.assertTrue(at_neutral(measured_pose(self.feedback.msg)), "the face left neutral after the stop")
         refused = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)(name="happiness")
@@ -383,7 +403,7 @@ class OptimizeFaults(unittest.TestCase):
         """The controller drops to neutral and is silent for 0.25 s mid-move."""
         def restart(scorer):
             # mid-move: just after a trial, on the way back to neutral or to the next pose
-            self.trials.wait_for(lambda m: True, 30)
+            self.wait_for_next_trial()
             time.sleep(0.5)
             rospy.set_param("/sim_nikola/restart", 0.25 + 0.001 * (time.monotonic() % 1))
 
@@ -405,20 +425,20 @@ class OptimizeFaults(unittest.TestCase):
                 ["rostopic", "pub", "-r", "20", "/rc/return", "std_msgs/String",
                  "data: '{\"Message\": \"PotentioVals\", \"Vals\": \"%s\"}'" % vals, "__name:=replay"])
 
-        state = Latest("/borfeo/actuator_state", ActuatorState)
+        named = self.named_while_there("/replay")
         result, trials = self.run_with("another publisher on rc/return", 15, 2, play,
-                                       undo=lambda: stop(replay["proc"]))
+                                       undo=lambda: named(replay["proc"]))
         # The replayed readings, mixed with the controller's, may trip the lag model first.
         self.assert_robot_failure_ends_the_run(result, trials, "not believed"
                                                if "not believed" in result.message else "does not follow")
-        self.assertIsNotNone(state.wait_for(lambda m: "/replay" in m.fault, 5), "the publisher was never named")
+        self.assertTrue(named.seen, "the publisher was never named")
 
     def test_14_a_killed_bridge_leaves_a_face_the_next_bridge_brings_to_neutral(self):
         """kill -9 of robot_bridge mid-move; its respawn locates the face and ramps it to neutral."""
         killed = {}
 
         def kill(scorer):
-            self.trials.wait_for(lambda m: True, 30)
+            self.wait_for_next_trial()
             time.sleep(0.3)
             pid = node_pid("/robot_bridge")
             killed["at"] = time.monotonic()
