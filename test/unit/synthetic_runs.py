@@ -5,7 +5,8 @@
 a scorer: the parameters are drawn in the real parameter space of the robot
 file and mapped with ``ParameterSpace.to_values``; the seven scores are a
 softmax of a smooth function of the parameters, so a GP fitted to the trials
-learns something; the images are tiny PNGs whose colour follows the values.
+learns something; the images are tiny PNGs whose colour follows the values
+(or, with ``faces``, the simulated face rendered at the trial's values).
 No ROS here.
 """
 
@@ -55,7 +56,8 @@ def synthetic_scores(params, space, emotion, rng, noise=0.05):
 def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=0, robot_file=None,
                         failed=(5,), half_written=False, with_best=True, with_prototype=True,
                         image_size=(48, 64), stamp="20261213-040000", robot_file_in_yaml="config/nikola.yaml",
-                        scorer=("minixception", "fer-1.0"), top_k=5, min_distance=60.0):
+                        scorer=("minixception", "fer-1.0"), top_k=5, min_distance=60.0, confirm=0, confirm_top=None,
+                        faces=False, outcome=None):
     """Write a run folder ``<root>/<emotion>_<stamp>``; returns its path.
 
     Trial 0 is the seed trial labelled ``prototype`` (when ``with_prototype``
@@ -63,10 +65,17 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
     trials, then ``model`` trials that hill-climb around the best so far.
     Indices in ``failed`` are failed trials (no face, no objective).
     ``half_written`` appends a torn last line as a crash would.
+    ``confirm``: the last that many trials re-film the ``confirm_top``
+    (default ``confirm``) best poses so far in turn (phase ``confirm``) and
+    best.yaml keeps the best re-filmed one, as the optimizer's confirm phase
+    does. ``faces``: images of the simulated face (``image_size`` is then the
+    renderer's 480x640). ``outcome``: an outcome.yaml with that outcome
+    ("done", "failed", ...).
     """
     import cv2
 
-    from borfeo_ros.run.trial_record import select_dissimilar
+    from borfeo_ros.run.confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed
+    from borfeo_ros.run.results import best_record
 
     robot_file = robot_file or default_robot_file()
     robot = load_robot(robot_file)
@@ -74,11 +83,16 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
     rng = np.random.default_rng(seed)
     run_dir = os.path.join(str(root), "%s_%s" % (emotion, stamp))
     os.makedirs(os.path.join(run_dir, "images"), exist_ok=True)
+    t0 = datetime.datetime.strptime(stamp, "%Y%m%d-%H%M%S")     # the optimizer names a run by its start
     meta = dict(emotion=emotion, robot=dict(name=robot.name, file=robot_file_in_yaml, sha256=robot.sha256),
                 space="symmetric", antagonists="signed",
                 scorer=dict(backend=scorer[0], version=scorer[1]), seed=int(seed), n_trials=int(n_trials),
                 n_initial=int(n_initial), kappa=1.96, initial_point_generator="lhs", objective="target",
-                settle=0.5, started=_stamp(datetime.datetime(2026, 12, 13, 4, 0, 0), 0))
+                settle=0.5, confirm_top=int(confirm), started=_stamp(t0, 0))
+    render = None
+    if faces:
+        from borfeo_ros.simface import FaceRenderer
+        render = FaceRenderer(robot, noise=2.0).render
     with open(os.path.join(run_dir, "run.yaml"), "w") as f:
         yaml.safe_dump(meta, f, sort_keys=False)
 
@@ -92,12 +106,17 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
         except (KeyError, ValueError, OSError):
             pass
 
-    t0 = datetime.datetime(2026, 12, 13, 4, 0, 0)
     clock = 0.0
     lines, records = [], []
     best_params, best_obj = None, -np.inf
+    refilm = []
     for i in range(n_trials):
-        if i < len(seeds):
+        if i >= n_trials - confirm:
+            if not refilm:      # the poses to re-film: the best observed ones
+                ok_so_far = sorted((r for r in records if r["status"] == "ok"), key=lambda r: -r["objective"])
+                refilm = [r["params"] for r in ok_so_far[:confirm_top or confirm]]
+            phase, label, params = "confirm", None, list(refilm[(i - (n_trials - confirm)) % len(refilm)])
+        elif i < len(seeds):
             phase, label, params = "seed", seeds[i][0], list(seeds[i][1])
         elif i < len(seeds) + n_initial or best_params is None:
             phase, label = "initial", None
@@ -122,7 +141,8 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
         image = None
         if ok:
             image = "images/trial_%04d.png" % i
-            assert cv2.imwrite(os.path.join(run_dir, image), _image(values, image_size, seed * 1000 + i))
+            picture = render(values, seed=i) if render else _image(values, image_size, seed * 1000 + i)
+            assert cv2.imwrite(os.path.join(run_dir, image), picture)
         rec = dict(index=i, phase=phase, emotion=emotion, params=[int(p) for p in params],
                    values=[int(v) for v in values], scores={e: float(s) for e, s in zip(EMOTIONS, scores)},
                    objective=objective, face_found=ok, status="ok" if ok else "failed",
@@ -140,15 +160,18 @@ def write_synthetic_run(root, emotion="sadness", n_trials=30, n_initial=8, seed=
         f.write(text)
 
     if with_best:
-        top = select_dissimilar(records, top_k, min_distance)
-        if top:
-            best = dict(emotion=emotion, index=top[0]["index"], values=list(top[0]["values"]),
-                        objective=top[0]["objective"], scores=dict(top[0]["scores"]), image=top[0]["image"],
-                        top_k=[dict(index=t["index"], values=list(t["values"]), objective=t["objective"],
-                                    image=t["image"]) for t in top], min_distance=float(min_distance))
-            proto = [t for t in records if t.get("seed") == "prototype" and t["status"] == "ok"]
-            if proto:
-                best["prototype"] = dict(index=proto[0]["index"], objective=proto[0]["objective"])
+        chosen = None
+        refilms = [r for r in records if r["phase"] == "confirm"]
+        picked = choose_confirmed(refilms) if refilms else None
+        if picked is not None:      # as OptimizationRun.confirmed_best
+            params, mean, n = picked
+            kept = [r for r in refilms if r["params"] == params and r["status"] == "ok"][-1]
+            chosen = (kept, best_rule_record(RULE_CONFIRMED, confirm_top or confirm, mean, n))
+        best = best_record(records, emotion, top_k, min_distance, chosen)
+        if best is not None:
             with open(os.path.join(run_dir, "best.yaml"), "w") as f:
                 yaml.safe_dump(best, f, sort_keys=False, default_flow_style=None)
+    if outcome:
+        with open(os.path.join(run_dir, "outcome.yaml"), "w") as f:
+            yaml.safe_dump(dict(outcome=outcome, message="%d trials" % len(records), trials_done=len(records)), f)
     return run_dir

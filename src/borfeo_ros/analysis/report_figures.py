@@ -11,7 +11,8 @@ from matplotlib.figure import Figure
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
 from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
-from borfeo_ros.analysis.report_run import acquisition_name, best_so_far, top_trials
+from borfeo_ros.analysis.report_run import (acquisition_name, best_so_far, confirmed_best, counted, observed_best,
+                                            top_trials)
 
 
 PHASE_STYLE = {                # colour, marker, label
@@ -21,6 +22,7 @@ PHASE_STYLE = {                # colour, marker, label
     "confirm": ("#9467bd", "D", "confirm (re-filmed best candidates)"),
 }
 FAILED_STYLE = ("#d62728", "x")
+CONFIRMED_COLOR = "#006d2c"
 
 
 
@@ -73,8 +75,20 @@ def plot_convergence(run, ax=None):
     if failed.any():
         ax.scatter(idx[failed], np.full(failed.sum(), lo - pad), c=FAILED_STYLE[0], marker=FAILED_STYLE[1],
                    s=30, label="failed (%d)" % failed.sum(), zorder=3, clip_on=False)
+    confirmed = confirmed_best(run)
     if np.isfinite(best).any():
-        ax.step(idx, best, where="post", color="black", lw=1.4, label="best so far", zorder=2)
+        peak = observed_best(trials)
+        label = ("best observed so far (peak %.3f, trial %d)" % (float(peak["objective"]), int(peak["index"]))
+                 if confirmed else "best so far")
+        ax.step(idx, best, where="post", color="black", lw=1.4, label=label, zorder=2)
+    if confirmed:
+        # best.yaml's best: the summary's value, below the observed peak when that was a lucky frame
+        value, index, rule = confirmed
+        ax.axhline(value, color=CONFIRMED_COLOR, lw=1.2, ls="-.", zorder=2,
+                   label="confirmed best %.3f (trial %d: mean of %s)"
+                         % (value, index, counted(int(rule.get("refilmed_trials", 0)), "re-filmed trial")))
+        ax.scatter([index], [value], marker="P", s=90, c=CONFIRMED_COLOR, edgecolors="black", linewidths=0.5,
+                   zorder=4)
     proto = prototype_trial(trials)
     if proto is not None and is_ok(proto):
         ax.axhline(float(proto["objective"]), color=PHASE_STYLE["seed"][0], lw=0.9, ls="--",

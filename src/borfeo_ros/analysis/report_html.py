@@ -13,12 +13,15 @@ from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is
 from borfeo_ros.analysis.report_figures import (aggregate_best_so_far, data_uri, figure_png, plot_aggregate,
                                                  plot_convergence, plot_ratings, plot_scores, rated_trials,
                                                  score_entries)
-from borfeo_ros.analysis.report_model import (DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES, model_description,
-                                               plot_partial_dependence, rebuild_optimizer)
-from borfeo_ros.analysis.report_run import summary
+from borfeo_ros.analysis.report_faces import ALIGNED, CROP_SIZE, FaceCropper, encode
+from borfeo_ros.analysis.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
+                                               MIN_RELATIVE_EFFECT, dimension_effects, dimension_label,
+                                               drawn_dimensions, model_description, plot_partial_dependence,
+                                               rebuild_optimizer)
+from borfeo_ros.analysis.report_run import counted, summary
 
 
-GALLERY_WIDTH = 220            # px, embedded images are downscaled to this width
+GALLERY_WIDTH = CROP_SIZE      # px, the side of a gallery face crop
 
 
 # --------------------------------------------------------------------------
@@ -36,10 +39,20 @@ img.fig { max-width: 100%; }
 .gallery { display: flex; flex-wrap: wrap; gap: 12px; }
 .gallery figure { margin: 0; padding: 6px; border: 1px solid #ddd; background: #fafafa; }
 .gallery figure.proto { border-color: #ff7f0e; }
-.gallery figcaption { font-size: 0.8em; max-width: WIDTHpx; }
+.gallery figcaption { font-size: 0.85em; max-width: WIDTHpx; }
+.gallery img.face { display: block; width: WIDTHpx; cursor: zoom-in; }
 .note { color: #8a4b00; font-size: 0.9em; }
-.missing { width: WIDTHpx; height: 120px; display: flex; align-items: center; justify-content: center;
+.missing { width: WIDTHpx; height: WIDTHpx; display: flex; align-items: center; justify-content: center;
            background: #eee; color: #888; }
+/* A full frame opens over the page when its crop is clicked (#frame-N is the target), without script. */
+.lightbox { display: none; position: fixed; top: 0; left: 0; right: 0; bottom: 0; z-index: 10;
+            background: rgba(0, 0, 0, 0.85); align-items: center; justify-content: center; }
+.lightbox:target { display: flex; }
+.lightbox a.backdrop { position: absolute; top: 0; left: 0; right: 0; bottom: 0; }
+.lightbox figure { position: relative; margin: 0; color: #eee; text-align: center; }
+.lightbox img { max-width: 94vw; max-height: 86vh; }
+.lightbox figcaption a { color: #9cf; }
+table.dims td.shown { font-weight: bold; }
 pre { font-size: 0.75em; white-space: pre-wrap; background: #f7f7f7; padding: 6px; }
 """.replace("WIDTH", str(GALLERY_WIDTH))
 
@@ -74,8 +87,8 @@ def _page(title, body):
                                     datetime.datetime.now().strftime("%Y-%m-%d %H:%M")))
 
 
-def _table(rows, header=None):
-    out = ["<table>"]
+def _table(rows, header=None, cls=None):
+    out = ["<table class=\"%s\">" % cls if cls else "<table>"]
     if header:
         out.append("<tr>%s</tr>" % "".join("<th>%s</th>" % _e(h) for h in header))
     for row in rows:
@@ -90,41 +103,48 @@ def _table(rows, header=None):
     return "\n".join(out)
 
 
-def _img_tag(png, alt, cls="fig"):
-    return "<img class=\"%s\" alt=\"%s\" src=\"%s\">" % (cls, _e(alt), data_uri(png))
+def _img_tag(data, alt, cls="fig", mime="image/png"):
+    return "<img class=\"%s\" alt=\"%s\" src=\"%s\">" % (cls, _e(alt), data_uri(data, mime))
 
 
-def _thumbnail(path, width=GALLERY_WIDTH):
-    """PNG bytes of an image downscaled to ``width``; None when unreadable."""
+def _gallery(run, entries, cropper):
+    """The entries' faces, cropped alike (report_faces); each opens its full frame (a :target lightbox)."""
     import cv2
-    img = cv2.imread(path, cv2.IMREAD_COLOR)
-    if img is None:
-        return None
-    h, w = img.shape[:2]
-    if w > width:
-        img = cv2.resize(img, (width, max(1, int(round(h * width / float(w))))), interpolation=cv2.INTER_AREA)
-    ok, buf = cv2.imencode(".png", img)
-    return buf.tobytes() if ok else None
-
-
-def _gallery(run, entries):
-    items = []
+    items, frames = [], []
     for label, t in entries:
         cls = "proto" if label.startswith("prototype") else ""
         img = t.get("image")
-        png = _thumbnail(os.path.join(run.path, img)) if img else None
-        if img and png is None:
+        bgr = cv2.imread(os.path.join(run.path, img), cv2.IMREAD_COLOR) if img else None
+        if img and bgr is None:
             run.notes.append("trial %s: image %s missing or unreadable" % (t["index"], img))
-        pic = _img_tag(png, label, cls="thumb") if png else "<div class=\"missing\">no image</div>"
         cap = "%s<br>objective %s%s" % (_e(label), _fmt(float(t["objective"])) if is_ok(t) else "\u2013",
                                         " (seed %s)" % _e(t.get("seed")) if t.get("phase") == "seed" else "")
+        if bgr is None:
+            pic = "<div class=\"missing\">no image</div>"
+        else:
+            crop, how = cropper.crop(bgr)
+            target = "frame-%d" % int(t["index"])
+            pic = "<a href=\"#%s\" title=\"open the full frame\">%s</a>" % (
+                target, _img_tag(encode(crop), label, cls="face"))
+            if how != ALIGNED:
+                cap += "<br><span class=\"note\">cropped by %s</span>" % _e(how)
+            frames.append("<div class=\"lightbox\" id=\"%s\"><a class=\"backdrop\" href=\"#gallery\" "
+                          "title=\"close\"></a><figure>%s<figcaption>%s: %s, %dx%d px \u00b7 "
+                          "<a href=\"#gallery\">close</a></figcaption></figure></div>"
+                          % (target, _img_tag(encode(bgr, ".jpg"), "%s, full frame" % label, cls="frame",
+                                              mime="image/jpeg"),
+                             _e(label), _e(img), bgr.shape[1], bgr.shape[0]))
         items.append("<figure class=\"%s\">%s<figcaption>%s</figcaption></figure>" % (cls, pic, cap))
-    return "<div class=\"gallery\">%s</div>" % "\n".join(items)
+    return "<div class=\"gallery\" id=\"gallery\">%s</div>\n%s" % ("\n".join(items), "\n".join(frames))
 
 
 def _summary_rows(s):
     phases = ", ".join("%s %d" % (p, n) for p, n in sorted(s["phases"].items()))
     best = "%s (trial %s)" % (_fmt(s["best_objective"]), s["best_index"]) if s["best_index"] is not None else "\u2013"
+    if s["best_rule"]:
+        best += (", confirmed: the mean of its %s, as best.yaml keeps it; the highest single trial: %s (trial %s)"
+                 % (counted(int(s["best_rule"].get("refilmed_trials", 0)), "re-filmed trial"),
+                    _fmt(s["observed_best_objective"]), s["observed_best_index"]))
     proto = ("%s (trial %s)" % (_fmt(s["prototype_objective"]), s["prototype_index"])
              if s["prototype_index"] is not None else "none (no prototype seed trial)")
     scorer = " ".join(str(x) for x in (s["scorer"], s["scorer_version"]) if x) or "\u2013"
@@ -133,6 +153,7 @@ def _summary_rows(s):
     planned = " of %s planned" % s["n_trials_planned"] if s["n_trials_planned"] else ""
     return [
         ("emotion", s["emotion"]),
+        ("outcome", _outcome_text(s)),
         ("trials", "%d%s (%s)" % (s["trials"], planned, phases)),
         ("failed", s["failed"]),
         ("best objective", best),
@@ -147,9 +168,16 @@ def _summary_rows(s):
     ]
 
 
+def _outcome_text(s):
+    if not s["outcome"]:
+        return "\u2013 (no outcome.yaml: still running, or ended before writing it)"
+    return "%s%s" % (s["outcome"], ": %s" % s["outcome_message"] if s["outcome_message"] else "")
+
+
 def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DISTANCE,
-             n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, with_model=True, links=()):
-    """The HTML of one run's report page."""
+             n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, with_model=True, links=(),
+             pd_dims=DEFAULT_PD_DIMS, landmarks=None):
+    """The HTML of one run's report page (``landmarks``: the gallery's face-mesh stand-in, see FaceCropper)."""
     s = summary(run)
     body = ["<h1>borfeo run %s</h1>" % _e(run.name)]
     if links:
@@ -168,7 +196,11 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
                 "prototype), initial (space-filling, before the GP is used) and model (proposed by %s; "
                 "shaded). Red crosses at the bottom are failed trials: a pose that hid the face (told to the "
                 "model as the worst value so far) or a scorer or camera fault (not told). The black step "
-                "line is the best objective so far.</p>" % _e(s["acquisition_name"]))
+                "line is the best objective so far.%s</p>"
+                % (_e(s["acquisition_name"]),
+                   " The green dash-dotted line is the confirmed best, the summary's: the pose the confirm "
+                   "phase kept, valued at the mean of its re-filmed trials, which is below the observed peak "
+                   "when that was a lucky frame." if s["best_rule"] else ""))
 
     entries = score_entries(run, k, min_distance)
     body.append("<h2>Best expressions</h2>")
@@ -183,12 +215,14 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     rule = (run.best or {}).get("rule") or {}
     if rule.get("rule") == "confirmed":
         body.append("<p>The best was chosen by the confirm phase: of the %d best candidates by the model's "
-                    "posterior mean, each filmed again, the one with the best re-filmed mean (%s over %d "
-                    "trials; its best single frame: %s).</p>"
+                    "posterior mean, each filmed again, the one with the best re-filmed mean (%s over %s; "
+                    "its best single frame: %s).</p>"
                     % (int(rule.get("confirm_top", 0)), _e(_fmt(float(rule.get("refilmed_mean", 0.0)))),
-                       int(rule.get("refilmed_trials", 0)),
+                       counted(int(rule.get("refilmed_trials", 0)), "trial"),
                        _e(_fmt(float(run.best.get("observed_objective") or 0.0)))))
-    body.append(_gallery(run, entries))
+    body.append("<p>Faces cropped alike, as export_stimuli crops stimuli (the eyes at fixed places), %d px; "
+                "click one for its full camera frame.</p>" % GALLERY_WIDTH)
+    body.append(_gallery(run, entries, FaceCropper(run.meta, GALLERY_WIDTH, landmarks=landmarks)))
 
     rated = rated_trials(run)
     if rated:
@@ -207,15 +241,21 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
         try:
             opt, space, notes = rebuild_optimizer(run, robot_file)
             run.notes.extend(notes)
-            fig = plot_partial_dependence(opt, space, n_points=n_points, n_samples=n_samples)
-            body.append(_img_tag(figure_png(fig, dpi=72), "partial dependence"))
+            effects = dimension_effects(opt, n_points=n_points, n_samples=n_samples)
+            shown = drawn_dimensions(effects, pd_dims)
+            fig = plot_partial_dependence(opt, space, n_points=n_points, n_samples=n_samples, dims=shown)
+            body.append(_img_tag(figure_png(fig, dpi=80), "partial dependence"))
             body.append("<p>The GP was refitted to the %d successful trials (space %s, %d dimensions; "
-                        "%.1f s). Diagonal: the predicted objective as one dimension varies, averaged over "
-                        "%d random settings of the others (red dashed line: the best trial). Below the "
-                        "diagonal: the same for pairs of dimensions (yellow is better). Signed dimensions "
-                        "drive the first axis when positive and its antagonist (\u2212) when negative. "
-                        "This is the model's estimate, reliable only where trials are dense.</p>"
-                        % (opt.n_told, space.name, space.n_dims, time.monotonic() - t0, n_samples))
+                        "%.1f s). Drawn: the %d dimensions whose partial dependence spans the widest range of "
+                        "the objective, none under %d%% of the widest (the table below has all). Diagonal: the "
+                        "predicted objective as one dimension varies, averaged over %d random settings of the "
+                        "others (red dashed line: the best trial). Below the diagonal: the same for pairs of "
+                        "dimensions (yellow is better). Signed dimensions drive the first axis when positive "
+                        "and its antagonist (\u2212) when negative. This is the model's estimate, reliable only "
+                        "where trials are dense.</p>"
+                        % (opt.n_told, space.name, space.n_dims, time.monotonic() - t0, len(shown),
+                           round(100 * MIN_RELATIVE_EFFECT), n_samples))
+            body.append(_effects_table(effects, space, shown))
             kernel = model_description(opt)
             if kernel:
                 dims = ", ".join("%d: %s" % (i, d.name) for i, d in enumerate(space.dimensions))
@@ -230,6 +270,19 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     if run.notes:
         body.append("<h2>Notes</h2><ul>%s</ul>" % "".join("<li class=\"note\">%s</li>" % _e(n) for n in run.notes))
     return _page("borfeo run %s" % run.name, "\n".join(body))
+
+
+def _effects_table(effects, space, shown):
+    """Every dimension by its effect: the range of its partial dependence, its length scale, drawn or not."""
+    rows = []
+    for i, effect, scale in effects:
+        d = space.dimensions[i]
+        cls = "shown" if i in shown else ""
+        rows.append([(_e(dimension_label(d, " / ")), cls), (_e(d.name), cls), (_e("%.3f" % effect), "num " + cls),
+                     (_e("%.3g" % scale) if scale is not None else "\u2013", "num"),
+                     ("drawn" if i in shown else "", cls)])
+    return _table(rows, header=["dimension", "axes", "effect (range of its partial dependence)", "length scale",
+                                ""], cls="dims")
 
 
 def emotion_page(emotion, runs, run_pages):
@@ -256,21 +309,41 @@ def emotion_page(emotion, runs, run_pages):
     return _page("borfeo %s runs" % emotion, "\n".join(body))
 
 
-def index_page(runs, run_pages, emotion_pages, errors):
-    body = ["<h1>borfeo run reports</h1>"]
+def index_page(runs, run_pages, emotion_pages, errors, roots=(), unread=()):
+    """Every run in ``runs``, newest first, each linked to its report page where ``run_pages`` has one
+    (run path -> href); ``errors``: runs asked for that could not be reported; ``unread``: other
+    run folders under ``roots`` that could not be read."""
+    where = " under %s" % ", ".join(os.path.abspath(r) for r in roots) if roots else ""
+    body = ["<h1>borfeo runs%s</h1>" % _e(where)]
     if emotion_pages:
         body.append("<p>per emotion: %s</p>" % " | ".join(
             "<a href=\"%s\">%s</a>" % (_e(p), _e(e)) for e, p in emotion_pages.items()))
+    listed = sorted(((summary(r), r.path) for r in runs),
+                    key=lambda e: (e[0]["started"] is None, -(e[0]["started"] or 0), e[0]["run"]))
     rows = []
-    for r in runs:
-        s = summary(r)
-        rows.append([("<a href=\"%s\">%s</a>" % (_e(run_pages[r.path]), _e(r.name)), ""), s["emotion"],
-                     s["trials"], s["failed"], (_e(_fmt(s["best_objective"])), "num"), s["best_index"],
+    for s, path in listed:
+        href = run_pages.get(path)
+        planned = " of %s" % s["n_trials_planned"] if s["n_trials_planned"] else ""
+        rows.append([("<a href=\"%s\">%s</a>" % (_e(href), _e(s["run"])) if href else _e(s["run"]), ""),
+                     _when(s["started"]), s["emotion"], s["outcome"] or "\u2013",
+                     ("%d%s" % (s["trials"], planned), "num"), (str(s["failed"]), "num"),
+                     (_e(_fmt(s["best_objective"])), "num"), (_e(s["best_index"]), "num"),
                      (_e(_fmt(s["prototype_objective"])), "num"), _duration(s["wall_time"]),
-                     " ".join(str(x) for x in (s["scorer"], s["scorer_version"]) if x)])
-    body.append(_table(rows, header=["run", "emotion", "trials", "failed", "best", "best trial", "prototype",
-                                     "time", "scorer"]))
+                     " ".join(str(x) for x in (s["scorer"], s["scorer_version"]) if x),
+                     ("<a href=\"%s\">report</a>" % _e(href), "") if href else "none yet"])
+    body.append(_table(rows, header=["run", "started", "emotion", "outcome", "trials", "failed", "best",
+                                     "best trial", "prototype", "time", "scorer", "report"]))
+    body.append("<p>Every run folder%s, newest first. The outcome is the run's outcome.yaml (\u2013: none, the "
+                "run is going on or ended without writing it). A run without a report: <code>rosrun borfeo "
+                "report RUN_DIR</code>.</p>" % _e(where))
     if errors:
         body.append("<h2>Runs not reported</h2><ul>%s</ul>" % "".join("<li class=\"note\">%s</li>" % _e(e)
                                                                       for e in errors))
-    return _page("borfeo run reports", "\n".join(body))
+    if unread:
+        body.append("<h2>Run folders that could not be read</h2><ul>%s</ul>" % "".join(
+            "<li class=\"note\">%s</li>" % _e(e) for e in unread))
+    return _page("borfeo runs", "\n".join(body))
+
+
+def _when(seconds):
+    return datetime.datetime.fromtimestamp(seconds).strftime("%Y-%m-%d %H:%M") if seconds is not None else "\u2013"

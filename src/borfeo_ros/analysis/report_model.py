@@ -11,10 +11,15 @@ from borfeo_ros.run.trial_record import (finite_number, is_ok)
 from borfeo_ros.analysis.report_run import ReportError
 
 
-# Partial dependence: a 12-dimension space has 66 pair panels of
-# n_points^2 grid points, each averaging the GP over n_samples points.
+# Partial dependence: each of the pair panels has n_points^2 grid points,
+# each averaging the GP over n_samples points.
 DEFAULT_PD_POINTS = 12
 DEFAULT_PD_SAMPLES = 60
+# Dimensions drawn: all 12 of the symmetric space made 66 pair panels too small to read;
+# the few whose partial dependence moves the objective most carry what the model learned.
+DEFAULT_PD_DIMS = 5
+# A dimension whose effect is below this fraction of the largest one is flat to the model: not drawn.
+MIN_RELATIVE_EFFECT = 0.05
 
 
 # --------------------------------------------------------------------------
@@ -127,29 +132,81 @@ class _ObjectiveModel:
         return np.asarray(self.warp.inverse(-np.asarray(self.model.predict(X, **kwargs))))
 
 
-def _dimension_label(d):
+def dimension_label(d, sep="\n"):
+    """A dimension by its axis names; a signed antagonist pair as +first, sep, \u2212second."""
     if d.signed and " | " in d.label:
         pos, neg = d.label.split(" | ", 1)
-        return "+%s\n\u2212%s" % (pos, neg)
+        return "+%s%s\u2212%s" % (pos, sep, neg)
     return d.label
 
 
-def plot_partial_dependence(opt, space, n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, seed=0,
-                            size=1.45):
-    """skopt.plots.plot_objective of the rebuilt GP, in objective units (higher is better)."""
+def _skopt_plots():
     import matplotlib
     if "matplotlib.pyplot" not in sys.modules:
         matplotlib.use("Agg")        # skopt.plots imports pyplot; never open a window
-    from skopt.plots import plot_objective
+    import skopt.plots
+    return skopt.plots
 
+
+def _objective_result(opt):
+    """The optimizer's result with its last GP predicting the objective itself (see _ObjectiveModel)."""
     res = opt.result()
     if res is None or not res.models:
         raise ReportError("the optimizer has no fitted model")
     res = type(res)(dict(res))
     res.models = [_ObjectiveModel(res.models[-1], opt.warp)]
-    labels = [_dimension_label(d) for d in space.dimensions]
+    return res
+
+
+def length_scales(opt):
+    """The fitted kernel's length scale per dimension (inputs scaled to 0..1), or None if it has none."""
+    try:
+        res = opt.result()
+        params, n_dims = res.models[-1].kernel_.get_params(), res.space.n_dims
+    except (AttributeError, IndexError, TypeError):
+        return None
+    for key, value in params.items():
+        if key.endswith("length_scale") and np.ndim(value) == 1 and len(value) == n_dims:
+            return [float(v) for v in value]
+    return None
+
+
+def dimension_effects(opt, n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, seed=0):
+    """[(dimension index, effect, length scale or None)], the largest effect first: the effect is the range
+    (max - min, objective units) of the dimension's partial dependence, over the same kind of random
+    settings of the others as the plot averages."""
+    res = _objective_result(opt)
+    partial_dependence_1D = _skopt_plots().partial_dependence_1D
+    samples = res.space.transform(res.space.rvs(n_samples=n_samples, random_state=seed))
+    scales = length_scales(opt)
+    effects = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for i in range(res.space.n_dims):
+            _, yi = partial_dependence_1D(res.space, res.models[-1], i, samples, n_points=n_points)
+            effects.append((i, float(np.max(yi) - np.min(yi)), scales[i] if scales else None))
+    return sorted(effects, key=lambda e: (-e[1], e[0]))
+
+
+def drawn_dimensions(effects, k=DEFAULT_PD_DIMS):
+    """The indices of at most ``k`` dimensions to draw from ``dimension_effects``: the largest effects,
+    leaving out those the model finds flat (under MIN_RELATIVE_EFFECT of the largest); at least one."""
+    top = effects[:max(1, int(k))]
+    largest = top[0][1] if top else 0.0
+    kept = [i for i, effect, _ in top if effect >= MIN_RELATIVE_EFFECT * largest and effect > 0]
+    return kept or [i for i, _, _ in top[:1]]
+
+
+def plot_partial_dependence(opt, space, n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, seed=0,
+                            size=2.2, dims=None):
+    """skopt.plots.plot_objective of the rebuilt GP, in objective units (higher is better), over the
+    dimensions ``dims`` (indices, in the order drawn; default all)."""
+    plot_objective = _skopt_plots().plot_objective
+    res = _objective_result(opt)
+    dims = list(range(space.n_dims)) if dims is None else [int(i) for i in dims]
+    labels = [dimension_label(space.dimensions[i]) for i in dims]
     n = len(labels)
-    fig = Figure(figsize=(size * n + 0.8, size * n + 0.6))
+    fig = Figure(figsize=(size * n + 0.9, size * n + 0.7))
     ax = fig.add_subplot(111)
     state = np.random.get_state()            # space.rvs draws from the global RNG
     np.random.seed(seed)
@@ -157,16 +214,16 @@ def plot_partial_dependence(opt, space, n_points=DEFAULT_PD_POINTS, n_samples=DE
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             plot_objective(res, n_points=n_points, n_samples=n_samples, dimensions=labels, ax=ax,
-                           cmap="viridis", levels=8)
+                           cmap="viridis", levels=8, plot_dims=dims)
     finally:
         np.random.set_state(state)
     for a in fig.axes:
-        a.tick_params(labelsize=6)
-        a.xaxis.label.set_fontsize(7)
-        a.yaxis.label.set_fontsize(7)
+        a.tick_params(labelsize=8)
+        a.xaxis.label.set_fontsize(9)
+        a.yaxis.label.set_fontsize(9)
     fig.suptitle("partial dependence of the GP's predicted objective (higher is better); "
-                 "black dots: trials, red star: best trial", fontsize=9)
-    fig.subplots_adjust(left=0.09, bottom=0.09, right=0.95, top=0.96)
+                 "black dots: trials, red star: best trial", fontsize=10)
+    fig.subplots_adjust(left=0.1, bottom=0.1, right=0.91, top=0.91)
     return fig
 
 

@@ -2,6 +2,7 @@
 
 import datetime
 import os
+import re
 from dataclasses import dataclass, field
 from typing import List, Optional
 
@@ -30,6 +31,23 @@ class RunData:
     trials: List[dict]
     best: Optional[dict]                 # best.yaml, None when absent
     notes: List[str] = field(default_factory=list)
+    outcome: Optional[dict] = None       # outcome.yaml (how the run ended), None when absent
+
+
+def _optional_mapping(path, notes):
+    """A YAML file's mapping; None when the file is absent or unusable (noted)."""
+    if not os.path.isfile(path):
+        return None
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except yaml.YAMLError as e:
+        notes.append("%s: invalid YAML (%s); ignored" % (path, e))
+        return None
+    if data is not None and not isinstance(data, dict):
+        notes.append("%s: expected a mapping; ignored" % path)
+        return None
+    return data
 
 
 def read_run(run_dir):
@@ -40,19 +58,10 @@ def read_run(run_dir):
         raise ReportError(str(e)) from None
     trials = sorted(run.trials, key=lambda t: int(t["index"]))
     notes = list(run.notes)
-    best = None
-    best_path = os.path.join(run_dir, "best.yaml")
-    if os.path.isfile(best_path):
-        try:
-            with open(best_path) as f:
-                best = yaml.safe_load(f)
-        except yaml.YAMLError as e:
-            notes.append("%s: invalid YAML (%s); ignored" % (best_path, e))
-        if best is not None and not isinstance(best, dict):
-            notes.append("%s: expected a mapping; ignored" % best_path)
-            best = None
+    best = _optional_mapping(os.path.join(run_dir, "best.yaml"), notes)
+    outcome = _optional_mapping(os.path.join(run_dir, "outcome.yaml"), notes)
     return RunData(path=run.path, name=run.name, emotion=run.emotion, meta=run.meta, trials=trials,
-                   best=best, notes=notes)
+                   best=best, notes=notes, outcome=outcome)
 
 
 def best_so_far(trials):
@@ -95,15 +104,39 @@ def best_trial(run):
             t = None
         if t is not None:
             return t
-    ok = [t for t in run.trials if is_ok(t)]
+    return observed_best(run.trials)
+
+
+def observed_best(trials):
+    """The ok trial with the highest objective (the first of equals), else None."""
+    ok = [t for t in trials if is_ok(t)]
     return max(ok, key=lambda t: float(t["objective"])) if ok else None
+
+
+def counted(n, noun):
+    """"1 trial", "3 trials"."""
+    return "%d %s%s" % (n, noun, "" if n == 1 else "s")
+
+
+def confirmed_best(run):
+    """(objective, trial index, rule record) of the best best.yaml keeps by the confirm phase's rule
+    (the pose's re-filmed mean), else None: the run's best is then its best observed trial."""
+    rule = (run.best or {}).get("rule") or {}
+    t = best_trial(run)
+    if rule.get("rule") != "confirmed" or t is None or not finite_number(run.best.get("objective")):
+        return None
+    return float(run.best["objective"]), int(t["index"]), rule
+
+
+# A UTC offset without a colon (strftime's %z, run.yaml's started): Python 3.8's fromisoformat wants +01:00.
+_OFFSET = re.compile(r"([+-]\d\d)(\d\d)$")
 
 
 def _parse_stamp(s):
     if not isinstance(s, str) or not s:
         return None
     try:
-        return datetime.datetime.fromisoformat(s.replace("Z", "+00:00"))
+        return datetime.datetime.fromisoformat(_OFFSET.sub(r"\1:\2", s.replace("Z", "+00:00")))
     except ValueError:
         return None
 
@@ -133,6 +166,8 @@ def summary(run):
     """The summary table's fields of one run."""
     ok = [t for t in run.trials if is_ok(t)]
     best = best_trial(run)
+    confirmed = confirmed_best(run)
+    observed = observed_best(run.trials)
     proto = prototype_trial(run.trials)
     if proto is None and run.best and isinstance(run.best.get("prototype"), dict):
         proto = {"index": run.best["prototype"].get("index"), "objective": run.best["prototype"].get("objective")}
@@ -149,8 +184,14 @@ def summary(run):
     return dict(
         run=run.name, emotion=run.emotion, trials=len(run.trials), failed=len(run.trials) - len(ok),
         phases=phases, n_trials_planned=run.meta.get("n_trials"),
-        best_objective=float(best["objective"]) if best is not None else None,
+        # best.yaml's rule: a confirmed best is valued at its re-filmed mean, not at one lucky frame
+        best_objective=confirmed[0] if confirmed else float(best["objective"]) if best is not None else None,
         best_index=int(best["index"]) if best is not None else None,
+        best_rule=confirmed[2] if confirmed else None,
+        observed_best_objective=float(observed["objective"]) if observed is not None else None,
+        observed_best_index=int(observed["index"]) if observed is not None else None,
+        outcome=(run.outcome or {}).get("outcome"), outcome_message=(run.outcome or {}).get("message"),
+        started=run_started(run),
         prototype_objective=(float(proto["objective"]) if proto is not None and finite_number(proto.get("objective"))
                              else None),
         prototype_index=proto.get("index") if proto is not None else None,
@@ -162,6 +203,23 @@ def summary(run):
         n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"),
         acquisition=run.meta.get("acquisition", "ucb"), acquisition_name=acquisition_name(run.meta),
         optimizer=optimizer_description(run.meta))
+
+
+def run_started(run):
+    """When a run started, as seconds since the epoch: run.yaml's ``started``, else the
+    ``<emotion>_<YYYYmmdd-HHMMSS>`` of its folder name, else its first trial's stamp; None if none says."""
+    started = run.meta.get("started")
+    candidates = [started if isinstance(started, datetime.datetime)      # YAML reads a bare timestamp as one
+                  else _parse_stamp(started)]
+    try:
+        candidates.append(datetime.datetime.strptime(run.name.rsplit("_", 1)[-1], "%Y%m%d-%H%M%S"))
+    except ValueError:
+        pass
+    candidates.extend(_parse_stamp(t.get("stamp")) for t in run.trials[:1])
+    for d in candidates:
+        if d is not None:
+            return d.timestamp()
+    return None
 
 
 # RunConfig's acquisition settings, as the report names them.
