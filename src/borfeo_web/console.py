@@ -9,8 +9,9 @@ so a lab's other tools can drive a run the same way:
     GET  /api/camera.jpg         the newest camera frame
     GET  /api/camera.mjpg        the camera as an MJPEG stream (what the console page shows)
     GET  /api/trials/{i}/image   the frame trial i was scored on
+    GET  /report/                the run's HTML report, once written (and its other pages)
     POST /api/runs               {"emotion": "sadness", "n_trials": 30, "seed": 1}: an actionlib goal
-    POST /api/runs/cancel        cancel the run (actionlib cancel)
+    POST /api/runs/cancel        cancel the run, however it was started
     POST /api/expression         {"name": "happiness"}: /borfeo/set_expression
     POST /api/ratings            {"trial": i, "rater": "R1", "ratings": {"sadness": 5}}
 
@@ -31,7 +32,7 @@ from borfeo_ros.run.ratings_collector import RatingRefused
 from borfeo_ros.run.trial_log import IMAGES
 
 from .server import ServerError
-from .state import ConsoleState
+from .state import ConsoleState, shorten_lists
 
 STATIC = os.path.join(os.path.dirname(os.path.abspath(__file__)), "static")
 # A refusal that is the caller's mistake is 400; one that is about the run's state, 409.
@@ -127,6 +128,13 @@ async def _json_body(request):
 
 
 HUB = web.AppKey("hub", EventHub)
+
+
+def _file_within(folder: str, relative: str) -> Optional[str]:
+    """`folder/relative` if that is a file inside `folder` (no way out through .. or links)."""
+    root = os.path.realpath(folder)
+    path = os.path.realpath(os.path.join(root, relative))
+    return path if path.startswith(root + os.sep) and os.path.isfile(path) else None
 
 
 def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[EventHub] = None,
@@ -232,11 +240,19 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
             return error(404, "no trial %d in this run" % index)
         if not trial.get("image") or not run_dir:
             return error(404, "trial %d has no saved image (yet)" % index)
-        images = os.path.realpath(os.path.join(run_dir, IMAGES))
-        path = os.path.realpath(os.path.join(run_dir, trial["image"]))
-        if not path.startswith(images + os.sep) or not os.path.isfile(path):
+        path = _file_within(os.path.join(run_dir, IMAGES), os.path.relpath(trial["image"], IMAGES))
+        if path is None:
             return error(404, "trial %d's image is not in the run directory" % index)
         return web.FileResponse(path, headers={"Cache-Control": "max-age=3600"})
+
+    async def report(request):
+        index = state.report_path()
+        if not index:
+            return error(404, "this run has no report (yet): it is written when the run ends")
+        path = _file_within(os.path.dirname(index), request.match_info["page"] or os.path.basename(index))
+        if path is None:
+            return error(404, "no such page in the run's report")
+        return web.FileResponse(path, headers={"Cache-Control": "no-cache"})
 
     async def start_run(request):
         body = await _json_body(request)
@@ -270,7 +286,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
         try:
             message = await run_blocking(fn, *args)
         except ControlError as e:
-            return error(e.status, str(e))
+            return error(e.status, shorten_lists(str(e)))
         return web.json_response({"ok": True, "message": message}, status=status)
 
     async def post_rating(request):
@@ -300,6 +316,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
     app.router.add_get("/api/camera.jpg", camera)
     app.router.add_get("/api/camera.mjpg", camera_stream)
     app.router.add_get("/api/trials/{index}/image", trial_image)
+    app.router.add_get("/report/{page:[^/]*}", report)
     app.router.add_post("/api/runs", start_run)
     app.router.add_post("/api/runs/cancel", cancel_run)
     app.router.add_post("/api/expression", set_expression)

@@ -2,15 +2,20 @@
 
 It only listens and calls what exists: the topics borfeo/trials,
 borfeo/actuator_state, borfeo/scores, camera/image_raw, borfeo/rating_request
-and the borfeo/optimize action's goal/result topics; its buttons use the
-actionlib client of borfeo/optimize, /borfeo/set_expression and
-/borfeo/submit_rating. The pages and the API are borfeo_web's (no rospy).
+and borfeo/run_state (latched: how the run stands, its end included); its
+buttons use the actionlib client of borfeo/optimize, borfeo/cancel_run,
+borfeo/set_expression and borfeo/submit_rating. The pages and the API are
+borfeo_web's (no rospy).
 
-Parameters: ~host (127.0.0.1), ~port (8080), ~token (a LAN bind gets one
-generated), ~camera_rate (frames per second sent to browsers, 4),
-~jpeg_quality (80), ~max_width (480: wider frames are scaled down).
+Parameters: ~host (127.0.0.1), ~port (8080), ~token (saved: a LAN bind takes
+the token kept in ~token_file, <runs_root>/web_token, made the first time;
+new: a new one every start; else the token itself), ~camera_rate (frames
+per second sent to browsers, 4), ~jpeg_quality (80), ~max_width (480: wider
+frames are scaled down).
 """
 
+import math
+import os
 import threading
 import time
 
@@ -20,24 +25,23 @@ import numpy as np
 import rospy
 from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from sensor_msgs.msg import Image
+from std_srvs.srv import Trigger
 
-from borfeo.msg import (ActuatorState, EmotionScores, OptimizeAction, OptimizeActionGoal, OptimizeActionResult,
-                        OptimizeGoal, RatingRequest, Trial)
+from borfeo.msg import ActuatorState, EmotionScores, OptimizeAction, OptimizeGoal, RatingRequest, RunState, Trial
 from borfeo.srv import SetExpression, SetExpressionRequest, SubmitRating, SubmitRatingRequest
 from borfeo_ros.run.ratings_collector import RatingRefused, check_trial, check_value
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
-from borfeo_web.access import resolve_access
+from borfeo_web.access import TOKEN_FILE, reachable_address, resolve_access
 from borfeo_web.console import ControlError, Controls, EventHub, connect, make_console_app
-from borfeo_web.rundir import find_run_dir, trial_record
+from borfeo_web.rundir import trial_record
 from borfeo_web.server import ServerError, WebServer
-from borfeo_web.state import ConsoleState
+from borfeo_web.state import ACTIVE, ConsoleState
 from borfeo_wiring.params import runs_root
+from borfeo_wiring.run_state import CANCEL, TOPIC as RUN_STATE
 from borfeo_wiring.web_ratings import REQUEST, SUBMIT, snapshot_from_msg
 
 ACTION = "borfeo/optimize"
-ACTIVE = (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.PREEMPTING, GoalStatus.RECALLING)
-STATUS = {GoalStatus.SUCCEEDED: "succeeded", GoalStatus.PREEMPTED: "cancelled", GoalStatus.RECALLED: "cancelled",
-          GoalStatus.ABORTED: "aborted", GoalStatus.REJECTED: "aborted"}
+GOAL_ACTIVE = (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.PREEMPTING, GoalStatus.RECALLING)
 
 
 def trial_from_msg(msg):
@@ -64,15 +68,10 @@ class RosControls(Controls):
 
     def _goal_active(self):
         """The action server's own word (any client's goal), not the console's picture."""
-        return any(s.status in ACTIVE for s in self.statuses)
-
-    def _own_run(self):
-        """A run the optimizer started itself (~emotion): it has no goal to cancel."""
-        run = self.state.live()["run"]
-        return run["status"] == "running" and run["source"] == "observed"
+        return any(s.status in GOAL_ACTIVE for s in self.statuses)
 
     def start_run(self, emotion, n_trials, seed):
-        if self._goal_active() or self._own_run():
+        if self._goal_active() or self.state.live()["run"]["status"] in ACTIVE:
             raise ControlError("a run is going on: cancel it first")
         if not self.client.wait_for_server(rospy.Duration(3.0)):
             raise ControlError("no optimizer on %s (optimize.launch without emotion:= serves goals)"
@@ -83,16 +82,18 @@ class RosControls(Controls):
         return "goal sent: %s, %d trials%s" % (emotion, n_trials, "" if seed is None else ", seed %d" % seed)
 
     def cancel_run(self):
-        if not self._goal_active():
-            if self._own_run():
-                raise ControlError("this run was started by the optimizer's ~emotion, not by a goal: "
-                                   "stop it where it was launched")
-            raise ControlError("no run is going on")
-        if not self.client.wait_for_server(rospy.Duration(3.0)):
-            raise ControlError("no optimizer on %s" % rospy.resolve_name(ACTION), 503)
-        # Every goal on the server: the run may have been started by another client.
-        self.client.cancel_all_goals()
-        return "cancel sent; the run stops after its current trial"
+        """Through the optimizer's own cancel: it stops a run however it was started
+        (a goal from any client, or the node's ~emotion, which has no goal)."""
+        try:
+            rospy.wait_for_service(CANCEL, 3.0)
+            answer = rospy.ServiceProxy(CANCEL, Trigger)()
+        except rospy.ROSException:
+            raise ControlError("no optimizer offers %s: is optimizer_node running?" % rospy.resolve_name(CANCEL), 503)
+        except rospy.ServiceException as e:
+            raise ControlError("%s failed: %s" % (rospy.resolve_name(CANCEL), e), 503)
+        if not answer.success:
+            raise ControlError(answer.message, 409)
+        return answer.message
 
     def set_expression(self, name):
         try:
@@ -128,12 +129,13 @@ class RosControls(Controls):
 class WebNode:
     def __init__(self):
         p = rospy.get_param
-        self.access = resolve_access(str(p("~host", "127.0.0.1")), int(p("~port", 8080)), str(p("~token", "")))
+        host = str(p("~host", "127.0.0.1"))
+        self.access = resolve_access(host, int(p("~port", 8080)), str(p("~token", "saved")),
+                                     str(p("~token_file", "") or os.path.join(runs_root(), TOKEN_FILE)),
+                                     reachable_address(host))
         self.camera_period = 1.0 / max(0.1, float(p("~camera_rate", 4.0)))
         self.jpeg_quality = int(p("~jpeg_quality", 80))
         self.max_width = int(p("~max_width", 480))
-        self.optimizer_ns = p("~optimizer", "/optimizer_node")
-        self.runs_root = runs_root()
         self.state = ConsoleState()
         self.hub = EventHub()
         self.controls = RosControls(self.state)
@@ -147,11 +149,13 @@ class WebNode:
         rospy.Subscriber("borfeo/actuator_state", ActuatorState, self._on_actuator, queue_size=1)
         rospy.Subscriber("borfeo/scores", EmotionScores, self._on_scores, queue_size=1)
         rospy.Subscriber(REQUEST, RatingRequest, self._on_rating_request, queue_size=10)
-        rospy.Subscriber(ACTION + "/goal", OptimizeActionGoal, self._on_goal, queue_size=10)
-        rospy.Subscriber(ACTION + "/result", OptimizeActionResult, self._on_result, queue_size=10)
+        rospy.Subscriber(RUN_STATE, RunState, self._on_run_state, queue_size=10)
         rospy.Subscriber("camera/image_raw", Image, self._on_image, queue_size=1, buff_size=2 ** 24)
-        message = "borfeo console: open %s (raters: %s)" % (self.server.url, self.access.url(
-            port=self.server.port, path="/rate"))
+        links = self.access.links(self.server.port)
+        self.state.set_links(links)
+        message = "borfeo console: open %s (raters: %s)" % (links["console"], links["rate"])
+        if self.access.token_file:
+            message += "; the token is kept in %s (delete it for a new one)" % self.access.token_file
         rospy.loginfo(message)
         print(message, flush=True)
         # For tools and tests that start the node on port 0 (any free port).
@@ -164,27 +168,21 @@ class WebNode:
         self.server.stop()
 
     # -- callbacks (rospy threads) ---------------------------------------------------------------
-    def _on_goal(self, msg):
-        goal = msg.goal
-        n_trials = int(goal.n_trials) or int(rospy.get_param(self.optimizer_ns + "/n_trials", 100))
-        self.state.run_started(goal.emotion or None, n_trials, "action")
-
-    def _on_result(self, msg):
-        status = STATUS.get(msg.status.status, "aborted")
-        self.state.run_ended(status, msg.result.message or msg.status.text, msg.result.run_dir or None)
+    def _on_run_state(self, msg):
+        best = None
+        if msg.best_index >= 0 and math.isfinite(msg.best_objective):
+            best = {"index": int(msg.best_index), "objective": float(msg.best_objective), "rule": msg.best_rule}
+        self.state.run_update(msg.state, emotion=msg.emotion or None, n_trials=int(msg.n_trials) or None,
+                              source=msg.source or None, run_dir=msg.run_dir or None, message=msg.message,
+                              best=best, report=msg.report or None)
 
     def _on_trial(self, msg):
         trial = trial_from_msg(msg)
         self.state.add_trial(trial)
         run = self.state.live()["run"]
-        if run["n_trials"] is None:  # a run this node did not see start (the optimizer's ~emotion)
+        if run["n_trials"] is None:  # a run this node did not see start
             self.state.set_n_trials(int(msg.n_trials) or None)
-        run_dir = run["run_dir"]
-        if run_dir is None and run["started"] is not None:
-            run_dir = find_run_dir(self.runs_root, trial["emotion"], run["started"])
-            if run_dir:
-                self.state.set_run_dir(run_dir)
-        record = trial_record(run_dir, trial["index"]) if run_dir else None
+        record = trial_record(run["run_dir"], trial["index"]) if run["run_dir"] else None
         if record:
             self.state.annotate_trial(trial["index"], **record)
 
@@ -199,9 +197,6 @@ class WebNode:
 
     def _on_rating_request(self, msg):
         self.state.set_ratings(snapshot_from_msg(msg))
-        run = self.state.live()["run"]
-        if run["status"] == "running" and run["n_trials"] is None:
-            self.state.set_n_trials(int(rospy.get_param(self.optimizer_ns + "/n_trials", 0)) or None)
 
     def _on_image(self, msg):
         now = time.monotonic()

@@ -208,7 +208,7 @@ def test_a_run_started_before_the_console_is_picked_up_from_its_first_trial_or_r
     live = state.live()
     assert live["run"]["status"] == "running" and live["run"]["source"] == "observed"
     assert live["current_trial"] == {"index": 0, "awaiting_ratings": True, "phase": "rating"}
-    state.run_ended("succeeded")
+    state.run_ended("done")
     before = state.live()["generation"]
     state.add_trial(trial(0, 0.5, emotion="anger"))  # the next run's first trial
     live = state.live()

@@ -62,11 +62,12 @@ def test_two_browsers_follow_the_run_as_trials_arrive(site):
     state.run_started("sadness", 5, "action")
     for i, obj in enumerate([0.21, 0.64, 0.43]):
         state.add_trial(trial(i, obj))
-    wait_for(first, lambda d: text(d, "run-trial") == "4 of 5 (3 done)", message=text(first, "run-trial"))
+    # Trials count from 0, as in the trial log and the plots.
+    wait_for(first, lambda d: text(d, "run-trial") == "trial 3 (3 of 5 done)", message=text(first, "run-trial"))
     assert text(first, "run-best") == "0.640 (trial 1)"
     assert "Scores of trial 2" in text(first, "scores-title")
     second.get(server.local_url("/"))  # joins late: gets everything from the snapshot
-    wait_for(second, lambda d: text(d, "run-trial") == "4 of 5 (3 done)")
+    wait_for(second, lambda d: text(d, "run-trial") == "trial 3 (3 of 5 done)")
     state.add_trial(trial(3, 0.9))
     for b in (first, second):
         wait_for(b, lambda d: text(d, "run-best") == "0.900 (trial 3)")

@@ -48,7 +48,8 @@
     if (key === scoresKey) return;  // redraw only for a new trial
     scoresKey = key;
     if (!t) { box.innerHTML = '<span class="msg">no trial yet</span>'; return; }
-    $("scores-title").textContent = "Scores of trial " + t.index + (t.phase ? " (" + t.phase + ")" : "");
+    $("scores-title").textContent = "Scores of trial " + t.index + (t.phase ? " (" + t.phase + ")" : "") +
+      (t.status === "failed" ? ": failed" + (t.failure_cause ? " (" + t.failure_cause + ")" : "") : "");
     box.innerHTML = "";
     (live ? live.emotions : Object.keys(t.scores || {})).forEach(function (e) {
       const v = (t.scores || {})[e];
@@ -85,7 +86,9 @@
   }
 
   function drawCamera() {
-    // One MJPEG stream for all frames (a request per frame costs the browser far more).
+    // One MJPEG stream for all frames (a request per frame costs the browser far more),
+    // opened once the page has loaded (the events come only then): a stream that starts
+    // before the load event keeps the page loading for good (a headless screenshot never ends).
     const img = $("camera");
     if (live && live.camera.seq && !img.dataset.streaming) {
       img.dataset.streaming = "1";
@@ -95,21 +98,27 @@
     put("camera-info", live.camera.rate_hz ? "camera frames to this page: " + live.camera.rate_hz.toFixed(1) + " per second" : "");
   }
 
+  const RULE = { confirmed: "confirmed: the best mean of its re-filmed trials", observed: "observed: the best single trial" };
+
   function drawRun() {
     const run = live.run, cur = live.current_trial;
-    put("run-status", run.status + (run.message ? ": " + run.message : ""), "status-" + run.status);
+    put("run-status", B.statusText(run), "status-" + run.status);
     put("run-emotion", run.emotion || "–");
+    // Trials are numbered from 0, as in the trial log and the plots; the count is a count.
     const n = run.n_trials ? " of " + run.n_trials : "";
-    put("run-trial", cur ? (cur.index + 1) + n + " (" + run.trials_done + " done)" : run.trials_done + n + " done");
-    put("run-phase", cur ? cur.phase + (live.last_trial ? "; last trial: " + live.last_trial.phase : "") : "–");
+    put("run-trial", cur ? "trial " + cur.index + " (" + run.trials_done + n + " done)" : run.trials_done + n + " done");
+    put("run-phase", cur ? cur.phase + (live.last_trial ? "; last trial: " + live.last_trial.phase : "") :
+        run.status === "writing_report" ? "writing best.yaml, the summary and the report" : "–");
     put("run-elapsed", B.fmtTime(run.elapsed_s));
     put("run-eta", run.eta_s === null || run.eta_s === undefined ? "–" : B.fmtTime(run.eta_s) + (run.seconds_per_trial ? " (" + run.seconds_per_trial + " s per trial)" : ""));
     put("run-best", live.best.length ? B.fmt(live.best[0].objective) + " (trial " + live.best[0].index + ")" : "–");
-    const r = live.ratings;
-    put("run-ratings", r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters + " raters" : "not awaiting");
+    // What best.yaml and the report say: the confirmed pose may not be the best single trial.
+    put("run-result", run.best ? B.fmt(run.best.objective) + " (trial " + run.best.index + (RULE[run.best.rule] ? "; " + RULE[run.best.rule] : "") + ")" : "–");
+    $("run-report").hidden = !run.report;
+    $("run-report-none").hidden = !!run.report;
     put("run-dir", run.run_dir || "–");
-    put("last-error", live.last_error ? live.last_error.source + ": " + live.last_error.message : "none");
-    put("headline", run.status === "idle" ? "no run" : (run.emotion || "?") + ", " + run.status);
+    put("headline", run.status === "idle" ? "no run" : (run.emotion || "?") + ", " + B.statusText({ status: run.status }));
+    drawTicking();
     if (!emotionsFilled) {
       const sel = $("start-emotion");
       live.emotions.forEach(function (e) { const o = document.createElement("option"); o.value = o.textContent = e; sel.appendChild(o); });
@@ -118,9 +127,48 @@
     }
   }
 
+  // What changes with the clock between events: the rating countdown, the error's age.
+  function drawTicking() {
+    if (!live) return;
+    const r = live.ratings;
+    put("run-ratings", r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters +
+        " raters" + (B.ratingNeeds(r) ? ", " + B.ratingNeeds(r) : "") : "not awaiting");
+    const e = live.last_error;
+    put("last-error", e ? e.source + (e.trial !== null && e.trial !== undefined ? ", trial " + e.trial : "") + ", " +
+        B.fmtTime(e.age_s + B.sinceEvent()) + " ago: " + e.message : "none", e ? "long error" : "long");
+  }
+  setInterval(drawTicking, 500);
+
+  function drawLinks() {
+    const links = live.links || {}, canvas = $("rate-qr");
+    if (!links.rate || canvas.dataset.url === links.rate) return;
+    canvas.dataset.url = links.rate;
+    if (!links.reachable) {
+      canvas.hidden = true;
+      put("rate-url", "This console listens on this machine only, so a tablet cannot open it: start it with " +
+          "web_host:=0.0.0.0 (behind a token) for a tablet on the lab's network. Raters here: " + links.rate);
+      return;
+    }
+    const qr = qrcode(0, "M");   // the smallest version that holds the URL
+    qr.addData(links.rate);
+    qr.make();
+    const cells = qr.getModuleCount(), quiet = 4, scale = Math.max(3, Math.floor(240 / (cells + 2 * quiet)));
+    canvas.width = canvas.height = (cells + 2 * quiet) * scale;
+    const g = canvas.getContext("2d");
+    g.fillStyle = "#fff";
+    g.fillRect(0, 0, canvas.width, canvas.height);
+    g.fillStyle = "#000";
+    for (let row = 0; row < cells; row++)
+      for (let col = 0; col < cells; col++)
+        if (qr.isDark(row, col)) g.fillRect((col + quiet) * scale, (row + quiet) * scale, scale, scale);
+    canvas.hidden = false;
+    put("rate-url", "Scan on the tablet, or open: " + links.rate);
+  }
+
   function render() {
     if (!live) return;
     drawRun();
+    drawLinks();
     drawScores(live.last_trial);
     if (trialsChanged) { drawChart(); trialsChanged = false; }
     drawBest();

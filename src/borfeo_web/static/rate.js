@@ -47,12 +47,33 @@
     return block;
   }
 
+  const OVER = { done: "The run is done.", cancelled: "The run was cancelled.", failed: "The run has stopped." };
+
+  // The countdown and how many raters the trial still needs, between events too.
+  function drawCountdown() {
+    const r = live && live.ratings;
+    $("countdown").textContent = r && r.awaiting ? B.ratingNeeds(r) : "";
+  }
+  setInterval(drawCountdown, 250);
+
   function render() {
     const r = live && live.ratings, form = $("rating-form");
+    drawCountdown();
     if (!r || !r.awaiting) {
       form.hidden = true; shownTrial = null;
-      $("trial-title").textContent = live && live.run.status === "running" ? "The robot is moving" : "No run awaits ratings";
-      $("question").textContent = "Waiting for the robot's next face…";
+      if (live && B.ended(live.run)) {
+        $("trial-title").textContent = "The run is over";
+        $("question").textContent = OVER[live.run.status] + " Thank you for rating!";
+        return;
+      }
+      const active = live && ["starting", "running", "cancelling", "writing_report"].indexOf(live.run.status) >= 0;
+      $("trial-title").textContent = active ? "The robot is moving" : "No run awaits ratings";
+      $("question").textContent = active && live.run.status !== "running" && live.run.status !== "starting"
+        ? "The run is ending: no more faces to rate." : "Waiting for the robot's next face…";
+      if (r && r.last_outcome === "timed out" && r.last_trial !== null && sentTrial !== r.last_trial) {
+        $("rating-msg").textContent = "Trial " + r.last_trial + " closed before enough raters had rated it.";
+        $("rating-msg").className = "msg error";
+      }
       return;
     }
     $("trial-title").textContent = "Trial " + r.trial;
