@@ -8,7 +8,7 @@ import pytest
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.robot.library_cli import main as expressions_cli
 from borfeo_ros.robot.robot_file import load_robot
-from borfeo_ros.run.results import library_decision, save_to_library
+from borfeo_ros.run.results import best_record, library_decision, save_to_library
 from borfeo_ros.run.trial_log import RunLog
 from helpers import EXPRESSIONS, NIKOLA
 
@@ -22,9 +22,13 @@ def pose(jaw):
 
 
 def record(best, runners=(), emotion="sadness"):
-    top = [{"index": 7, "values": pose(100), "objective": best}]
-    top += [{"index": 10 + k, "values": pose(150 + 20 * k), "objective": v} for k, v in enumerate(runners)]
-    return {"emotion": emotion, "index": 7, "values": top[0]["values"], "objective": best, "top_k": top}
+    """A best.yaml a run earned: the model proposed the pose (trial 3), the confirm phase re-filmed it (trial 7)."""
+    top = [{"index": 7, "values": pose(100), "objective": best, "phase": "model"}]
+    top += [{"index": 10 + k, "values": pose(150 + 20 * k), "objective": v, "phase": "model"}
+            for k, v in enumerate(runners)]
+    return {"emotion": emotion, "index": 7, "values": top[0]["values"], "objective": best, "top_k": top,
+            "rule": {"rule": "confirmed", "confirm_top": 3, "refilmed_mean": best, "refilmed_trials": 1},
+            "origin": {"index": 3, "phase": "model"}, "model_trials": 4}
 
 
 @pytest.fixture
@@ -54,6 +58,60 @@ def test_the_library_keeps_its_entry_unless_a_run_earns_it(lib, outcome, best, s
     save_to_library(lib, record(0.654, [0.6]), "/runs/long", "minixception 1")
     ok, why = library_decision(lib, record(best), outcome, rule, scorer, objective)
     assert not ok and expect in why
+
+
+def trials_of(phases, best_at, confirm_at=None):
+    """A finished run's trials by phase; the best observed at `best_at`, re-filmed by the confirm phase
+    at `confirm_at` (that index's pose is `best_at`'s)."""
+    trials = []
+    for i, phase in enumerate(phases):
+        params = [best_at if i == confirm_at else i]
+        trials.append({"index": i, "phase": phase, "params": params, "values": pose(100 + 3 * params[0]),
+                       "objective": 0.9 if params == [best_at] else 0.1 + 0.01 * i, "status": "ok",
+                       "scores": {}, "seed": "prototype" if i == 0 else None})
+    return trials
+
+
+def earned(trials, confirm_at):
+    rule = {"rule": "confirmed", "confirm_top": 3, "refilmed_mean": 0.9, "refilmed_trials": 1}
+    return best_record(trials, "sadness", top_k=3, min_distance=1.0, chosen=(trials[confirm_at], rule))
+
+
+@pytest.mark.parametrize("phases, best_at, confirm_at, expect", [
+    # the issue's 4-trial run: the model never guided, its best was saved as borfeo_sadness
+    (["seed", "initial", "initial", "initial"], 2, None, "the model proposed none of the run's trials"),
+    # a 6-trial run with 2 initial ones: 3 confirm trials re-filmed space-filling ones
+    (["seed", "initial", "initial", "confirm", "confirm", "confirm"], 1, 3, "the model proposed none"),
+    # the prototype, confirmed as the best
+    (["seed", "initial", "model", "model", "confirm"], 0, 4, "trial 0's pose, the prototype seed, not one the "
+                                                            "model proposed"),
+    (["seed", "initial", "model", "model", "confirm"], 1, 4, "trial 1's pose, a space-filling trial"),
+    # confirm_top 0: the best observed trial was never re-filmed
+    (["seed", "initial", "model", "model", "model"], 3, None, "not confirmed by re-filming"),
+])
+def test_only_a_best_the_model_proposed_and_the_confirm_phase_refilmed_is_saved(lib, phases, best_at, confirm_at,
+                                                                                  expect):
+    trials = trials_of(phases, best_at, confirm_at)
+    if confirm_at is None:
+        best = best_record(trials, "sadness", top_k=3, min_distance=1.0)
+    else:
+        best = earned(trials, confirm_at)
+    ok, why = library_decision(lib, best, "done", "better", "m 1")
+    assert not ok and expect in why and "save:=always saves it" in why
+    assert library_decision(lib, best, "done", "always", "m 1")[0]
+
+
+def test_a_model_best_is_saved_without_the_prototype_among_its_runners_up(lib):
+    trials = trials_of(["seed", "initial", "model", "model", "confirm"], 3, 4)
+    trials[0]["objective"] = 0.8                  # the prototype is the second best trial
+    best = earned(trials, 4)
+    assert best["origin"] == {"index": 3, "phase": "model"} and best["model_trials"] == 2
+    assert [t["phase"] for t in best["top_k"]] == ["model", "seed", "model"]
+    ok, why = library_decision(lib, best, "done", "better", "m 1")
+    assert ok, why
+    names = save_to_library(lib, best, "/runs/sadness_2", "m 1")
+    assert names == ["borfeo_sadness", "borfeo_sadness_2"]
+    assert lib.entry("borfeo_sadness")["trial"] == 4 and lib.entry("borfeo_sadness_2")["trial"] == 2
 
 
 def test_always_saves_and_a_better_run_replaces_the_whole_group(lib):

@@ -41,6 +41,23 @@ def test_more_initial_points_than_trials_is_a_warning_that_says_the_model_is_not
     assert len(warnings) == 1 and "the model is never used" in warnings[0]
 
 
+@pytest.mark.parametrize("n_trials, n_initial, seeds, warned", [
+    (6, 2, 1, True),         # the run: prototype, 2 initial, 3 confirm, no model trial
+    (7, 2, 1, False),        # one model trial
+    (7, 2, 2, True),         # ... taken by a saved earlier best, the second seed
+    (100, 7, 2, False),
+])
+def test_a_budget_that_leaves_the_model_no_trial_says_so(n_trials, n_initial, seeds, warned):
+    cfg = RunConfig(emotion="sadness", n_trials=n_trials, n_initial=n_initial)
+    assert cfg.confirm_trials == 3 and cfg.model_trials(seeds) == max(0, n_trials - seeds - n_initial - 3)
+    said = [w for w in cfg.budget_warnings(seeds) if "leave none for the model" in w]
+    assert bool(said) == warned
+    if warned:
+        assert "%d seed, %d initial and 3 confirm trials" % (seeds, n_initial) in said[0]
+        assert "never used" in said[0] and "does not change the expression library" in said[0]
+    assert cfg.validate() == cfg.budget_warnings(1)          # validate counts the prototype
+
+
 def test_params_are_read_with_their_types_and_bad_ones_named():
     params = {"n_trials": "30", "kappa": 2, "return_to_neutral": "false", "emotion": "fear"}
     cfg = RunConfig.from_params(lambda name, default: params.get(name, default))

@@ -131,8 +131,10 @@ class RunConfig:
     seed_with_best: bool = _setting(True, "the next is the saved best of earlier runs, if any", kept=True)
     top_k: int = _setting(5, "dissimilar best expressions saved at the end")
     min_distance: float = _setting(60.0, "actuator-space distance between two saved expressions")
-    save: str = _setting("better", "the expression library: better (only a finished run whose best beats "
-                                   "the saved one) | always | never")
+    save: str = _setting("better", "the expression library: better (a finished run whose best the model "
+                                   "proposed and the confirm phase re-filmed, and that beats the saved one) | "
+                                   "always (any run's best) | never; a seed trial (the prototype, an earlier "
+                                   "best) among the runners-up is not saved again")
     save_as: str = _setting("", "save the best under this name instead of borfeo_<emotion>")
     score_retries: int = _setting(2, "scoring attempts after the first when no face is found")
     score_timeout: float = _setting(10.0, "s to wait for the scorer")
@@ -191,12 +193,33 @@ class RunConfig:
             problems.append("human_weight must be within 0..1, got %r" % (self.human_weight,))
         if problems:
             raise RunConfigError("; ".join(problems))
+        return warnings + self.budget_warnings(self.planned_seeds)
+
+    @property
+    def planned_seeds(self):
+        """The seed trials known from the settings: the prototype (a saved earlier best,
+        the other seed, is known only when the run opens its library)."""
+        return int(self.seed_with_prototype and self.emotion not in ("", "neutral"))
+
+    def model_trials(self, n_seeds):
+        """The trials the model proposes: the budget less the seeds, the initial and the confirm trials."""
+        return max(0, self.n_trials - n_seeds - self.n_initial - self.confirm_trials)
+
+    def budget_warnings(self, n_seeds):
+        """What a budget this short gives up, with `n_seeds` seed trials first."""
+        warnings = []
         if self.confirm_top and not self.confirm_trials and self.n_initial < self.n_trials:
             warnings.append("confirm_top %d: no confirm phase, %d trials leave none for the model after the %d "
                             "initial ones" % (self.confirm_top, self.n_trials, self.n_initial))
         if self.n_initial >= self.n_trials:
             warnings.append("n_initial %d >= n_trials %d: every trial is a space-filling one, the model is "
                             "never used (a random search)" % (self.n_initial, self.n_trials))
+        elif not self.model_trials(n_seeds):
+            warnings.append("n_trials %d: %d seed, %d initial and %d confirm trials leave none for the model, "
+                            "which is never used (a random search%s); the run does not change the expression "
+                            "library unless save is always"
+                            % (self.n_trials, n_seeds, self.n_initial, self.confirm_trials,
+                               ", whose confirm phase re-films space-filling trials" if self.confirm_trials else ""))
         return warnings
 
     def optimizer_options(self):

@@ -13,7 +13,7 @@ import collections
 import numpy as np
 
 from ..emotions import EMOTIONS
-from .confirm import RULE_OBSERVED, best_rule_record
+from .confirm import RULE_CONFIRMED, RULE_OBSERVED, best_rule_record
 from .trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial, select_dissimilar
 
 
@@ -41,14 +41,44 @@ def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_D
         "emotion": emotion, "index": best["index"], "values": best["values"],
         "objective": objective, "scores": best["scores"], "image": best.get("image"),
         "rule": rule, "observed_objective": best["objective"],
+        "origin": origin(trials, best),
+        "model_trials": sum(1 for t in trials if t.get("phase") == "model"),
         "top_k": [{"index": t["index"], "values": t["values"], "objective": objective if i == 0 else t["objective"],
-                   "image": t.get("image")} for i, t in enumerate(top)],
+                   "image": t.get("image"), "phase": origin(trials, t)["phase"]} for i, t in enumerate(top)],
         "min_distance": float(min_distance),
     }
     proto = prototype_trial(trials)
     if proto is not None and is_ok(proto):
         record["prototype"] = {"index": proto["index"], "objective": proto["objective"]}
     return record
+
+
+def origin(trials, trial):
+    """{index, phase[, seed]} of the trial that first tried `trial`'s pose: a confirm-phase
+    re-film comes from the seed, initial or model trial it re-films."""
+    first = trial
+    if trial.get("phase") == "confirm":
+        first = next((t for t in trials if t.get("phase") != "confirm" and list(t["params"]) == list(trial["params"])),
+                     trial)
+    found = {"index": first["index"], "phase": first.get("phase", "?")}
+    if first.get("seed"):
+        found["seed"] = first["seed"]
+    return found
+
+
+def earned_problem(record):
+    """'' when the run earned its best a place in the library: the model guided the search,
+    proposed the best's pose, and the confirm phase re-filmed it; else why not."""
+    if not record.get("model_trials"):
+        return "the model proposed none of the run's trials (a random search)"
+    if (record.get("rule") or {}).get("rule") != RULE_CONFIRMED:
+        return "the best was not confirmed by re-filming (confirm_top 0, or a budget too short for the confirm phase)"
+    came = record.get("origin") or {}
+    if came.get("phase") != "model":
+        what = ("the %s seed" % came["seed"] if came.get("seed") else
+                "a space-filling trial" if came.get("phase") == "initial" else "a %s trial" % came.get("phase", "?"))
+        return "the confirmed best is trial %s's pose, %s, not one the model proposed" % (came.get("index", "?"), what)
+    return ""
 
 
 def library_names(emotion, count, name=""):
@@ -60,10 +90,10 @@ def library_names(emotion, count, name=""):
 def library_decision(library, record, outcome, rule="better", scorer="", objective="target", name=""):
     """(save, why): whether this run's best may change the expression library.
 
-    Only a finished run whose best beats the saved entry's score, measured by
-    the same scorer and objective, replaces it; `always` saves any run's best,
-    `never` none. An entry made by another scorer or objective is not
-    comparable and is kept.
+    Only a finished run whose best was earned (earned_problem: the model's, and
+    confirmed) and beats the saved entry's score, measured by the same scorer and
+    objective, replaces it; `always` saves any run's best, `never` none. An entry
+    made by another scorer or objective is not comparable and is kept.
     """
     if rule == "never":
         return False, "~save is never"
@@ -73,6 +103,9 @@ def library_decision(library, record, outcome, rule="better", scorer="", objecti
         return True, "~save is always"
     if outcome != "done":
         return False, "the run did not finish (%s): only a finished run changes the library" % outcome
+    problem = earned_problem(record)
+    if problem:
+        return False, "%s; save:=always saves it" % problem
     base = library_names(record["emotion"], 1, name)[0]
     saved = library.entry(base)
     if saved is None:
@@ -89,13 +122,15 @@ def library_decision(library, record, outcome, rule="better", scorer="", objecti
 
 def save_to_library(library, record, run_dir, scorer, objective="target", name=""):
     """The best and its dissimilar runners-up replace the previous group together
-    (the library never mixes two runs); returns the names."""
+    (the library never mixes two runs); returns the names. A runner-up that is a
+    seed trial (the prototype, an earlier best) is not this run's: it is left out."""
     emotion = record["emotion"]
-    names = library_names(emotion, len(record["top_k"]), name)
+    top = record["top_k"][:1] + [t for t in record["top_k"][1:] if t.get("phase") != "seed"]
+    names = library_names(emotion, len(top), name)
     base = names[0]
     stale = [n for n in library.entries() if n == base or (n.startswith(base + "_") and n[len(base) + 1:].isdigit())]
     poses = {}
-    for n, t in zip(names, record["top_k"]):
+    for n, t in zip(names, top):
         poses[n] = (t["values"], {"objective": float(t["objective"]), "objective_kind": objective,
                                   "emotion": emotion, "run_dir": run_dir, "trial": int(t["index"]), "scorer": scorer,
                                   "rule": (record.get("rule") or {}).get("rule", RULE_OBSERVED)})
