@@ -346,6 +346,22 @@ def test_bridge_named_expression_and_idle_return():
     assert not r.ok and "known:" in r.message
 
 
+def test_a_named_expression_says_which_entry_it_moved_to_and_from_where(tmp_path):
+    saved = str(tmp_path / "expressions.yaml")
+    core = BridgeCore(ROBOT, ExpressionLibrary(ROBOT, EXPRESSIONS, saved), now=0.0)
+    clock = Clock(core)
+    r = core.request_named("happiness", 0.5, 0.0)
+    assert r.ok and r.message.startswith("happiness is prototype_happiness: the robot's named poses in %s; moving"
+                                         % EXPRESSIONS)
+    clock.run(2.0)
+    best = ExpressionLibrary(ROBOT, EXPRESSIONS, saved)
+    best.save("borfeo_happiness", pose_with(x32=60), run_dir="/runs/happiness_1", trial=12)
+    r = core.request_named("happiness", 0.5, clock.now)          # the library is read again for each name
+    assert r.ok and r.values == pose_with(x32=60)
+    assert r.message.startswith("happiness is borfeo_happiness: a saved best in %s, from run /runs/happiness_1 "
+                                "(trial 12); moving" % saved)
+
+
 # ---- the property: whatever callers do, the face never jumps ------------------
 
 def safe_poses():

@@ -116,6 +116,20 @@ class ExpressionLibrary:
                 return entry, "robot"
         return None
 
+    def describe_resolution(self, name):
+        """'<entry>: <where it is kept>' of the pose `name` stands for; KeyError (listing the names) when none."""
+        found = self.resolve(name)
+        if found is None:
+            self.get(name)          # raises the KeyError that lists the known names
+        entry, source = found
+        if source == "saved":
+            e = self.entry(entry) or {}
+            return "%s: a saved best in %s, from run %s (trial %s)" % (entry, self.saved_file, e.get("run_dir", "?"),
+                                                                       e.get("trial", "?"))
+        if self.expression_file:
+            return "%s: the robot's named poses in %s" % (entry, self.expression_file)
+        return "%s: the robot file's neutral pose (%s)" % (entry, self.robot.source)
+
     def _resolve(self, name):
         found = self.resolve(name)
         if found is None:

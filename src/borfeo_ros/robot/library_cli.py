@@ -54,21 +54,6 @@ def _describe(name, e):
         e.get("saved", "?"), e.get("run_dir", ""))
 
 
-def resolution(library, name):
-    """'<entry>: <where it is kept>' of the pose `name` stands for; KeyError (listing the names) when none."""
-    found = library.resolve(name)
-    if found is None:
-        library.get(name)       # raises the KeyError that lists the known names
-    entry, source = found
-    if source == "saved":
-        e = library.entry(entry) or {}
-        return "%s: a saved best in %s, from run %s (trial %s)" % (entry, library.saved_file, e.get("run_dir", "?"),
-                                                                   e.get("trial", "?"))
-    if library.expression_file:
-        return "%s: the robot's named poses in %s" % (entry, library.expression_file)
-    return "%s: the robot file's neutral pose (%s)" % (entry, library.robot.source)
-
-
 def _list(library, out):
     entries = library.entries()
     print("saved (%s):" % library.saved_file, file=out)
@@ -83,14 +68,14 @@ def _list(library, out):
     print("what an emotion's name resolves to (set_expression \"name: sadness\"):", file=out)
     for name in EMOTIONS:
         if name != "neutral" and library.resolve(name):
-            print("  %-10s -> %s" % (name, resolution(library, name)), file=out)
+            print("  %-10s -> %s" % (name, library.describe_resolution(name)), file=out)
     own = sorted(n for n in library.names() if library.resolve(n) == (n, "robot"))
     print("the robot's named poses (%s): %s" % (library.expression_file or library.robot.source, ", ".join(own)),
           file=out)
 
 
 def _show(library, name, out):
-    print("%s resolves to %s" % (name, resolution(library, name)), file=out)
+    print("%s resolves to %s" % (name, library.describe_resolution(name)), file=out)
     entry_name, source = library.resolve(name)
     entry = library.entry(entry_name) if source == "saved" else None
     if entry:
