@@ -2,7 +2,9 @@
 
 They implement the interfaces that borfeo_ros.run.loop expects, turning
 timeouts, refusals and anything the run did not do itself into
-RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable.
+RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable
+(RobotShutdown when this node is shutting down: the bridge then takes the face
+to neutral itself).
 """
 
 import threading
@@ -15,8 +17,8 @@ from borfeo.msg import ActuatorState
 from borfeo.srv import FaceLease, LockFaceBox, ScoreImage, ScoreImageRequest, SetExpression
 from borfeo_ros.robot.bridge_core import EMERGENCY, describe_off
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
-from borfeo_ros.run.loop import (Arrival, FaceTaken, RobotFault, RobotUnavailable, Score, ScorerUnavailable,
-                                 TrialInvalid)
+from borfeo_ros.run.loop import (Arrival, FaceTaken, RobotFault, RobotShutdown, RobotUnavailable, Score,
+                                 ScorerUnavailable, TrialInvalid)
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 
 
@@ -114,6 +116,8 @@ class BridgeClient:
         try:
             resp = self.set_pose(values=bytes(values), duration=duration, lease=self.lease)
         except (rospy.ROSException, rospy.ServiceException) as e:
+            if rospy.is_shutdown():
+                raise RobotShutdown("shutting down: %s" % e)
             raise RobotUnavailable("robot_bridge did not answer: %s" % e)
         if not resp.success:
             raise self._refusal(resp)
@@ -153,7 +157,7 @@ class BridgeClient:
                     if s.arrival == "no_feedback":
                         raise RobotUnavailable("the controller is not answering: %s" % s.feedback_problem)
                 if rospy.is_shutdown():
-                    raise RobotUnavailable("shutting down")
+                    raise RobotShutdown("shutting down")
                 if rospy.get_time() > deadline:
                     raise TrialInvalid("the face did not reach the pose within %.1f s (bridge: %s)"
                                        % (self.move_timeout, s.arrival if s is not None else "silent"))

@@ -8,7 +8,8 @@ import pytest
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.robot.robot_file import load_robot
-from borfeo_ros.run.loop import (OptimizationRun, RobotFault, RobotUnavailable, RunAborted, RunSettings, Score,
+from borfeo_ros.run.loop import (OptimizationRun, RobotFault, RobotShutdown, RobotUnavailable, RunAborted,
+                                 RunCancelled, RunSettings, Score,
                                  TrialInvalid)
 from borfeo_ros.run.results import best_record
 from borfeo_ros.robot.space import ParameterSpace
@@ -277,6 +278,52 @@ def test_a_robot_lost_during_the_look_at_neutral_keeps_the_trial(tmp_path):
         run.run()
     trials = read_trials(log.run_dir)[0]
     assert len(trials) == 1 and trials[0]["status"] == "failed" and trials[0]["failure_cause"] == "setup"
+
+
+class ShutDownAfter(InstantRobot):
+    """A node shutting down (Ctrl-C) after 3 moves: from then on the bridge cannot be asked,
+    the first to find out being `call` (move: a trial's pose; start_move: its way back)."""
+
+    def __init__(self, neutral, call, stop):
+        super().__init__(neutral)
+        self.call, self.stop = call, stop
+
+    def _asked(self, call):
+        if self.stop or (call == self.call and len(self.moves) >= 3):
+            self.stop.append(True)
+            raise RobotShutdown("shutting down: service unavailable")
+
+    def move(self, values):
+        self._asked("move")
+        return super().move(values)
+
+    def start_move(self, values):
+        self._asked("start_move")
+        super().start_move(values)
+
+
+class Lines:
+    def __init__(self):
+        self.errors, self.infos = [], []
+
+    def info(self, fmt, *args):
+        self.infos.append(fmt % args)
+
+    warning = info
+
+    def error(self, fmt, *args):
+        self.errors.append(fmt % args)
+
+
+@pytest.mark.parametrize("call", ["move", "start_move"])
+def test_ctrl_c_cancels_the_run_and_leaves_the_face_to_the_bridge_without_an_error(tmp_path, call):
+    stop = []
+    run, log, _ = make_run(tmp_path, 10, robot=ShutDownAfter(ROBOT.neutral, call, stop))
+    run.should_stop, run.logger = (lambda: bool(stop)), Lines()
+    with pytest.raises(RunCancelled):
+        run.run()
+    assert run.logger.errors == []
+    assert "the bridge returns the face to neutral itself" in run.logger.infos[-1]
 
 
 class FaultOnce(InstantRobot):

@@ -51,6 +51,11 @@ class FaceTaken(RobotUnavailable):
     """The run lost the face: the operator took it back, or the lease expired."""
 
 
+class RobotShutdown(RobotUnavailable):
+    """This process is shutting down (Ctrl-C, the launch ends): the robot cannot be asked
+    any more, and the bridge's own last move (~neutral_on_shutdown) takes the face to neutral."""
+
+
 class TrialInvalid(RuntimeError):
     """The face did not do what this trial told it (pose not reached, moved by
     someone else, feedback lapsed): the trial cannot be trusted, the run goes on."""
@@ -402,28 +407,36 @@ class OptimizationRun:
         record = [t for t in refilms if t["params"] == params and t.get("status") == "ok"][-1]
         return record, best_rule_record(RULE_CONFIRMED, int(self.settings.confirm_top), mean, n)
 
+    def _spend_budget(self):
+        while len(self.state.trials) < self.settings.n_trials:
+            if self.should_stop():
+                raise RunCancelled()
+            index = len(self.state.trials)
+            t0 = time.monotonic()
+            confirm = self._next_confirm()
+            if confirm is not None:
+                params, phase, seed_label = confirm, "confirm", None
+            elif self.seeds:
+                label, values = self.seeds.pop(0)
+                params, phase, seed_label = self.space.from_values(values), "seed", label
+            else:
+                params, phase = self.optimizer.ask()
+                seed_label = None
+            ask_time = time.monotonic() - t0
+            t = self._trial(index, params, phase, seed_label, ask_time)
+            self._log_progress(t)
+            self.on_trial(t, self.state)
+            self._check_failure_streak()
+
     def run(self):
         """Run the remaining budget; returns the RunState. Ends the face at neutral."""
         try:
-            while len(self.state.trials) < self.settings.n_trials:
-                if self.should_stop():
-                    raise RunCancelled()
-                index = len(self.state.trials)
-                t0 = time.monotonic()
-                confirm = self._next_confirm()
-                if confirm is not None:
-                    params, phase, seed_label = confirm, "confirm", None
-                elif self.seeds:
-                    label, values = self.seeds.pop(0)
-                    params, phase, seed_label = self.space.from_values(values), "seed", label
-                else:
-                    params, phase = self.optimizer.ask()
-                    seed_label = None
-                ask_time = time.monotonic() - t0
-                t = self._trial(index, params, phase, seed_label, ask_time)
-                self._log_progress(t)
-                self.on_trial(t, self.state)
-                self._check_failure_streak()
+            try:
+                self._spend_budget()
+            except RobotShutdown:
+                if not self.should_stop():
+                    raise
+                raise RunCancelled() from None      # Ctrl-C while the robot was being asked
         except RunCancelled:
             self.logger.info("run cancelled after %d trials", len(self.state.trials))
             raise
@@ -433,6 +446,8 @@ class OptimizationRun:
                 self.robot.wait_idle()
             except FaceTaken:
                 pass                      # the operator has the face now
+            except RobotShutdown:
+                self.logger.info("shutting down: the bridge returns the face to neutral itself")
             except (RobotUnavailable, TrialInvalid) as e:
                 self.logger.error("could not return the face to neutral: %s", e)
         return self.state
