@@ -7,8 +7,11 @@ with it."""
 import os
 import signal
 import subprocess
+import tempfile
+import time
 import unittest
 
+import rosgraph
 import rospy
 import rostest
 
@@ -17,7 +20,7 @@ from borfeo.srv import SetExpression
 from borfeo_ros.robot.commissioning import load_commissioning
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface.plant import load_plant
-from rostest_utils import Latest
+from rostest_utils import Latest, node_pid
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
@@ -53,15 +56,27 @@ class Commission(unittest.TestCase):
             self.assertLessEqual(abs(got.tau - true.tau) / true.tau, 0.2, "x%d tau %.3f" % (a, got.tau))
         self.assertLessEqual(abs(c.axes[10].reading_offset - 12), 3)
         self.assertEqual(c.faulty(), {14: ["weak"]})
-        self.assertTrue(os.path.isfile(os.path.splitext(self.out)[0] + ".html"), "no report page")
+        self.assertTrue(os.path.isfile(os.path.splitext(self.out)[0] + ".report.html"), "no report page")
 
     def test_2_a_bridge_started_on_the_file_measures_with_it(self):
         self.assertEqual(self.returncode, 0, self.output)
+        # The commissioning bridge goes first (a second node of the same name would be told to
+        # shut down by the master while the first one's shutdown still talks to it).
+        os.kill(node_pid("/robot_bridge"), signal.SIGINT)
+        deadline = time.monotonic() + 20
+        while time.monotonic() < deadline:
+            try:
+                rosgraph.Master("/test_commission").lookupNode("/robot_bridge")
+            except rosgraph.MasterError:
+                break
+            time.sleep(0.2)
+        log = tempfile.TemporaryFile()
         bridge = subprocess.Popen(["rosrun", "borfeo", "robot_bridge", "__name:=robot_bridge",
-                                   "_commissioning:=" + self.out])
+                                   "_commissioning:=" + self.out], stdout=log, stderr=subprocess.STDOUT)
         try:
             s = self.state.wait_for(lambda m: self.out in m.commissioning and not m.feedback_problem, 30)
-            self.assertIsNotNone(s, "the new bridge did not load the commissioning")
+            log.seek(0)
+            self.assertIsNotNone(s, "the new bridge did not load the commissioning: %s" % log.read().decode())
             pose = list(ROBOT.neutral)
             pose[9] = 200
             r = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)(values=bytes(pose))

@@ -286,3 +286,18 @@ def test_after_a_lapse_a_face_still_finishing_its_command_is_located_once_it_res
     assert face.core.fault == "" and status.arrival == "interrupted" and status.feedback_problem == ""
     face.move(pose_with(x10=250, x14=250), 0.8)      # the run's retry goes on from where the face is
     assert face.run(2.5).arrival == "arrived" and face.core.fault == ""
+
+
+def test_an_uncommissioned_bridge_lets_a_weak_axis_be_measured_and_still_sees_a_restart():
+    """A first commissioning runs on a bridge that knows nothing of the face: a muscle that
+    reaches 60% of its travel is not_reached, not a fault; a face dropped to neutral is."""
+    face = PlantFace(spec=plant_with(14, strength=0.6), commissioned=False)
+    face.run(0.5)
+    face.move(pose_with(x14=250))
+    status = face.run(3.0)
+    assert face.core.fault == "" and status.arrival == "not_reached" and status.off_axes != []
+    face.move(pose_with(x10=250))
+    face.run(2.0)
+    face.plant.reset(ROBOT.neutral, face.now)       # a fast restart, readings never stop
+    status = face.run(1.0)
+    assert "x10 reads" in status.fault

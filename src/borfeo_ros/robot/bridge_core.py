@@ -31,7 +31,7 @@ from typing import List, Optional
 
 from .feedback import FeedbackMonitor
 from .following import (COMMISSIONED_SHARE, UNCOMMISSIONED_DEAD_TIME, UNCOMMISSIONED_SHARE, UNCOMMISSIONED_TAU,
-                        AxisLag, FollowingCheck)
+                        UNCOMMISSIONED_WEAK_SHARE, AxisLag, FollowingCheck)
 from .lease import FaceLease
 from .motion import MotionPlayer, safe_start
 from .safety import describe, validate
@@ -129,8 +129,11 @@ class BridgeCore:
         self.tolerance = [robot.arrival_tolerance[a.id] if commissioning is None else
                           commissioning.tolerance(a.id, robot.arrival_tolerance[a.id]) for a in robot.axes]
         self.settle_time = commissioning.settle_time() if commissioning is not None else 0.0
+        commissioned = commissioning is not None
         self.following = FollowingCheck([a.id for a in robot.axes], self._lags(), robot.neutral, now,
-                                        UNCOMMISSIONED_SHARE if commissioning is None else COMMISSIONED_SHARE)
+                                        COMMISSIONED_SHARE if commissioned else UNCOMMISSIONED_SHARE,
+                                        neutral=robot.neutral,
+                                        weak_share=0.0 if commissioned else UNCOMMISSIONED_WEAK_SHARE)
         self.on_start = on_start
         # A controller with a watchdog (it returns the face to neutral when its client falls
         # silent) needs to hear the held pose again while the face rests; none while a fault holds.

@@ -25,9 +25,12 @@ class AxisLag:
 
 
 # Without commissioning: a slow pneumatic axis, and a band as wide as the whole
-# predicted lag (the model is a guess; only gross departures are caught).
+# predicted lag (the model is a guess; only gross departures are caught), plus half the
+# command's distance from neutral, so that a weak axis (one commissioning is there to
+# find) reaching half its travel is no fault; a restart to neutral, a stuck sensor are.
 UNCOMMISSIONED_TAU, UNCOMMISSIONED_DEAD_TIME = 0.25, 0.05
 COMMISSIONED_SHARE, UNCOMMISSIONED_SHARE = 0.35, 1.0
+UNCOMMISSIONED_WEAK_SHARE = 0.5
 
 
 class LagPredictor:
@@ -94,10 +97,13 @@ class FollowingCheck:
     on a moving face is the middle one: they are compared with the median of the
     predictions at those readings' times, not with the prediction now."""
 
-    def __init__(self, axis_ids, lags, start, now, share, persist=3, filter_length=3):
+    def __init__(self, axis_ids, lags, start, now, share, persist=3, filter_length=3, neutral=None,
+                 weak_share=0.0):
         self.axis_ids = list(axis_ids)
         self.model = LagPredictor(lags, start, now)
         self.share = float(share)
+        self.neutral = [float(v) for v in (start if neutral is None else neutral)]
+        self.weak_share = float(weak_share)
         self.persist = int(persist)
         self.strikes = 0
         self._predictions = collections.deque(maxlen=int(filter_length))
@@ -113,7 +119,9 @@ class FollowingCheck:
         self.model.command(pose, now)
 
     def band(self, i, predicted):
-        return self.model.lags[i].margin + self.share * abs(self.model.sent[i] - predicted)
+        sent = self.model.sent[i]
+        return (self.model.lags[i].margin + self.share * abs(sent - predicted)
+                + self.weak_share * abs(sent - self.neutral[i]))
 
     def check(self, measured, now):
         """Compare the filtered readings with the model; counts strikes."""
