@@ -48,6 +48,7 @@ catkin_install_python(PROGRAMS
   scripts/expressions
   scripts/export_stimuli
   scripts/fit_human_model
+  scripts/launch_check
   scripts/machine_rating
   scripts/make_face_twin
   scripts/rating_study

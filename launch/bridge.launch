@@ -8,6 +8,14 @@
   <arg name="on_start" default="neutral" doc="once the readings locate the face at start: neutral ramps it there, hold keeps it where it is"/>
   <arg name="controller_node" default="any" doc="the controller's node name: readings from any other node are a fault; any: whoever publishes, a second node publishing readings is"/>
   <arg name="camera" default="false" doc="a camera runs beside the bridge (robot.launch, sim.launch camera:=true): /diagnostics reports no frames as an error; false: says no camera is in this launch, at OK"/>
+  <arg name="check" default="true" doc="true: before anything of this launch starts, refuse when nodes of the names it starts already run in its namespace, or its robot file will not do (scripts/launch_check); false: not checked (a parent launch that checked)"/>
+  <arg name="ns" default="none" doc="a parent launch that includes this file under a group or include ns names it here, for the check (ROS_NAMESPACE and roslaunch's __ns:= are seen without it)"/>
+
+  <!-- The names this launch starts (the included files' too), for the check. -->
+  <arg name="started" value="$(eval 'robot_bridge' + (',health_monitor' if arg('diagnostics') else ''))"/>
+  <!-- roslaunch runs this command while it reads the file, before any node of it registers
+       (a node that takes a running one's name replaces it); a refusal ends the launch here. -->
+  <param if="$(arg check)" name="borfeo/launch_check" command="$(find borfeo)/scripts/launch_check --from-launch --ns $(arg ns) --nodes $(arg started) --robot-file '$(arg robot_file)'"/>
 
   <node pkg="borfeo" type="robot_bridge" name="robot_bridge" output="screen" required="true">
     <param name="robot_file" value="$(arg robot_file)"/>

@@ -45,6 +45,17 @@
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
   <arg name="record" default="false" doc="true: rosbag records the run (commands, states, scores, trials, the camera at record_camera_rate) into its run directory as run.bag"/>
   <arg name="record_camera_rate" default="1" doc="with record: camera frames per second kept in the bag (topic_tools throttle)"/>
+  <arg name="plant" default="config/plants/pneumatic.yaml" doc="sim only: the plant file of the simulated face (docs/simface.md); config/plants/ideal.yaml: the ideal actuator, fast and exact (the bridge then takes readings in command units)"/>
+  <arg name="check" default="true" doc="true: before anything of this launch starts, refuse when nodes of the names it starts already run in its namespace (a run, its bridge), or the runs root, robot file, camera, web port or scorer will not do (scripts/launch_check); false: not checked"/>
+  <arg name="ns" default="none" doc="a parent launch that includes this file under a group or include ns names it here, for the check (ROS_NAMESPACE and roslaunch's __ns:= are seen without it)"/>
+
+  <!-- The names this launch starts (the included files' too), for the check. -->
+  <arg name="started" value="$(eval ','.join(['sim_nikola' if arg('sim') else 'camera_node', 'robot_bridge'] + (['health_monitor'] if arg('diagnostics') else []) + ['scorer_node'] + (['record_camera_throttle', 'run_recorder'] if arg('record') else []) + ['optimizer_node'] + (['web_node'] if arg('web') else [])))"/>
+  <arg name="checked_camera" value="$(eval 'none' if arg('sim') else str(arg('camera_device')))"/>
+  <arg name="checked_web" value="$(eval '%s:%s' % (arg('web_host'), arg('web_port')) if arg('web') else 'none')"/>
+  <!-- roslaunch runs this command while it reads the file, before any node of it registers
+       (a node that takes a running one's name replaces it); a refusal ends the launch here. -->
+  <param if="$(arg check)" name="borfeo/launch_check" command="$(find borfeo)/scripts/launch_check --from-launch --ns $(arg ns) --nodes $(arg started) --runs-root '$(arg runs_root)' --robot-file '$(arg robot_file)' --camera '$(arg checked_camera)' --web $(arg checked_web)"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
@@ -54,6 +65,8 @@
     <arg name="runs_root" value="$(arg runs_root)"/>
     <arg name="move_duration" value="$(arg move_duration)"/>
     <arg name="diagnostics" value="$(arg diagnostics)"/>
+    <arg name="plant" value="$(arg plant)"/>
+    <arg name="check" value="false"/>
   </include>
   <include unless="$(arg sim)" file="$(find borfeo)/launch/robot.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
@@ -61,12 +74,15 @@
     <arg name="device" value="$(arg camera_device)"/>
     <arg name="camera_info_url" value="$(arg camera_info_url)"/>
     <arg name="diagnostics" value="$(arg diagnostics)"/>
+    <arg name="check" value="false"/>
   </include>
 
   <include file="$(find borfeo)/launch/scorer.launch">
     <arg name="backend" value="$(arg backend)"/>
     <arg name="python" value="$(arg python)"/>
     <arg name="n_frames" value="$(arg n_frames)"/>
+    <arg name="check" value="false"/>
+    <arg name="check_backend" value="$(arg check)"/>
   </include>
 
   <!-- record:=true: the bag starts in <runs_root>/bags/ and is moved to <run dir>/run.bag when the run ends. -->

@@ -12,6 +12,14 @@
   <arg name="commissioning" default="auto" doc="the bridge's commissioning file (rosrun borfeo commission writes runs_root/commissioning/ROBOT.yaml, which auto takes); none: readings taken in command units"/>
   <arg name="controller_node" default="any" doc="the controller's node name: readings from any other node are a fault; any: whoever publishes, a second node publishing readings is"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
+  <arg name="check" default="true" doc="true: before anything of this launch starts, refuse when nodes of the names it starts already run in its namespace, or its robot file or camera source will not do (scripts/launch_check); false: not checked (a parent launch that checked)"/>
+  <arg name="ns" default="none" doc="a parent launch that includes this file under a group or include ns names it here, for the check (ROS_NAMESPACE and roslaunch's __ns:= are seen without it)"/>
+
+  <!-- The names this launch starts (the included files' too), for the check. -->
+  <arg name="started" value="$(eval 'robot_bridge,camera_node' + (',health_monitor' if arg('diagnostics') else ''))"/>
+  <!-- roslaunch runs this command while it reads the file, before any node of it registers
+       (a node that takes a running one's name replaces it); a refusal ends the launch here. -->
+  <param if="$(arg check)" name="borfeo/launch_check" command="$(find borfeo)/scripts/launch_check --from-launch --ns $(arg ns) --nodes $(arg started) --robot-file '$(arg robot_file)' --camera '$(arg device)'"/>
 
   <include file="$(find borfeo)/launch/bridge.launch">
     <arg name="robot_file" value="$(arg robot_file)"/>
@@ -21,6 +29,7 @@
     <arg name="camera" value="true"/>
     <arg name="commissioning" value="$(arg commissioning)"/>
     <arg name="controller_node" value="$(arg controller_node)"/>
+    <arg name="check" value="false"/>
   </include>
 
   <node pkg="borfeo" type="camera_node" name="camera_node" output="screen" required="true">

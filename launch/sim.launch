@@ -9,6 +9,14 @@
   <arg name="commissioning" default="$(eval 'config/commissioning/sim_nikola.yaml' if arg('plant') == 'config/plants/pneumatic.yaml' else 'none')" doc="the bridge's commissioning file; the default plant's is shipped (config/commissioning/sim_nikola.yaml, made by rosrun borfeo commission --plant); another plant: none (readings taken in command units) or a file commissioned on it"/>
   <arg name="watchdog" default="0" doc="s without a command after which the simulated controller ramps the face to neutral by itself; 0: off"/>
   <arg name="diagnostics" default="true" doc="true: health_monitor publishes /diagnostics for the bridge, camera, scorer and optimizer (thresholds: config/diagnostics.yaml)"/>
+  <arg name="check" default="true" doc="true: before anything of this launch starts, refuse when nodes of the names it starts already run in its namespace, or its robot file will not do (scripts/launch_check); false: not checked (a parent launch that checked)"/>
+  <arg name="ns" default="none" doc="a parent launch that includes this file under a group or include ns names it here, for the check (ROS_NAMESPACE and roslaunch's __ns:= are seen without it)"/>
+
+  <!-- The names this launch starts (the included files' too), for the check. -->
+  <arg name="started" value="$(eval 'sim_nikola,robot_bridge' + (',health_monitor' if arg('diagnostics') else ''))"/>
+  <!-- roslaunch runs this command while it reads the file, before any node of it registers
+       (a node that takes a running one's name replaces it); a refusal ends the launch here. -->
+  <param if="$(arg check)" name="borfeo/launch_check" command="$(find borfeo)/scripts/launch_check --from-launch --ns $(arg ns) --nodes $(arg started) --robot-file '$(arg robot_file)'"/>
 
   <param name="/borfeo/runs_root" value="$(arg runs_root)"/>
 
@@ -27,5 +35,6 @@
     <arg name="camera" value="$(arg camera)"/>
     <arg name="commissioning" value="$(arg commissioning)"/>
     <arg name="controller_node" value="sim_nikola"/>
+    <arg name="check" value="false"/>
   </include>
 </launch>

@@ -28,3 +28,21 @@ def write_shared_file(path, write):
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
+
+
+def folder_problem(path):
+    """'' when `path` is a folder this user can write in, or can be made one; else what stands in the way.
+
+    Nothing is created: a launch checks its runs root before anything starts."""
+    path = os.path.abspath(os.path.expanduser(path))
+    probe = path
+    while not os.path.lexists(probe):
+        probe = os.path.dirname(probe)
+    if not os.path.exists(probe):
+        return "%s is a broken link" % probe
+    if not os.path.isdir(probe):
+        return "%s is a file, not a folder" % probe if probe == path else \
+            "%s is a file, so no folder can be made under it" % probe
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return "%s is not writable by this user" % probe
+    return ""

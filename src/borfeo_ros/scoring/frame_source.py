@@ -156,6 +156,20 @@ def make_source(spec, loop=True, **camera_settings):
     return VideoFileSource(spec, loop=loop)
 
 
+def source_problem(spec):
+    """'' when the source make_source(spec) opens is there (a device node, a video file, a folder
+    with images); else what is missing. Nothing is opened: a launch checks before it starts."""
+    spec = str(spec)
+    if spec.isdigit() or spec.startswith("/dev/"):
+        path = "/dev/video%s" % spec if spec.isdigit() else spec
+        return "" if os.path.exists(path) else "there is no camera device %s" % path
+    if os.path.isdir(spec):
+        if any(f.lower().endswith(IMAGE_EXTENSIONS) for f in os.listdir(spec)):
+            return ""
+        return "the folder %s holds no images (%s)" % (spec, ", ".join(IMAGE_EXTENSIONS))
+    return "" if os.path.isfile(spec) else "there is no video file %s" % spec
+
+
 class Backoff:
     """Reconnection delays: doubling from `first` up to `cap` seconds."""
 

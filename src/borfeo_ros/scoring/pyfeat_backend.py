@@ -173,6 +173,36 @@ def _missing_weights_message(cache_dir, missing):
     return "\n".join(lines)
 
 
+def check_available(cache_dir, offline, modules=REQUIRED_MODULES):
+    """The weight files found (repo/file -> path), from the file system only; raises
+    ModelUnavailable or MissingDependency saying what is missing and how to get it.
+    Nothing heavy is imported: the backend's constructor and a launch's check both ask."""
+    # 1. weights
+    if cache_dir is None:
+        missing = ["%s/%s" % (r, " or ".join(n)) for r, n in REQUIRED_FILES]
+        if offline:
+            raise ModelUnavailable(
+                "py-feat backend: py-feat (feat) is not installed, so it has no weight cache; pass cache_dir=... "
+                "and install py-feat==2.1.5. Needed files:\n" + "\n".join("  - " + m for m in missing),
+                missing=missing)
+        found = {}
+    else:
+        found, missing = find_weights(cache_dir)
+        if missing and offline:
+            raise ModelUnavailable(_missing_weights_message(cache_dir, missing), missing=missing)
+    # 2. dependencies (find_spec only)
+    absent = missing_modules(modules)
+    if absent:
+        raise MissingDependency(
+            "py-feat backend: Python packages missing: %s (pip: %s).\nThey are an optional install in a "
+            "separate venv: run tools/setup_pyfeat.sh and use .venv-pyfeat/bin/python (torchvision must be "
+            "built for the installed torch; py-feat itself goes in with --no-deps). Or use the default "
+            "backend 'minixception', which needs none of them."
+            % (", ".join(m for m, _ in absent), " ".join(p.split(" ")[0] for _, p in absent)),
+            missing=[m for m, _ in absent])
+    return found
+
+
 _build_lock = threading.Lock()
 
 
@@ -201,31 +231,7 @@ class PyFeatBackend(Backend):
             from borfeo_ros.scoring.face_detect import validate_box
             self.face_box = validate_box(face_box)
 
-        # 1. weights (file-system only)
-        if self.cache_dir is None:
-            missing = ["%s/%s" % (r, " or ".join(n)) for r, n in REQUIRED_FILES]
-            if self.offline:
-                raise ModelUnavailable(
-                    "py-feat backend: py-feat (feat) is not installed, so it has no weight cache; pass cache_dir=... "
-                    "and install py-feat==2.1.5. Needed files:\n" + "\n".join("  - " + m for m in missing),
-                    missing=missing)
-            found = {}
-        else:
-            found, missing = find_weights(self.cache_dir)
-            if missing and self.offline:
-                raise ModelUnavailable(_missing_weights_message(self.cache_dir, missing), missing=missing)
-        self.weight_files = found
-
-        # 2. dependencies (find_spec only)
-        absent = missing_modules(_required_modules)
-        if absent:
-            raise MissingDependency(
-                "py-feat backend: Python packages missing: %s (pip: %s).\nThey are an optional install in a "
-                "separate venv: run tools/setup_pyfeat.sh and use .venv-pyfeat/bin/python (torchvision must be "
-                "built for the installed torch; py-feat itself goes in with --no-deps). Or use the default "
-                "backend 'minixception', which needs none of them."
-                % (", ".join(m for m, _ in absent), " ".join(p.split(" ")[0] for _, p in absent)),
-                missing=[m for m, _ in absent])
+        self.weight_files = check_available(self.cache_dir, self.offline, _required_modules)
 
         # 3. build
         if self.offline:
