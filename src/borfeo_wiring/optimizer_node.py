@@ -5,8 +5,9 @@ With ~emotion (or ~resume) it runs once and exits when the run ends, so
 without, it serves /borfeo/optimize goals, one run at a time.
 
 A run keeps its word: everything that can be refused is checked before
-anything moves (settings, the resume directory, the model file); a
-pre-flight check finds a silent controller, camera or scorer in seconds;
+anything moves (settings, the runs root, the resume directory, the model
+file); a pre-flight check finds a silent controller, camera or scorer in
+seconds, before the run takes the face;
 the expression library changes only when a finished run earns it; the run
 directory ends with outcome.yaml, summary.md and the report.
 """
@@ -29,7 +30,7 @@ from borfeo.msg import EmotionScores, OptimizeAction, OptimizeFeedback, Optimize
 from borfeo_ros import __version__
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.robot.expressions import ExpressionError
-from borfeo_ros.files import write_shared_file
+from borfeo_ros.files import folder_problem, write_shared_file
 from borfeo_ros.run.objective import MODEL_OBJECTIVES
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.run.prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
@@ -41,6 +42,7 @@ from borfeo_ros.run.results import best_record, library_decision, save_to_librar
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.trial_log import RUN, RunLog, read_run_config
 from borfeo_wiring.clients import BridgeClient, ScorerClient
+from borfeo_wiring.launch_check import roslaunch_argv
 from borfeo_wiring.params import load_library, load_robot_param, runs_root
 from borfeo_wiring.run_state import RunStatus
 from borfeo_wiring.web_ratings import RatingService
@@ -110,6 +112,10 @@ class OptimizerNode:
         self.base.human_model = nonempty(self.base.human_model)
         self.base.validate()
         self.runs_root = runs_root()
+        problem = folder_problem(self.runs_root)
+        if problem:
+            raise RunConfigError("runs_root %s: %s; runs_root:= a folder this user can write" % (
+                self.runs_root, problem))
         self.allow_outside = bool(rospy.get_param("~allow_resume_outside_runs_root", False))
         self.write_report = bool(rospy.get_param("~report", True))
         self.bridge = BridgeClient(self.base.move_timeout, self.base.lease_ttl)
@@ -181,12 +187,15 @@ class OptimizerNode:
         except HumanModelError as e:
             raise RunConfigError("~human_model: %s" % e) from None
 
-    def preflight(self, cfg):
-        """Controller, camera and scorer, each a clear message within seconds."""
+    def check_setup(self, cfg):
+        """Controller, camera and scorer answer, each a clear message within seconds; nothing moves."""
         timeout = cfg.preflight_timeout
         self.bridge.wait_connected(timeout=max(timeout, 15.0))
         self.scorer.wait_ready(timeout=max(timeout, 15.0))
         self.scorer.wait_frames(cfg.n_frames, timeout)
+
+    def preflight(self, cfg):
+        """With the face: the scorer finds it at neutral (and locks its box when the head is fixed)."""
         neutral = list(self.robot.neutral)
         arrival = self.bridge.move(neutral)
         try:
@@ -212,6 +221,7 @@ class OptimizerNode:
         for w in plan.warnings:
             rospy.logwarn("optimizer: %s", w)
         try:
+            self.check_setup(cfg)
             self.bridge.take_face("%s (%s run)" % (rospy.get_name(), cfg.emotion))
             try:
                 self.preflight(cfg)
@@ -268,6 +278,9 @@ class OptimizerNode:
         library = load_library(self.robot, os.path.dirname(log.run_dir))
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
         seeds = self._seeds(cfg, library)
+        for w in cfg.budget_warnings(len(seeds)):
+            if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
+                rospy.logwarn("optimizer: %s", w)
         optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
         if plan.prior is not None and len(plan.prior):
             optimizer.warm_start(plan.prior.xs, plan.prior.ys, plan.prior.hidden)
@@ -459,17 +472,25 @@ def write_outcome(run_dir, outcome, message, trials_done, record, saved, why, re
     write_shared_file(os.path.join(run_dir, "outcome.yaml"), lambda f: yaml.safe_dump(data, f, sort_keys=False))
 
 
-def end_launch():
-    """Stop the roslaunch that started this node (a run that ended is not a crash:
-    roslaunch would announce a required node's exit as 'REQUIRED process has died')."""
+def end_launch(wait=2.0):
+    """Stop the roslaunch that started this node (a run that ended, or was refused, is
+    not a crash: roslaunch would announce a required node's exit as 'REQUIRED process
+    has died'), and give it up to `wait` s to stop this node too, so that it sees the
+    launch ending before it sees this node gone."""
     parent = os.getppid()
-    try:
-        with open("/proc/%d/cmdline" % parent, "rb") as f:
-            cmdline = f.read().split(b"\0")
-    except OSError:
+    if roslaunch_argv(parent) is None:
         return
-    if any(os.path.basename(arg) == b"roslaunch" for arg in cmdline[:2]):
-        os.kill(parent, signal.SIGINT)
+    os.kill(parent, signal.SIGINT)
+    deadline = time.monotonic() + wait
+    while not rospy.is_shutdown() and time.monotonic() < deadline:
+        time.sleep(0.05)
+
+
+def refuse(problem):
+    """The one line that says why the run does not start; the launch ends with it."""
+    rospy.logfatal("optimizer: refused: %s", problem)
+    end_launch()
+    raise SystemExit(EXIT["refused"])
 
 
 def main():
@@ -477,8 +498,7 @@ def main():
     try:
         node = OptimizerNode()
     except RunConfigError as e:
-        rospy.logfatal("optimizer: %s", e)
-        raise SystemExit(EXIT["refused"])
+        refuse(e)
     emotion, resume = node.base.emotion, nonempty(rospy.get_param("~resume", ""))
     if not (emotion or resume):
         node.serve()
@@ -488,7 +508,7 @@ def main():
         plan = node.prepare(emotion, resume_dir=resume, extend_to=int(rospy.get_param("~extend_to", 0) or 0))
         outcome, _ = node.execute(plan, rospy.is_shutdown, source="launch")
     except RunConfigError as e:
-        rospy.logfatal("optimizer: %s", e)
+        rospy.logfatal("optimizer: refused: %s", e)
         outcome = "refused"
     except (RobotUnavailable, ScorerUnavailable, TrialInvalid) as e:
         rospy.logfatal("optimizer: %s", e)
