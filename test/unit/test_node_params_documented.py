@@ -41,7 +41,6 @@ TABLES = {
 # Parameter names built at run time: (module, source of the name) -> why the page need not list them.
 KNOWN_DYNAMIC = {
     ("optimizer_node", '"~" + name'): "RunConfig's settings: docs/parameters.md (test_run_config.py)",
-    ("web_node", 'self.optimizer_ns + "/n_trials"'): "the optimizer's n_trials, not web_node's own",
 }
 
 TILDE_LITERAL = re.compile(r"""(["'])~(\w+)\1""")
