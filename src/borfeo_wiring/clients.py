@@ -120,6 +120,8 @@ class BridgeClient:
                 raise RobotShutdown("shutting down: %s" % e)
             raise RobotUnavailable("robot_bridge did not answer: %s" % e)
         if not resp.success:
+            if rospy.is_shutdown():      # the launch is ending: the bridge refuses as its controller goes
+                raise RobotShutdown("shutting down: %s" % resp.message)
             raise self._refusal(resp)
         self._pending = (resp.move_id, list(values), sent)
 
@@ -266,7 +268,8 @@ class ScorerClient:
         try:
             self.lock_proxy(lock=False, n_frames=0, not_before=rospy.Time(0))
         except (rospy.ROSException, rospy.ServiceException) as e:
-            rospy.logwarn("face lock: could not release: %s", e)
+            if not rospy.is_shutdown():          # shutting down, the scorer's lock goes with it
+                rospy.logwarn("face lock: could not release: %s", e)
 
     def face_at_neutral(self, not_before):
         """The run loop's look at neutral: locked, the lock is checked anew on

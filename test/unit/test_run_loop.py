@@ -8,9 +8,8 @@ import pytest
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.robot.robot_file import load_robot
-from borfeo_ros.run.loop import (OptimizationRun, RobotFault, RobotShutdown, RobotUnavailable, RunAborted,
-                                 RunCancelled, RunSettings, Score,
-                                 TrialInvalid)
+from borfeo_ros.run.loop import (FaceTaken, OptimizationRun, RobotFault, RobotShutdown, RobotUnavailable, RunAborted,
+                                 RunCancelled, RunSettings, Score, TrialInvalid)
 from borfeo_ros.run.results import best_record
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.trial_log import RunLog, read_trials
@@ -324,6 +323,47 @@ def test_ctrl_c_cancels_the_run_and_leaves_the_face_to_the_bridge_without_an_err
         run.run()
     assert run.logger.errors == []
     assert "the bridge returns the face to neutral itself" in run.logger.infos[-1]
+
+
+class FaceTakenBy(InstantRobot):
+    """Ctrl-C while a trial is filmed: the bridge stops renewing the lease, so the face is lost."""
+
+    def __init__(self, neutral, stop):
+        super().__init__(neutral)
+        self.stop = stop
+
+    def verify(self, arrival, after=None):
+        if len(self.moves) >= 3:
+            self.stop.append(True)
+            raise FaceTaken("the run lost the face: robot_bridge did not answer the renewal")
+        return super().verify(arrival, after)
+
+
+def test_ctrl_c_while_the_scorer_or_the_lease_goes_away_is_a_cancel_not_a_failure(tmp_path):
+    stop = []
+    run, log, _ = make_run(tmp_path, 10, robot=FaceTakenBy(ROBOT.neutral, stop))
+    run.should_stop, run.logger = (lambda: bool(stop)), Lines()
+    with pytest.raises(RunCancelled):
+        run.run()
+    assert run.logger.errors == []
+
+    stop = []
+    face = AnalyticFace(ROBOT, SPACE, PEAK, fail=range(4, 100))
+
+    def score_until_stopped(robot):
+        score = face(robot)
+
+        def scored(not_before):
+            if face.calls >= 3:
+                stop.append(True)            # the Ctrl-C: from now on the scorer's service is gone
+            return score(not_before)
+        return scored
+    run, log, _ = make_run(tmp_path / "b", 10, face=score_until_stopped)
+    run.should_stop, run.logger = (lambda: bool(stop)), Lines()
+    with pytest.raises(RunCancelled):
+        run.run()
+    assert run.logger.errors == [] and not [w for w in run.logger.infos if "scoring failed" in w]
+    assert len(read_trials(log.run_dir)[0]) == 3          # the trial in flight is not written
 
 
 class FaultOnce(InstantRobot):

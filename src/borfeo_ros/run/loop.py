@@ -234,6 +234,8 @@ class OptimizationRun:
             try:
                 score = self.score(not_before)
             except ScorerUnavailable as e:
+                if self.should_stop():
+                    raise RunCancelled() from None      # the scorer went with the stop (Ctrl-C): no retry
                 last_error = "scorer unavailable: %s" % e
                 self.logger.warning("trial scoring failed (%s), attempt %d", e, attempt + 1)
                 continue
@@ -433,10 +435,12 @@ class OptimizationRun:
         try:
             try:
                 self._spend_budget()
-            except RobotShutdown:
+            except (RobotUnavailable, ScorerUnavailable, RunAborted):
                 if not self.should_stop():
                     raise
-                raise RunCancelled() from None      # Ctrl-C while the robot was being asked
+                # Asked to stop (Ctrl-C) while the robot or the scorer was being asked: the
+                # stop took them (a lease not renewed, a service gone), the run did not fail.
+                raise RunCancelled() from None
         except RunCancelled:
             self.logger.info("run cancelled after %d trials", len(self.state.trials))
             raise
