@@ -34,6 +34,7 @@ from std_srvs.srv import Trigger
 from borfeo.msg import ActuatorCommand, ActuatorState, OptimizeAction, OptimizeGoal, Trial
 from borfeo.srv import SetExpression
 from borfeo_ros.robot import nikola_protocol
+from borfeo_ros.robot.bridge_core import HOLD_FACTOR
 from borfeo_ros.robot.commissioning import load_commissioning
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
@@ -134,7 +135,7 @@ class OptimizeFaults(unittest.TestCase):
                 continue
             self.assertEqual(len(t["measured"]), 35, "trial %d has no measured pose" % t["index"])
             off = [i + 1 for i, (m, v, tol) in enumerate(zip(t["measured"], t["values"], TOLERANCE))
-                   if abs(m - v) > tol]
+                   if abs(m - v) > HOLD_FACTOR * tol]
             self.assertEqual(off, [], "trial %d was scored away from its pose on %s" % (t["index"], off))
             image = cv2.imread(os.path.join(run_dir, t["image"]))
             diff = float(np.mean(np.abs(image.astype(float) - self.renderer.render(t["values"]).astype(float))))

@@ -43,6 +43,8 @@ ON_START = ("neutral", "hold")
 # Feedback older than this many reading periods holds the next step (a controller
 # that restarts or hangs answers nothing; the move waits instead of running blind).
 STALL_PERIODS = 2.0
+# A face that arrived has left its pose only beyond this many tolerances.
+HOLD_FACTOR = 1.5
 # The face is located only from steady readings: the last few filtered poses within this
 # many arrival tolerances of each other (a face still finishing a command, after a lapse,
 # is waited for rather than taken to be at rest).
@@ -481,7 +483,10 @@ class BridgeCore:
         off, errors = [], []
         if measured:
             errors = [abs(m - t) for m, t in zip(measured, target)]
-            off = [a.id for a, e, tol in zip(self.robot.axes, errors, self.tolerance) if e > tol]
+            # Arrived: within the tolerance; held: within HOLD_FACTOR of it, so a pneumatic face
+            # that creeps a unit past the edge (supply drift, stiction) is not an excursion.
+            band = 1.0 if not self._arrived or self.player.moving else HOLD_FACTOR
+            off = [a.id for a, e, tol in zip(self.robot.axes, errors, self.tolerance) if e > band * tol]
         locating = fresh and not self._located
         if self.player.moving:
             arrival = "moving"
