@@ -58,11 +58,12 @@ class RunStatus:
             self._cancel = None
 
     def cancelling(self, how):
-        """The run was asked to stop (cancel_run, or an actionlib cancel)."""
+        """The run was asked to stop (cancel_run, or an actionlib cancel): it stops at the current
+        trial's next step (a trial cut short is not written) and goes on to its report."""
         with self._lock:
             going = self._msg.state in ("starting", "running")
         if going:
-            self.update("cancelling", message="cancel asked %s; the current trial finishes first" % how)
+            self.update("cancelling", message="cancel asked %s; the run stops within its current trial" % how)
 
     def update(self, state, **fields):
         with self._lock:
@@ -86,7 +87,8 @@ class RunStatus:
             return TriggerResponse(success=False, message="the run is ending already (%s)" % state.replace("_", " "))
         cancel.set()
         self.cancelling("through %s" % rospy.resolve_name(CANCEL))
-        return TriggerResponse(success=True, message="cancel sent; the run stops after its current trial")
+        return TriggerResponse(success=True, message="cancel sent; the run stops within its current trial, "
+                                                     "then writes its report")
 
 
 def best_fields(record):

@@ -13,6 +13,7 @@ import urllib.request
 
 import rospy
 import rostest
+import yaml
 from actionlib_msgs.msg import GoalStatus
 from selenium.webdriver.support.ui import Select
 
@@ -65,15 +66,15 @@ class WebConsole(unittest.TestCase):
             self.assertIsNotNone(msg, "trial %d never came" % (k - 1))
             # Each browser shows the trial count and its scores while the run goes on.
             for b in (first, second):
-                wait_for(b, lambda d: ("(%d done)" % k) in text(d, "run-trial") or
-                         text(d, "run-trial").startswith("%d of 4 done" % k),
+                wait_for(b, lambda d: ("(%d of 4 done)" % k) in text(d, "run-trial") or
+                         text(d, "run-trial") == "%d of 4 done" % k,
                          message="trial %d: %s" % (k, text(b, "run-trial")))
             seen.append(text(first, "scores-title"))
         self.assertTrue(all("Scores of trial" in s for s in seen), seen)
         result = self.results.wait_for(lambda m: m.status.status == GoalStatus.SUCCEEDED, timeout=60)
         self.assertIsNotNone(result, "the run did not succeed")
         for b in (first, second):
-            wait_for(b, lambda d: text(d, "run-status").startswith("succeeded"))
+            wait_for(b, lambda d: text(d, "run-status").startswith("done"), message=text(b, "run-status"))
         s = state()
         self.assertEqual([t["index"] for t in s["trials"]], [0, 1, 2, 3])
         self.assertEqual(s["run"]["run_dir"], result.result.run_dir)
@@ -85,6 +86,13 @@ class WebConsole(unittest.TestCase):
         # The best expression's image is the one the run saved.
         best = s["best"][0]
         self.assertEqual(best["objective"], max(t["objective"] for t in on_disk))
+        # The run's best is best.yaml's (the confirmed pose may not be the best observed one).
+        with open(os.path.join(result.result.run_dir, "best.yaml")) as f:
+            chosen = yaml.safe_load(f)
+        self.assertEqual(s["run"]["best"]["index"], chosen["index"])
+        self.assertAlmostEqual(s["run"]["best"]["objective"], chosen["objective"], places=5)
+        self.assertTrue(text(first, "run-result").startswith("%.3f (trial %d" % (chosen["objective"], chosen["index"])),
+                        text(first, "run-result"))
         images = first.find_elements("css selector", "#best img")
         self.assertEqual(len(images), min(3, len(on_disk)))
         self.assertTrue(first.execute_script("return arguments[0].naturalWidth > 0", images[0]))

@@ -12,20 +12,21 @@ from web_browser import new_browser, wait_for  # noqa: E402  (test/unit/web_brow
 __all__ = ["console_url", "open_page", "text", "wait_for"]
 
 
-def console_url(path="/", timeout=60.0):
-    """web_node's URL once it listens (it is started on port 0 and says where)."""
+def console_url(path="/", timeout=60.0, token=None):
+    """web_node's URL once it listens (it is started on port 0 and says where); with
+    `token`, the URL a browser opens first behind it."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and not rospy.is_shutdown():
         port = rospy.get_param("/web_node/bound_port", None)
         if port:
-            return "http://127.0.0.1:%d%s" % (port, path)
+            return "http://127.0.0.1:%d%s%s" % (port, path, "?token=" + token if token else "")
         time.sleep(0.2)
     raise AssertionError("web_node did not report its port within %.0f s" % timeout)
 
 
-def open_page(path="/"):
+def open_page(path="/", token=None):
     browser = new_browser()
-    browser.get(console_url(path))
+    browser.get(console_url(path, token=token))
     wait_for(browser, lambda d: text(d, "conn") == "live", message="the event stream did not connect")
     return browser
 

@@ -99,7 +99,7 @@ def test_the_end_of_a_run_is_a_state_with_the_confirmed_best_and_the_report(site
     assert not console.find_element("id", "run-report").is_displayed()
     wait_for(tablet, lambda d: "no more faces" in text(d, "question"), message=text(tablet, "question"))
     state.run_update("cancelled", message="cancelled after 4 trials", report=a_report(tmp_path), best=best)
-    wait_for(console, lambda d: text(d, "run-status") == "cancelled: cancelled after 4 trials")
+    until(console, "run-status", lambda t: t == "cancelled after 4 trials")
     wait_for(tablet, lambda d: text(d, "trial-title") == "The run is over")
     assert text(tablet, "question") == "The run was cancelled. Thank you for rating!"
     assert text(console, "headline") == "sadness, cancelled"

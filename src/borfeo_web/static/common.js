@@ -11,10 +11,15 @@ window.borfeo = (function () {
   function fmt(x, digits) { return x === null || x === undefined ? "–" : Number(x).toFixed(digits === undefined ? 3 : digits); }
   // A run's state in words (borfeo/run_state's states, docs/web.md).
   const STATUS = { idle: "idle", starting: "starting (checks before the face moves)", running: "running",
-                   cancelling: "cancelling (the current trial finishes first)", writing_report: "writing the report",
+                   cancelling: "cancelling (the run stops within its current trial)", writing_report: "writing the report",
                    done: "done", cancelled: "cancelled", failed: "failed" };
   const ENDED = ["done", "cancelled", "failed"];
-  function statusText(run) { return (STATUS[run.status] || run.status) + (run.message ? ": " + run.message : ""); }
+  function statusText(run) {
+    const label = STATUS[run.status] || run.status;
+    if (!run.message) return label;
+    // "cancelled after 4 trials", not "cancelled: cancelled after 4 trials"
+    return run.message.indexOf(run.status) === 0 ? run.message : label + ": " + run.message;
+  }
   function ended(run) { return ENDED.indexOf(run.status) >= 0; }
   // Seconds a rating window has left now: the server's remaining_s when the event came,
   // counted down here between events (they come only when something changes).
