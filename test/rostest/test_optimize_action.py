@@ -195,7 +195,8 @@ class OptimizeRuns(unittest.TestCase):
         for name, entry in before.items():
             self.assertNotIn("fear_", entry["run_dir"], "a cancelled run changed the library")
         # An earlier run that found an excellent face (its score raised by hand): a 2-trial run,
-        # which re-films it as a seed, must not replace it, whatever the camera's noise.
+        # which re-films it as a seed and whose model never guides a trial, must not replace it,
+        # whatever the camera's noise.
         with open(path) as f:
             data = yaml.safe_load(f)
         data["expressions"]["borfeo_sadness"]["objective"] = 0.99
@@ -211,7 +212,7 @@ class OptimizeRuns(unittest.TestCase):
             outcome = yaml.safe_load(f)
         self.assertEqual((outcome["outcome"], outcome["exit_status"]), ("done", 0))
         self.assertEqual(outcome["library"]["saved"], [])
-        self.assertIn("at least as good", outcome["library"]["why"])
+        self.assertIn("the model proposed none of the run's trials", outcome["library"]["why"])
 
     def test_7_preflight_finds_a_camera_without_a_face_in_seconds(self):
         rospy.set_param("/sim_nikola/lens_cap", True)
