@@ -62,8 +62,8 @@ class HumanObjective(unittest.TestCase):
                 wait_for(tablet, lambda d: d.find_element("id", "rating-form").is_displayed()
                          and text(d, "trial-title") == "Trial %d" % k, message=text(tablet, "trial-title"))
                 self.assertEqual(text(tablet, "question"), "How sad does the robot's face look?")
-                wait_for(console, lambda d: text(d, "run-ratings") == "trial %d awaits ratings: 0 of 2 raters" % k,
-                         message=text(console, "run-ratings"))
+                wait_for(console, lambda d: text(d, "run-ratings") == "trial %d awaits ratings: 0 of 2 raters, "
+                         "2 more raters needed" % k, message=text(console, "run-ratings"))
                 self.refused(k + 1, "R9", {"sadness": 4}, 409, "wrong_trial")
                 self.refused(k, "R9", {"sadness": 8}, 400, "out_of_range")
                 self.refused(k, "R9", {"sadness": 2.5}, 400, "out_of_range")
