@@ -7,7 +7,8 @@ string emotion
 # seed / initial / model
 string phase
 # ok / failed; a failed trial's cause: pose (hid the face) | setup (camera,
-# scorer) | robot (the face did not do what it was told)
+# scorer) | robot (the face did not do what it was told) | rating (too few people
+# rated it before rating_timeout: its scores are the machine's)
 string status
 string failure_cause
 string failure

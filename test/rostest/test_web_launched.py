@@ -24,19 +24,13 @@ import yaml
 
 from borfeo.msg import RunState, Trial
 from rostest_utils import Latest
-from web_helpers import console_url, open_page, text, wait_for
-
-
-def shows(browser, element_id, check, timeout=60.0):
-    wait_for(browser, lambda d: check(text(d, element_id)), timeout,
-             message="#%s never matched; it says %r" % (element_id, text(browser, element_id)))
+from web_helpers import console_url, open_page, screenshots_dir, shows, text, wait_for
 
 
 class LaunchedRun(unittest.TestCase):
     def test_cancel_a_launched_run_from_the_page(self):
         rospy.init_node("test_web_launched")
-        shots = os.path.join(rospy.get_param("~runs_root"), "screenshots")
-        os.makedirs(shots, exist_ok=True)
+        shots = screenshots_dir()
         trials = Latest("/borfeo/trials", Trial)
         states = Latest("/borfeo/run_state", RunState)
         console_url("/")                                  # the node listens: its token is kept

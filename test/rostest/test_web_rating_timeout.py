@@ -16,12 +16,7 @@ import rostest
 
 from borfeo.msg import RatingRequest, RunState
 from rostest_utils import Latest
-from web_helpers import open_page, text, wait_for
-
-
-def shows(browser, element_id, check, timeout=60.0):
-    wait_for(browser, lambda d: check(text(d, element_id)), timeout,
-             message="#%s never matched; it says %r" % (element_id, text(browser, element_id)))
+from web_helpers import open_page, screenshots_dir, shows, text
 
 
 def seconds_left(countdown):
@@ -32,8 +27,7 @@ def seconds_left(countdown):
 class RatingTimeout(unittest.TestCase):
     def test_unrated_trials_keep_their_face_and_say_why(self):
         rospy.init_node("test_web_rating_timeout")
-        shots = os.path.join(rospy.get_param("~runs_root"), "screenshots")
-        os.makedirs(shots, exist_ok=True)
+        shots = screenshots_dir()
         requests = Latest("/borfeo/rating_request", RatingRequest)
         states = Latest("/borfeo/run_state", RunState)
         tablet, console = open_page("/rate"), open_page("/")

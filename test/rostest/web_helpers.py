@@ -7,9 +7,9 @@ import time
 import rospy
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "unit"))
-from web_browser import new_browser, wait_for  # noqa: E402  (test/unit/web_browser.py)
+from web_browser import new_browser, shows, text, wait_for  # noqa: E402  (test/unit/web_browser.py)
 
-__all__ = ["console_url", "open_page", "text", "wait_for"]
+__all__ = ["console_url", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
 
 
 def console_url(path="/", timeout=60.0, token=None):
@@ -31,5 +31,8 @@ def open_page(path="/", token=None):
     return browser
 
 
-def text(driver, element_id):
-    return driver.find_element("id", element_id).get_attribute("textContent").strip()
+def screenshots_dir():
+    """<the test's ~runs_root>/screenshots: what the pages showed, kept for a look (docs/images)."""
+    path = os.path.join(rospy.get_param("~runs_root"), "screenshots")
+    os.makedirs(path, exist_ok=True)
+    return path

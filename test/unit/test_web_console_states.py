@@ -20,16 +20,10 @@ from borfeo_web.console import ControlError, EventHub, connect, make_console_app
 from borfeo_web.server import WebServer
 from borfeo_web.state import ConsoleState
 from test_web_api import trial
-from test_web_pages import CollectorControls, text
-from web_browser import CHROMIUM, FLAGS, have_browser, new_browser, wait_for
+from test_web_pages import CollectorControls
+from web_browser import CHROMIUM, FLAGS, have_browser, new_browser, shows, text, wait_for
 
 LIBRARY = ["name_%02d" % i for i in range(45)]
-
-
-def until(browser, element_id, check, timeout=30.0):
-    """Wait until `check(the element's text)`; a timeout names the text it had."""
-    wait_for(browser, lambda d: check(text(d, element_id)), timeout,
-             message="#%s: %r" % (element_id, text(browser, element_id)))
 
 
 class Controls(CollectorControls):
@@ -99,7 +93,7 @@ def test_the_end_of_a_run_is_a_state_with_the_confirmed_best_and_the_report(site
     assert not console.find_element("id", "run-report").is_displayed()
     wait_for(tablet, lambda d: "no more faces" in text(d, "question"), message=text(tablet, "question"))
     state.run_update("cancelled", message="cancelled after 4 trials", report=a_report(tmp_path), best=best)
-    until(console, "run-status", lambda t: t == "cancelled after 4 trials")
+    shows(console, "run-status", lambda t: t == "cancelled after 4 trials")
     wait_for(tablet, lambda d: text(d, "trial-title") == "The run is over")
     assert text(tablet, "question") == "The run was cancelled. Thank you for rating!"
     assert text(console, "headline") == "sadness, cancelled"
@@ -122,7 +116,7 @@ def test_a_rating_window_counts_down_with_the_raters_still_needed(site):
     tablet.find_element("id", "rater-id").send_keys("R1")
     tablet.find_element("id", "rater-save").click()
     collector.open(0, "sadness", ["sadness"], min_raters=2, timeout=30)
-    until(tablet, "countdown", lambda t: t.startswith("2 more raters needed, "))
+    shows(tablet, "countdown", lambda t: t.startswith("2 more raters needed, "))
     first = int(text(tablet, "countdown").split(", ")[1].split()[0])
     assert 27 <= first <= 30
     # It counts down between events (none come while nobody rates).
@@ -130,9 +124,9 @@ def test_a_rating_window_counts_down_with_the_raters_still_needed(site):
     assert text(console, "run-ratings").startswith("trial 0 awaits ratings: 0 of 2 raters, 2 more raters needed, ")
     tablet.execute_script("document.getElementById('rate-sadness-5').click()")
     tablet.find_element("id", "submit-rating").click()
-    until(tablet, "countdown", lambda t: t.startswith("1 more rater needed, "))
+    shows(tablet, "countdown", lambda t: t.startswith("1 more rater needed, "))
     assert text(tablet, "question") == "Thank you. Wait for the next face."
-    until(console, "run-ratings", lambda t: ", 1 more rater needed, " in t)
+    shows(console, "run-ratings", lambda t: ", 1 more rater needed, " in t)
 
 
 def test_the_last_error_says_when_it_happened_and_a_later_good_trial_clears_it(site):
@@ -144,7 +138,7 @@ def test_the_last_error_says_when_it_happened_and_a_later_good_trial_clears_it(s
     failed = dict(trial(1, 0.3), objective=None, status="failed", failure_cause="rating",
                   failure="too few ratings: 0 of 1 raters rated trial 1 within 4 s")
     state.add_trial(failed)
-    until(console, "last-error", lambda t: t.startswith("rating, trial 1, "))
+    shows(console, "last-error", lambda t: t.startswith("rating, trial 1, "))
     assert text(console, "last-error").endswith(" ago: too few ratings: 0 of 1 raters rated trial 1 within 4 s")
     assert "failed (rating)" in text(console, "scores-title")
     state.add_trial(trial(2, 0.3))

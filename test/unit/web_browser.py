@@ -47,3 +47,18 @@ def new_browser():
 def wait_for(driver, condition, timeout=30.0, message=""):
     from selenium.webdriver.support.ui import WebDriverWait
     return WebDriverWait(driver, timeout, poll_frequency=0.05).until(lambda d: condition(d), message)
+
+
+def text(driver, element_id):
+    """An element's text as the page has it (hidden or not), stripped."""
+    return driver.find_element("id", element_id).get_attribute("textContent").strip()
+
+
+def shows(driver, element_id, check, timeout=60.0):
+    """Wait until `check(the element's text)`; fail naming the text it has by then."""
+    from selenium.common.exceptions import TimeoutException
+    try:
+        wait_for(driver, lambda d: check(text(d, element_id)), timeout)
+    except TimeoutException:
+        raise AssertionError("#%s did not match within %.0f s; it says %r"
+                             % (element_id, timeout, text(driver, element_id))) from None
