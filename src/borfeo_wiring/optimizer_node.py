@@ -513,8 +513,9 @@ def main():
     except (RobotUnavailable, ScorerUnavailable, TrialInvalid) as e:
         rospy.logfatal("optimizer: %s", e)
         outcome = "failed"
-    if rospy.get_param("~stay_after_run", False) and not rospy.is_shutdown():
-        # web:=true: the console shows how the run ended until the launch is stopped.
+    if rospy.get_param("~stay_after_run", False) and outcome != "refused" and not rospy.is_shutdown():
+        # web:=true: the console shows how the run ended until the launch is stopped
+        # (a refusal still ends the launch at once, in its one line).
         rospy.loginfo("run %s; the launch stays up for the console: Ctrl-C ends it", outcome)
         rospy.spin()
     else:
