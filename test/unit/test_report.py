@@ -308,6 +308,9 @@ def test_a_confirmed_best_is_the_summarys_and_is_drawn_beside_the_observed_peak(
     assert ("%.3f (trial %d), confirmed: the mean of its 2 re-filmed trials, as best.yaml keeps it; the highest "
             "single trial: %.3f (trial %d)" % (best["objective"], best["index"], peak["objective"], peak["index"])
             in text)
+    assert "#1 trial %d<br>objective %.3f<br>confirmed best %.3f, the mean of its 2 re-filmed trials" % (
+        best["index"], [t for t in run.trials if t["index"] == best["index"]][0]["objective"], best["objective"]) \
+        in text                                            # the gallery's caption of the best says it too
 
 
 def test_without_a_confirm_phase_the_best_so_far_is_the_summarys(runs_root):

@@ -106,14 +106,15 @@ def test_the_gallery_shows_face_crops_that_open_their_full_frames(face_run, tmp_
         original = cv2.imread(os.path.join(face_run, "images", "trial_%04d.png" % index))
         crop = decoded(face["src"])
         assert crop.shape == (CROP_SIZE, CROP_SIZE, 3)
-        assert np.array_equal(crop, align_face(original, size=CROP_SIZE))          # the simulated face is found
+        aligned = align_face(original, size=CROP_SIZE)                           # the simulated face is found
+        assert np.abs(crop.astype(int) - aligned).mean() < 3.0                     # (JPEG: not bit for bit)
         assert '<a href="#frame-%d" title="open the full frame"><img class="face" alt="%s"' % (index, face["alt"]) \
             in text
         full = decoded(frames["%s, full frame" % face["alt"]]["src"])
         assert full.shape == original.shape and np.abs(full.astype(int) - original).mean() < 3.0
         assert '<div class="lightbox" id="frame-%d">' % index in text
     assert "cropped by" not in text
-    assert "image/jpeg" in text and os.path.getsize(page) < 2_500_000         # six full frames, still mailable
+    assert os.path.getsize(page) < 1_500_000             # six faces and their full frames, still mailable
 
 
 def test_an_image_without_a_face_is_shown_whole_and_says_so(tmp_path):

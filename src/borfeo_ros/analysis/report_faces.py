@@ -17,7 +17,7 @@ from borfeo_ros.analysis.face_crop import FaceCropError, align_face
 from borfeo_ros.scoring.face_detect import square_crop, to_gray, validate_box
 
 CROP_SIZE = 300          # px side of a gallery face: three in a row on the page
-FRAME_JPEG_QUALITY = 90  # the full frames behind the crops: JPEG keeps a page of six of them small
+JPEG_QUALITY = 90        # crops and full frames: a page of six faces in PNG was 2.3 MB, in JPEG about 1
 # A face box (the Haar detector's, or the locked one) spans about the face's width; the aligned
 # crop shows the face in two thirds of its width, so a box crop adds a quarter of the box each side.
 BOX_MARGIN = 0.25
@@ -82,8 +82,7 @@ class FaceCropper:
         return cv2.resize(bgr, (self.size, height), interpolation=cv2.INTER_AREA), WHOLE_FRAME
 
 
-def encode(bgr, ext=".png"):
-    """The image's bytes as ``ext`` (".png", or ".jpg" at FRAME_JPEG_QUALITY); None if it cannot be encoded."""
-    params = [cv2.IMWRITE_JPEG_QUALITY, FRAME_JPEG_QUALITY] if ext == ".jpg" else []
-    ok, buf = cv2.imencode(ext, np.ascontiguousarray(bgr), params)
+def jpeg(bgr):
+    """The image's JPEG bytes at JPEG_QUALITY; None if it cannot be encoded."""
+    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(bgr), [cv2.IMWRITE_JPEG_QUALITY, JPEG_QUALITY])
     return buf.tobytes() if ok else None

@@ -13,12 +13,12 @@ from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is
 from borfeo_ros.analysis.report_figures import (aggregate_best_so_far, data_uri, figure_png, plot_aggregate,
                                                  plot_convergence, plot_ratings, plot_scores, rated_trials,
                                                  score_entries)
-from borfeo_ros.analysis.report_faces import ALIGNED, CROP_SIZE, FaceCropper, encode
+from borfeo_ros.analysis.report_faces import ALIGNED, CROP_SIZE, FaceCropper, jpeg
 from borfeo_ros.analysis.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
                                                MIN_RELATIVE_EFFECT, dimension_effects, dimension_label,
                                                drawn_dimensions, model_description, plot_partial_dependence,
                                                rebuild_optimizer)
-from borfeo_ros.analysis.report_run import counted, summary
+from borfeo_ros.analysis.report_run import confirmed_best, counted, summary
 
 
 GALLERY_WIDTH = CROP_SIZE      # px, the side of a gallery face crop
@@ -111,6 +111,7 @@ def _gallery(run, entries, cropper):
     """The entries' faces, cropped alike (report_faces); each opens its full frame (a :target lightbox)."""
     import cv2
     items, frames = [], []
+    confirmed = confirmed_best(run)
     for label, t in entries:
         cls = "proto" if label.startswith("prototype") else ""
         img = t.get("image")
@@ -119,20 +120,22 @@ def _gallery(run, entries, cropper):
             run.notes.append("trial %s: image %s missing or unreadable" % (t["index"], img))
         cap = "%s<br>objective %s%s" % (_e(label), _fmt(float(t["objective"])) if is_ok(t) else "\u2013",
                                         " (seed %s)" % _e(t.get("seed")) if t.get("phase") == "seed" else "")
+        if confirmed and confirmed[1] == int(t["index"]):      # the summary's best, valued as it says
+            cap += "<br>confirmed best %s, the mean of its %s" % (
+                _fmt(confirmed[0]), counted(int(confirmed[2].get("refilmed_trials", 0)), "re-filmed trial"))
         if bgr is None:
             pic = "<div class=\"missing\">no image</div>"
         else:
             crop, how = cropper.crop(bgr)
             target = "frame-%d" % int(t["index"])
             pic = "<a href=\"#%s\" title=\"open the full frame\">%s</a>" % (
-                target, _img_tag(encode(crop), label, cls="face"))
+                target, _img_tag(jpeg(crop), label, cls="face", mime="image/jpeg"))
             if how != ALIGNED:
                 cap += "<br><span class=\"note\">cropped by %s</span>" % _e(how)
             frames.append("<div class=\"lightbox\" id=\"%s\"><a class=\"backdrop\" href=\"#gallery\" "
                           "title=\"close\"></a><figure>%s<figcaption>%s: %s, %dx%d px \u00b7 "
                           "<a href=\"#gallery\">close</a></figcaption></figure></div>"
-                          % (target, _img_tag(encode(bgr, ".jpg"), "%s, full frame" % label, cls="frame",
-                                              mime="image/jpeg"),
+                          % (target, _img_tag(jpeg(bgr), "%s, full frame" % label, cls="frame", mime="image/jpeg"),
                              _e(label), _e(img), bgr.shape[1], bgr.shape[0]))
         items.append("<figure class=\"%s\">%s<figcaption>%s</figcaption></figure>" % (cls, pic, cap))
     return "<div class=\"gallery\" id=\"gallery\">%s</div>\n%s" % ("\n".join(items), "\n".join(frames))
