@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from borfeo_ros.analysis import human_model as H
+from borfeo_ros.run import human_model as H
 from borfeo_ros.analysis import human_model_fit as F
 from borfeo_ros.analysis import ratings as R
 from borfeo_ros.emotions import EMOTIONS

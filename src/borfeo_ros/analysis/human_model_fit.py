@@ -31,7 +31,7 @@ import pandas as pd
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.human_model import (EmotionModel, HumanModel, HumanModelError, model_to_dict)
+from borfeo_ros.run.human_model import EmotionModel, HumanModel, HumanModelError, model_to_dict
 from borfeo_ros.analysis.ratings_io import RatingsFileError, load_manifest, load_ratings
 from borfeo_ros.analysis.scores import SCORE_COLUMNS
 from borfeo_ros.analysis.stimuli import file_sha256

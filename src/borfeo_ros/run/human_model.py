@@ -1,10 +1,10 @@
 """A scorer adapted to people: the mean human rating of a face predicted from the scorer's seven outputs.
 
-``fit_human_model`` (:mod:`analysis.human_model_fit`) fits, per emotion, a
+``fit_human_model`` (:mod:`borfeo_ros.analysis.human_model_fit`, offline) fits, per emotion, a
 ridge regression of a finished study's mean ratings on the scorer's seven
 scores of the same faces, and writes a model file (JSON).  This module is
 the run-time side, light enough for the optimizer (numpy and json only, no
-pandas, no scikit-learn):
+pandas, no scikit-learn), and so it lives with the run:
 
 * :func:`load_human_model` reads and checks a model file;
 * :meth:`HumanModel.check_scorer` refuses a model made for another scorer
@@ -27,7 +27,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from borfeo_ros.emotions import EMOTIONS
+from ..emotions import EMOTIONS
 
 FORMAT = "borfeo-human-model"
 FORMAT_VERSION = 1

@@ -46,7 +46,7 @@ def objective_range(kind="target", human_objective="target"):
 
 
 # Objectives that need a model of people's ratings (`~human_model:=FILE`,
-# borfeo_ros.analysis.human_model.load_human_model), not only the scores.
+# run.human_model.load_human_model), not only the scores.
 MODEL_OBJECTIVES = ("human_model",)
 
 
