@@ -47,6 +47,7 @@ DEFAULT_CAMERA = {"noise": 2.0, "lighting_jitter": 0.02, "head_motion": 0.0}
 
 
 def robot_and_space(space_name="symmetric", antagonists="signed"):
+    """config/nikola.yaml and its parameter space."""
     from borfeo_ros.robot.robot_file import load_robot
     from borfeo_ros.robot.space import ParameterSpace
     robot = load_robot(os.path.join(ROOT, "config", "nikola.yaml"))
@@ -54,6 +55,7 @@ def robot_and_space(space_name="symmetric", antagonists="signed"):
 
 
 def expression_library(robot):
+    """config/expressions.yaml's library for robot (the prototypes)."""
     from borfeo_ros.robot.expressions import ExpressionLibrary
     return ExpressionLibrary(robot, os.path.join(ROOT, "config", "expressions.yaml"))
 
@@ -150,6 +152,7 @@ def machine():
 
 
 def versions(*modules):
+    """{module: its __version__} of each importable module, None for the others."""
     out = {}
     for name in modules:
         try:
@@ -161,6 +164,7 @@ def versions(*modules):
 
 
 def pct(a, q):
+    """The q-th percentile of a."""
     import numpy as np
     return float(np.percentile(np.asarray(a, dtype=float), q))
 
@@ -184,7 +188,8 @@ def parse_variant(spec):
 def make_borfeo(space, **kwargs):
     """The optimizer as optimize.launch sets it up (RunConfig's defaults), with
     `kwargs` on top: `borfeo:key=value` variants pass their settings here
-    (e.g. gp_prior=none,gp_prior_until=0: the default before 2026-12-15)."""
+    (e.g. gp_prior=none,gp_prior_until=0: the default before 2026-12-15; a
+    variant that was not kept, e.g. acq_func=LogEI: proposers.make_optimizer)."""
     from borfeo_ros.run.config import RunConfig
-    from borfeo_ros.run.optimizer import ExpressionOptimizer
-    return ExpressionOptimizer(space, **dict(RunConfig().optimizer_options(), **kwargs))
+    from proposers import make_optimizer
+    return make_optimizer(space, **dict(RunConfig().optimizer_options(), **kwargs))

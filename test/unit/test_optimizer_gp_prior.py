@@ -128,16 +128,14 @@ def test_expression_optimizer_warm_starts_the_next_fit():
     assert len(opt.posterior_mean([x])) == 1
     with pytest.raises(ValueError):
         ExpressionOptimizer(space, gp_prior="flat")
-    with pytest.raises(ValueError):
-        ExpressionOptimizer(space, gp_prior="dim_scaled", gp_kernel="cubic")
 
 
-def test_from_gp_prior_until_on_skopts_own_gp_takes_over_warm_started():
-    """The MAP GP for the first observations, then maximum likelihood (skopt's GP,
-    with an output scale), each fit starting from the previous fit's kernel."""
+def test_from_gp_prior_until_on_skopts_own_gp_takes_over():
+    """The MAP GP for the first observations, then maximum likelihood: skopt's GP, with
+    an output scale, each fit started cold from skopt's initial kernel."""
     space = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
     opt = ExpressionOptimizer(space, n_initial=4, seed=2, gp_prior="dim_scaled", gp_noise_loc=-1.0,
-                              gp_prior_until=8, gp_warm_start=True)
+                              gp_prior_until=8)
     rng = np.random.default_rng(3)
     phases = []
     for _ in range(10):
@@ -147,16 +145,8 @@ def test_from_gp_prior_until_on_skopts_own_gp_takes_over_warm_started():
     assert phases == [True] * 7 + [False] * 3          # the 8th observation is fitted by ML
     model = opt.model
     assert not isinstance(model, MapGaussianProcess) and getattr(model, "theta_map_", None) is None
-    base = opt.skopt_optimizer.base_estimator_
-    # The next fit starts where this one ended (its kernel without the noise term) ...
-    assert np.allclose(base.kernel.theta, model.kernel_.k1.theta)
-    # ... and the model's output scale is fitted, which the MAP GP does not have.
-    assert base.kernel.k1.constant_value == pytest.approx(model.kernel_.k1.k1.constant_value)
-    cold = ExpressionOptimizer(space, n_initial=4, seed=2, gp_prior="dim_scaled", gp_prior_until=8)
-    for _ in range(9):
-        x, _ = cold.ask()
-        cold.tell(x, float(rng.uniform()))
-    assert not cold.map_phase and np.allclose(cold.skopt_optimizer.base_estimator_.kernel.k2.length_scale, 1.0)
+    assert model.kernel_.k1.k1.constant_value != pytest.approx(1.0)     # the output scale is fitted
+    assert np.allclose(opt.skopt_optimizer.base_estimator_.kernel.k2.length_scale, 1.0)    # the next fit starts cold
     with pytest.raises(ValueError):
         ExpressionOptimizer(space, gp_prior_until=-1)
 

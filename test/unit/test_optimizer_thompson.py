@@ -3,13 +3,7 @@ import numpy as np
 import pytest
 
 from borfeo_ros.run.optimizer import ExpressionOptimizer
-from borfeo_ros.robot.robot_file import load_robot
-from borfeo_ros.robot.space import ParameterSpace
-from helpers import NIKOLA
-from test_optimizer_acquisition import fill
-
-SPACE = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
-SPAN = np.array([b[1] - b[0] for b in SPACE.bounds], dtype=float)
+from optimizer_helpers import SPACE, SPAN, fill
 
 
 def test_which_proposals_are_drawn_by_thompson_sampling():
@@ -26,7 +20,7 @@ def test_which_proposals_are_drawn_by_thompson_sampling():
     assert [n for n in range(1, 50) if first._thompson_at(n)] == [8, 11, 14, 17, 20, 23, 26, 29, 35, 41, 47]
     default = ExpressionOptimizer(SPACE)
     assert not any(default._thompson_at(n) for n in range(200))   # off by default
-    for bad in (dict(thompson_from=-1), dict(thompson_every=0), dict(thompson_redraw=0), dict(thompson_scale=-1),
+    for bad in (dict(thompson_from=-1), dict(thompson_every=0), dict(thompson_redraw=0),
                 dict(thompson_from=5, thompson_candidates=0, thompson_local=0)):
         with pytest.raises(ValueError):
             ExpressionOptimizer(SPACE, **bad)
@@ -46,19 +40,6 @@ def test_a_thompson_proposal_is_a_draw_of_the_posterior_not_its_maximum():
     rng = np.random.default_rng(0)
     rand = [SPACE.repaired([int(rng.integers(a, b + 1)) for a, b in SPACE.bounds]) for _ in range(200)]
     assert np.median([bump(SPACE.repaired(x)) for x in draws]) > 2 * np.median([bump(x) for x in rand])
-
-
-def test_a_draw_with_thompson_scale_0_is_the_posterior_means_best_candidate():
-    opt = ExpressionOptimizer(SPACE, n_initial=5, seed=3, thompson_from=6, thompson_candidates=400,
-                              thompson_local=100, thompson_scale=0.0)
-    fill(opt, 60, seed=3, width=3.0, at=0.5, centre_first=False)
-    sk = opt.skopt_optimizer
-    mean_at = lambda p: -float(opt.model.predict(sk.space.transform([p]))[0])  # noqa: E731
-    x = opt._thompson()
-    rng = np.random.default_rng(1)
-    others = [[int(rng.integers(a, b + 1)) for a, b in SPACE.bounds] for _ in range(400)]
-    assert mean_at(x) >= max(mean_at(p) for p in others)
-    assert mean_at(x) >= max(mean_at(p) for p in opt._candidates_around_best(100))
 
 
 def test_copies_of_the_best_points_redraw_one_to_thompson_redraw_coordinates():

@@ -23,8 +23,6 @@ DOCS = os.path.join(os.path.dirname(__file__), os.pardir, os.pardir, "docs", "pa
     (dict(kappa_exploit=-0.5), "kappa_exploit must be 0 or more"),
     (dict(kappa_exploit_from=-1), "kappa_exploit_from must be 0 or more"),
     (dict(kappa=-1.0), "kappa must be 0 or more"),
-    (dict(acquisition="LogEI"), "acquisition must be one of ucb, logei"),
-    (dict(acq_search="lbfgs"), "acq_search must be one of local, skopt"),
 ])
 def test_a_bad_setting_is_refused_with_its_name(changes, problem):
     with pytest.raises(RunConfigError, match=problem):
@@ -109,23 +107,33 @@ def test_a_run_yaml_from_before_the_optimizer_settings_resumes_as_it_ran():
         RunConfig().resumed(old, asked=RunConfig(emotion="fear", confirm_top=5))
 
 
-def test_the_acquisition_reaches_the_optimizer_and_a_run_keeps_its_own():
-    assert RunConfig().optimizer_options()["acq_func"] == "LCB"          # GP-UCB, the paper's
-    assert RunConfig(acquisition="logei").optimizer_options()["acq_func"] == "LogEI"
-    assert RunConfig.from_stored({"emotion": "fear"}).acquisition == "ucb"
-    stored = RunConfig(emotion="fear", acquisition="logei")
-    assert RunConfig().resumed(stored, asked=RunConfig(emotion="fear")).acquisition == "logei"
-    with pytest.raises(RunConfigError, match="acquisition: the run has 'ucb', this launch asks 'logei'"):
-        RunConfig().resumed(RunConfig(emotion="fear"), asked=RunConfig(emotion="fear", acquisition="logei"))
+def test_a_removed_setting_at_the_optimizers_value_is_ignored_and_another_is_refused_by_name(tmp_path):
+    """Every run.yaml written while acquisition, acq_search and local_starts were settings has them:
+    at the values the optimizer runs such a run resumes; a run of a removed variant does not."""
+    cfg = RunConfig.from_stored({"emotion": "fear", "acquisition": "ucb", "acq_search": "skopt", "local_starts": 0})
+    assert cfg.emotion == "fear" and not {"acquisition", "acq_search", "local_starts"} & set(cfg.to_dict())
+    (tmp_path / "run.yaml").write_text("emotion: fear\nrobot: {name: nikola}\nacquisition: logei\nlocal_starts: 3\n")
+    with pytest.raises(RunConfigError) as e:
+        RunConfig().resumed(RunConfig.from_stored(read_run_config(str(tmp_path))), asked=RunConfig(emotion="fear"))
+    said = str(e.value)
+    assert said.startswith("run.yaml: acquisition 'logei' is a removed setting (LogEI (logei) was measured and not "
+                           "kept: docs/benchmarks.md, tenth and eleventh passes")
+    assert "local_starts 3 is a removed setting" in said and "the optimizer runs local_starts 0 only" in said
+    assert said.endswith("; this run cannot be resumed")
+    # as a node parameter: the launch's own values pass, another is refused
+    launch = {"acquisition": "ucb", "acq_search": "skopt"}
+    assert RunConfig.from_params(lambda name, default: launch.get(name, default)) == RunConfig()
+    with pytest.raises(RunConfigError, match="^acq_search 'local' is a removed setting .*acq_search 'skopt' only$"):
+        RunConfig.from_params(lambda name, default: "local" if name == "acq_search" else default)
+    assert "| `~acquisition` | `ucb` |" in parameters_doc()
 
 
 @pytest.mark.parametrize("changes, thompson", [
     (dict(), (1, 3)),                                    # from the model's first proposal, every third
     (dict(thompson_every=2), (1, 2)),
     (dict(thompson_every=0), (0, 1)),                    # GP-UCB throughout, the paper's
-    (dict(acquisition="logei"), (0, 1)),                 # LogEI's own search, as it was measured
 ])
-def test_thompson_every_reaches_the_optimizer_for_gp_ucb_only(changes, thompson):
+def test_thompson_every_reaches_the_optimizer(changes, thompson):
     options = RunConfig(**changes).optimizer_options()
     assert (options["thompson_from"], options["thompson_every"]) == thompson
 

@@ -21,19 +21,18 @@ SPACE = ParameterSpace(ROBOT, "symmetric")
 PEAK = [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20]
 
 
-def make_run(tmp_path, n_trials, seed=0, seeds=(), face=None, robot=None, log=None, opt_kw=None, **kw):
+def make_run(tmp_path, n_trials, seed=0, seeds=(), face=None, robot=None, log=None, **kw):
     robot = robot or InstantRobot(ROBOT.neutral)
     face = face or AnalyticFace(ROBOT, SPACE, PEAK)
     settings = RunSettings(emotion="sadness", n_trials=n_trials, settle=0.0, robot_retry_wait=0.0, **kw)
-    opt = ExpressionOptimizer(SPACE, n_initial=10, seed=seed, n_seeds=len(seeds), **(opt_kw or {}))
+    opt = ExpressionOptimizer(SPACE, n_initial=10, seed=seed, n_seeds=len(seeds))
     log = log or RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness", "seed": seed})
     return OptimizationRun(settings, SPACE, opt, robot, face(robot), log, ROBOT.neutral, seeds=seeds), log, robot
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("acquisition", ["LCB", "LogEI"])
-def test_gp_beats_its_initial_points_on_an_analytic_face(tmp_path, acquisition):
-    run, log, _ = make_run(tmp_path, 30, opt_kw=dict(acq_func=acquisition))
+def test_gp_beats_its_initial_points_on_an_analytic_face(tmp_path):
+    run, log, _ = make_run(tmp_path, 30)
     state = run.run()
     trials, problem = read_trials(log.run_dir)
     assert problem is None and len(trials) == 30

@@ -17,6 +17,7 @@ from typing import Optional
 from ..emotions import EMOTIONS
 from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, objective_range
 from .objective_warp import WARPS
+from .optimizer_settings import GP_PRIORS
 
 
 # The optimizer's defaults (docs/benchmarks.md, "Issue 16", says why these).
@@ -24,7 +25,6 @@ GP_PRIOR_DEFAULT = "dim_scaled"
 GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
 CONFIRM_TOP_DEFAULT = 3
-LOCAL_STARTS_DEFAULT = 0
 OBJECTIVE_WARP_DEFAULT = "auto"
 KAPPA_EXPLOIT_DEFAULT = 0.5
 KAPPA_EXPLOIT_FROM_DEFAULT = 30
@@ -52,15 +52,22 @@ def _setting(default, doc, kept=False, before=_NOT_GIVEN):
 OBJECTIVE_NAMES = OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
 SAVE_RULES = ("better", "always", "never")
 FACE_LOCK_RULES = ("auto", "on", "off")
-GP_PRIORS = ("none", "dim_scaled")
-# A run's acquisition -> ExpressionOptimizer's acq_func (ucb: the paper's GP-UCB).
-ACQUISITIONS = {"ucb": "LCB", "logei": "LogEI"}
-ACQ_SEARCHES = ("local", "skopt")
-ACQ_SEARCH_DEFAULT = "skopt"
+# Settings a run.yaml may still have, removed from the optimizer: the value it runs,
+# and what became of the others (benchmarks/proposers/ runs the variants kept there).
+REMOVED_SETTINGS = {
+    "acquisition": ("ucb", "LogEI (logei) was measured and not kept: docs/benchmarks.md, tenth and eleventh "
+                           "passes; the benchmarks run it as borfeo:acq_func=LogEI"),
+    "acq_search": ("skopt", "the local search (local) was measured and not kept: docs/benchmarks.md, tenth pass; "
+                            "the benchmarks run it as borfeo:acq_search=local"),
+    "local_starts": (0, "local refinement was measured and not kept: docs/benchmarks.md, second and fourth "
+                        "passes; its code is gone"),
+}
 
 
 @dataclass
 class RunConfig:
+    """A run's settings: each field's type, default, doc line and whether a resume keeps it."""
+
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
@@ -70,15 +77,6 @@ class RunConfig:
     space: str = _setting("symmetric", "parameter space of the robot file (symmetric: the paper's)", kept=True)
     antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
                                           "zeroed (dominant)", kept=True)
-    acquisition: str = _setting("ucb", "ucb (GP-UCB, the paper's; kappa, kappa_exploit, thompson_every) | "
-                                       "logei (log expected improvement, Ament et al. 2023, the kappas and "
-                                       "thompson_every unused; measured with n_initial 10, which it needs: "
-                                       "docs/benchmarks.md, tenth and eleventh passes)", kept=True, before="ucb")
-    acq_search: str = _setting(ACQ_SEARCH_DEFAULT, "how GP-UCB's next point is searched: local (random "
-                               "candidates, copies of the best points seen and points on the bounds, then "
-                               "L-BFGS from the best of them and from the best point seen; docs/benchmarks.md, "
-                               "tenth pass) | skopt (skopt's own: random candidates and L-BFGS from them); "
-                               "logei always searches locally", kept=True, before="skopt")
     kappa: float = _setting(1.96, "GP-UCB exploration weight", kept=True)
     kappa_exploit: float = _setting(KAPPA_EXPLOIT_DEFAULT, "GP-UCB's kappa for every other proposal from "
                                     "kappa_exploit_from observations on (a refining step between exploring "
@@ -86,7 +84,7 @@ class RunConfig:
     kappa_exploit_from: int = _setting(KAPPA_EXPLOIT_FROM_DEFAULT, "observations after which every other "
                                        "proposal takes kappa_exploit (0: kappa throughout, the paper's)",
                                        kept=True, before=0)
-    thompson_every: int = _setting(THOMPSON_EVERY_DEFAULT, "acquisition ucb: every k-th exploring proposal, "
+    thompson_every: int = _setting(THOMPSON_EVERY_DEFAULT, "every k-th exploring proposal, "
                                    "from the model's first on, is a Thompson draw of the GP (over random "
                                    "points and copies of the best ones) instead of GP-UCB's maximum; the "
                                    "exploiting ones stay GP-UCB (docs/benchmarks.md, eleventh pass; 0: GP-UCB "
@@ -100,9 +98,6 @@ class RunConfig:
     gp_prior_until: int = _setting(GP_PRIOR_UNTIL_DEFAULT, "gp_prior dim_scaled: from this many observations on, "
                                                            "maximum likelihood (0: the prior throughout)",
                                    kept=True, before=0)
-    local_starts: int = _setting(LOCAL_STARTS_DEFAULT, "the acquisition is also searched by L-BFGS from this many "
-                                                       "best points seen (local refinement; 0: skopt's search only)",
-                                 kept=True, before=0)
     objective_warp: str = _setting(OBJECTIVE_WARP_DEFAULT, "the scale the GP models the objective on: logit "
                                    "(of its 0..1 or -1..1 range; docs/benchmarks.md) | none (the objective "
                                    "itself, the paper's) | auto (logit for the scorer's objectives, none for "
@@ -162,7 +157,7 @@ class RunConfig:
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
-                     "local_starts", "confirm_top", "kappa_exploit_from", "thompson_every"):
+                     "confirm_top", "kappa_exploit_from", "thompson_every"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -179,10 +174,6 @@ class RunConfig:
             problems.append("save must be one of %s, got %r" % (", ".join(SAVE_RULES), self.save))
         if self.face_lock not in FACE_LOCK_RULES:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
-        if self.acquisition not in ACQUISITIONS:
-            problems.append("acquisition must be one of %s, got %r" % (", ".join(ACQUISITIONS), self.acquisition))
-        if self.acq_search not in ACQ_SEARCHES:
-            problems.append("acq_search must be one of %s, got %r" % (", ".join(ACQ_SEARCHES), self.acq_search))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
         if self.objective_warp not in ("auto",) + WARPS:
@@ -223,18 +214,14 @@ class RunConfig:
         return warnings
 
     def optimizer_options(self):
-        """ExpressionOptimizer's arguments for this run (besides space, seed and seeds)."""
-        # GP-UCB's exploring steps only (LogEI keeps the search it was measured with)
-        thompson_every = self.thompson_every if self.acquisition == "ucb" else 0
-        return dict(n_initial=self.n_initial, acq_func=ACQUISITIONS[self.acquisition], acq_search=self.acq_search,
-                    kappa=self.kappa, kappa_exploit=self.kappa_exploit,
-                    kappa_exploit_from=self.kappa_exploit_from,
-                    # thompson_from 1: from the model's first proposal (ExpressionOptimizer._thompson_at)
-                    thompson_from=1 if thompson_every else 0, thompson_every=max(1, thompson_every),
-                    initial_point_generator=self.initial_point_generator,
+        """ExpressionOptimizer's options for this run (besides space, seed and seeds),
+        flat names of optimizer_settings.py's groups."""
+        return dict(n_initial=self.n_initial, initial_point_generator=self.initial_point_generator,
+                    kappa=self.kappa, kappa_exploit=self.kappa_exploit, kappa_exploit_from=self.kappa_exploit_from,
+                    # thompson_from 1: from the model's first proposal (ThompsonDraws.draws_at)
+                    thompson_from=1 if self.thompson_every else 0, thompson_every=max(1, self.thompson_every),
                     gp_restarts=self.gp_restarts, gp_prior=self.gp_prior, gp_noise_loc=self.gp_noise_loc,
-                    gp_prior_until=self.gp_prior_until, local_starts=self.local_starts,
-                    objective_warp=self.warp_used,
+                    gp_prior_until=self.gp_prior_until, objective_warp=self.warp_used,
                     objective_range=objective_range(self.objective, self.human_objective))
 
     @property
@@ -256,7 +243,9 @@ class RunConfig:
     # ---- building -------------------------------------------------------------
     @classmethod
     def from_params(cls, get):
-        """From `get(name, default)` (the node's ~params); values are coerced to the field's type."""
+        """From `get(name, default)` (the node's ~params); values are coerced to the field's type.
+        A removed setting given another value than the one the optimizer runs is refused."""
+        _refuse_removed({name: get(name, kept) for name, (kept, _) in REMOVED_SETTINGS.items()})
         values = {}
         for f in dataclasses.fields(cls):
             values[f.name] = _coerce(f, get(f.name, f.default))
@@ -264,15 +253,18 @@ class RunConfig:
 
     @classmethod
     def from_stored(cls, stored):
-        """From a run.yaml mapping: its settings, the defaults for keys it predates."""
+        """From a run.yaml mapping: its settings, the defaults for keys it predates;
+        a removed setting (REMOVED_SETTINGS) that ran something else is refused, naming it."""
         if not isinstance(stored, dict):
             raise RunConfigError("run.yaml: expected a mapping of settings, got %s" % type(stored).__name__)
+        _refuse_removed(stored, "run.yaml: ", "; this run cannot be resumed")
         known = {f.name: f for f in dataclasses.fields(cls)}
         values = {name: f.metadata["before"] for name, f in known.items() if "before" in f.metadata}
         values.update({name: _coerce(f, stored[name]) for name, f in known.items() if name in stored})
         return cls(**values)
 
     def to_dict(self):
+        """The settings as a plain mapping (what run.yaml stores)."""
         return dataclasses.asdict(self)
 
     def with_changes(self, **changes):
@@ -306,6 +298,20 @@ class RunConfig:
                 raise RunConfigError("extend_to %d is shorter than the run's %d trials" % (extend_to, stored.n_trials))
             out.n_trials = int(extend_to)
         return out
+
+
+def _refuse_removed(values, where="", consequence=""):
+    """RunConfigError naming each removed setting that `values` gives another value
+    than the one the optimizer runs (the value itself is accepted and ignored)."""
+    problems = []
+    for name, (kept, why) in REMOVED_SETTINGS.items():
+        value = values.get(name, kept)
+        if value is None or str(value) == str(kept):
+            continue
+        problems.append("%s %r is a removed setting (%s); the optimizer runs %s %r only"
+                        % (name, value, why, name, kept))
+    if problems:
+        raise RunConfigError(where + "; ".join(problems) + consequence)
 
 
 def _coerce(f, value):
@@ -362,6 +368,8 @@ def parameter_table():
     rows += ["", "| node parameter | default | what it is |", "|---|---|---|"]
     rows += ["| `~%s` | `%s` | %s |" % (name, default if default != "" else '""', _cell(doc))
              for name, default, doc in NODE_PARAMS]
+    rows += ["", "| removed setting | the value the optimizer runs | what became of the others |", "|---|---|---|"]
+    rows += ["| `~%s` | `%s` | %s |" % (name, kept, _cell(why)) for name, (kept, why) in REMOVED_SETTINGS.items()]
     return "\n".join(rows) + "\n"
 
 
@@ -377,10 +385,15 @@ is an error naming both; `extend_to:=N` lengthens a run. The others may change b
 sessions of one run. Every setting is also a field of a goal's run where the goal has it
 (`emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`).
 
+A *removed setting* selected an optimizer that was measured and not kept. Given the value
+the optimizer runs (as every earlier run.yaml has it) it is accepted and ignored; another
+value, as a parameter or in the run.yaml of a run to resume, is refused with its name.
+
 """
 
 
 def parameters_doc():
+    """docs/parameters.md's text."""
     return PARAMETERS_DOC_HEADER + parameter_table()
 
 

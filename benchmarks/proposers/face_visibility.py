@@ -6,10 +6,10 @@ left untold, GP-UCB proposes the same region again. This is the other way
 (a constraint model, as Optuna's GP sampler and Gardner et al. 2014 handle
 constraints): a GP classifier of visible/hidden over the poses tried, and the
 optimizer keeps its proposals where the face is probably visible
-(ExpressionOptimizer(hidden_face="model")). On the simulated face in
+(borfeo:hidden_face=model, searched.SearchedAcquisition). On the simulated face in
 detector mode it lost 2-4 times more trials than telling the worst value on
 three emotions of four, most of them after trial 30 (docs/benchmarks.md,
-eleventh pass), so it is an optimizer option, not a launch setting.
+eleventh pass), so the optimizer tells the worst value and this stays a benchmark variant.
 
 The classifier's kernel is the objective GP's Matern with half its fitted
 length scales, held fixed: with a handful of hidden poses there is too little

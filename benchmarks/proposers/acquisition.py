@@ -1,4 +1,4 @@
-"""The acquisitions borfeo searches itself (ExpressionOptimizer._search), for
+"""The acquisitions the benchmarks' own search ranks (searched.SearchedAcquisition._search), for
 a minimized objective, each with its gradient in the model's input space:
 log expected improvement (LogEI, Ament et al., NeurIPS 2023) and the lower
 confidence bound (GP-UCB on the negated objective, as skopt's LCB).
@@ -65,6 +65,7 @@ def _predict_with_grad(x, model):
 
 
 def lcb(mu, std, kappa):
+    """The lower confidence bound mu - kappa * std of a minimized objective, elementwise."""
     return np.asarray(mu, dtype=float) - kappa * np.asarray(std, dtype=float)
 
 
