@@ -9,9 +9,9 @@ emotion's probability. Each method pays for each of its own evaluations.
 
 Methods (--methods, comma separated):
   borfeo        the optimizer as optimize.launch sets it up (RunConfig's
-                defaults: GP-UCB kappa 1.96, 10 LHS initial points, the GP
-                settings, the logit warp of the objective, the confirm phase), no
-                seed expression.
+                defaults: GP-UCB kappa 1.96 with its exploiting steps and Thompson
+                draws, 7 LHS initial points, the GP settings, the logit warp of the
+                objective, the confirm phase), no seed expression.
   borfeo_proto  the same, and trial 1 is the emotion's prototype: what
                 optimize.launch runs (~seed_with_prototype, default on).
   random        uniform integers in the same box.
@@ -22,12 +22,14 @@ Methods (--methods, comma separated):
                 space.to_values; the GP is told the continuous point it proposed.
   optuna_tpe    Optuna's TPESampler (10 startup trials), integer distributions.
   optuna_gp     Optuna's GPSampler (10 startup trials), integer distributions.
-  borfeo:k=v,.. the same with other ExpressionOptimizer arguments, e.g. borfeo:kappa=1.0
-                or borfeo:n_initial=20,initial_point_generator=sobol; also
-                gp_restarts=N (restarts of skopt's GP hyperparameter fit),
-                gp_prior=dim_scaled (the MAP GP of gp_prior.py), acq_func=EI, acq_func=LogEI
-                (borfeo's own search, as acquisition:=logei), acq_search=local (GP-UCB by that search),
-                objective_warp=none (the GP of the raw score: the default before 2026-12-15's fourth pass),
+  borfeo:k=v,.. the same with other ExpressionOptimizer options (optimizer_settings.py),
+                e.g. borfeo:kappa=1.0 or borfeo:n_initial=20,initial_point_generator=sobol;
+                also gp_restarts=N (restarts of skopt's GP hyperparameter fit),
+                gp_prior=none (skopt's GP throughout), objective_warp=none (the GP of
+                the raw score: the default before 2026-12-15's fourth pass); the
+                variants measured and not kept (proposers/): acq_func=LogEI (borfeo's
+                own search), acq_search=local (GP-UCB by that search), hidden_face=model
+                (a visibility model for poses that hid the face);
                 and two that are not optimizer arguments: confirm_top=K (a run
                 with budget c spends its last K trials re-filming the K best
                 candidates by posterior mean; re-scored @c is the one kept) and
@@ -118,6 +120,7 @@ def confirm_seed(emotion, rep, checkpoint, j):
 
 
 def heldout_seeds(emotion, k):
+    """The k frame seeds a best trial is re-scored on (the same for every method)."""
     return [900_000_000 + EMOTIONS.index(emotion) * 1000 + j for j in range(k)]
 
 
@@ -131,6 +134,9 @@ def parse_method(spec):
 
 # ---- methods: each yields its trials through `evaluate` ------------------------
 class Trace:
+    """One run of one method: its trials (params, objective, phase), their model and evaluation times, and
+    what a confirm phase chose."""
+
     def __init__(self, emotion, rep):
         self.emotion, self.rep = emotion, rep
         self.params, self.objectives, self.phases = [], [], []
@@ -155,6 +161,8 @@ class Trace:
 
 
 def run_borfeo(trace, n_trials, kwargs, prototype=False):
+    """borfeo (common.make_borfeo with the method's options), driven by ask/tell as run.loop does; prototype:
+    the emotion's prototype as trial 1."""
     space = _BB.space
     seeds = []
     if prototype:
@@ -211,12 +219,14 @@ def _confirm(trace, opt, checkpoint, k):
 
 
 def run_random(trace, n_trials, kwargs):
+    """Uniform integers in the box."""
     rng = np.random.default_rng(7919 + trace.rep)
     for _ in range(n_trials):
         trace.evaluate([int(rng.integers(lo, hi + 1)) for lo, hi in _BB.space.bounds], "random")
 
 
 def bayesopt_names(space):
+    """The parameter names the peers' optimizers see (p00, p01, ...)."""
     return ["p%02d" % i for i in range(space.n_dims)]
 
 
@@ -248,6 +258,7 @@ def run_bayesopt(trace, n_trials, kwargs):
 
 
 def run_optuna(trace, n_trials, kwargs, sampler="tpe"):
+    """Optuna's TPE or GP sampler (10 startup trials) over integer distributions, ask/tell."""
     import optuna
     from optuna.distributions import IntDistribution
     optuna.logging.set_verbosity(optuna.logging.WARNING)
@@ -291,6 +302,7 @@ def rescore(trace, k, cache):
 
 
 def run_job(job):
+    """One (emotion, method, seed, trials, rescore frames) run: its per-run record."""
     emotion, spec, rep, n_trials, k_rescore = job
     name, kwargs = parse_method(spec)
     trace = Trace(emotion, rep)
@@ -316,15 +328,18 @@ def run_job(job):
 
 # ---- analysis -------------------------------------------------------------------
 def best_so_far(objectives):
+    """The running maximum of the objectives (a lost face counts as nothing)."""
     a = np.array([np.nan if y is None else y for y in objectives], dtype=float)
     return np.fmax.accumulate(a)
 
 
 def runs_of(results, emotion, method):
+    """The runs of one method on one emotion."""
     return [r for r in results if r["emotion"] == emotion and r["method"] == method]
 
 
 def curves(runs):
+    """The runs' best-so-far curves, cut to the shortest, one row each."""
     n = min(r["n_trials"] for r in runs)
     return np.array([best_so_far(r["objectives"])[:n] for r in runs])
 
@@ -352,6 +367,7 @@ def trials_to_interval(C, threshold, n_boot=2000, seed=0):
 
 
 def q3(a):
+    """(median, 25th, 75th percentile), NaNs left out."""
     a = np.asarray(a, dtype=float)
     a = a[~np.isnan(a)]
     if a.size == 0:
@@ -360,6 +376,7 @@ def q3(a):
 
 
 def fmt(m):
+    """A (median, q25, q75) triple as 'median [q25-q75]'."""
     return "%.3f [%.3f-%.3f]" % m
 
 
@@ -431,6 +448,7 @@ def targets(er):
 
 
 def print_report(report, out=sys.stdout):
+    """The per-emotion tables of analyse()'s report, as text."""
     w = out.write
     for e, er in report["emotions"].items():
         cps = er["checkpoints"]
@@ -547,6 +565,7 @@ def peer_targets(report, peers, mine_prefix=("borfeo", "borfeo_proto")):
 
 
 def print_peer_targets(rows, out=sys.stdout):
+    """peer_targets()'s rows, as text."""
     w = out.write
     w("\nre-scored medians [IQR] against the published peers (PASS: >=; ~: the IQRs overlap)\n")
     for r in rows:
@@ -560,6 +579,7 @@ def print_peer_targets(rows, out=sys.stdout):
 
 
 def plot(report, folder):
+    """One PNG per emotion into folder (best-so-far curves and the re-scored values); returns their paths."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -608,6 +628,7 @@ def plot(report, folder):
 
 
 def write_csv(results, path):
+    """Every trial of every run, one CSV row each."""
     import csv
     with open(path, "w", newline="") as f:
         w = csv.writer(f)
@@ -622,6 +643,7 @@ def write_csv(results, path):
 
 
 def load_jsonl(path):
+    """The per-run records kept in path (a half-written last line is skipped)."""
     out = []
     if os.path.exists(path):
         with open(path) as f:
@@ -636,6 +658,7 @@ def load_jsonl(path):
 
 
 def main(argv=None):
+    """The command line (see the module's docstring)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--emotions", default="sadness,happiness,surprise,fear")
     p.add_argument("--seeds", type=int, default=10, help="runs per method and emotion (seeds 0..N-1); "
