@@ -232,6 +232,17 @@ def test_the_summary_names_the_runs_acquisition(runs_root):
     assert row.startswith("log expected improvement (LogEI)") and "kappa" not in row and "Thompson" not in row
 
 
+def test_the_model_of_a_run_of_a_removed_variant_is_its_own_gp(runs_root):
+    """A run of LogEI (a removed setting) does not resume, but its report still shows its GP."""
+    from borfeo_ros.analysis.report_model import rebuild_optimizer
+    _, dirs = runs_root
+    run = R.read_run(dirs["happy"])
+    run.meta.update(acquisition="logei", gp_prior="dim_scaled", gp_prior_until=40)
+    opt, _, notes = rebuild_optimizer(run)
+    assert opt.settings.gp.gp_prior == "dim_scaled" and opt.map_phase
+    assert not any("unreadable" in n for n in notes)
+
+
 def test_the_convergence_legend_names_the_runs_acquisition(runs_root):
     from borfeo_ros.analysis.report_figures import plot_convergence
     _, dirs = runs_root

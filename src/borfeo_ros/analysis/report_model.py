@@ -65,7 +65,7 @@ def rebuild_optimizer(run, robot_file=None):
     acquisition is optimized by sampling (its next point is not needed).
     Raises ReportError with a readable reason when it cannot be rebuilt.
     """
-    from borfeo_ros.run.config import RunConfig, RunConfigError
+    from borfeo_ros.run.config import REMOVED_SETTINGS, RunConfig, RunConfigError
     from borfeo_ros.run.optimizer import ExpressionOptimizer
     from borfeo_ros.robot.robot_file import RobotFileError, load_robot
     from borfeo_ros.robot.space import ParameterSpace
@@ -104,8 +104,9 @@ def rebuild_optimizer(run, robot_file=None):
         raise ReportError("fewer than 2 successful trials: nothing to model")
     kappa = run.meta.get("kappa", 1.96)
     seed = run.meta.get("seed", 0)
-    try:   # the run's own GP (a run.yaml from before the GP settings: maximum likelihood)
-        cfg = RunConfig.from_stored(run.meta)
+    try:   # the run's own GP (a run.yaml from before the GP settings: maximum likelihood); a removed
+        # setting chose how the run proposed, not its GP, so a run of a removed variant keeps its GP here
+        cfg = RunConfig.from_stored({k: v for k, v in run.meta.items() if k not in REMOVED_SETTINGS})
         options = cfg.optimizer_options()
         gp = {k: options[k] for k in ("gp_prior", "gp_noise_loc", "gp_prior_until", "objective_warp",
                                       "objective_range")}
@@ -129,6 +130,7 @@ class _ObjectiveModel:
         self.model, self.warp = model, warp
 
     def predict(self, X, **kwargs):
+        """The model's prediction mapped back to the objective's units."""
         return np.asarray(self.warp.inverse(-np.asarray(self.model.predict(X, **kwargs))))
 
 

@@ -24,6 +24,7 @@ class ReportError(ValueError):
 
 @dataclass
 class RunData:
+    """One run directory as the report reads it: run.yaml, its trials, best.yaml."""
     path: str
     name: str
     emotion: str
@@ -222,7 +223,8 @@ def run_started(run):
     return None
 
 
-# RunConfig's acquisition settings, as the report names them.
+# run.yaml's acquisition setting, as the report names it (RunConfig's until issue 31; a run of
+# LogEI keeps it, and its report says so).
 ACQUISITION_NAMES = {"ucb": "GP-UCB", "logei": "LogEI"}
 
 
