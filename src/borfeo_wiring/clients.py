@@ -1,10 +1,10 @@
 """The optimizer's view of the robot and the scorer, over ROS.
 
-They implement the interfaces that borfeo_ros.run.loop expects, turning
-timeouts, refusals and anything the run did not do itself into
-RobotUnavailable, RobotFault, FaceTaken, TrialInvalid or ScorerUnavailable
-(RobotShutdown when this node is shutting down: the bridge then takes the face
-to neutral itself).
+They implement the run loop's ports (borfeo_ros.run.ports: BridgeClient is a
+PausingRobot, ScorerClient a Scorer), turning timeouts, refusals and anything
+the run did not do itself into RobotUnavailable, RobotFault, FaceTaken,
+TrialInvalid or ScorerUnavailable (RobotShutdown when this node is shutting
+down: the bridge then takes the face to neutral itself).
 """
 
 import threading
@@ -16,9 +16,9 @@ from sensor_msgs.msg import Image
 from borfeo.msg import ActuatorState
 from borfeo.srv import FaceLease, LockFaceBox, ScoreImage, ScoreImageRequest, SetExpression
 from borfeo_ros.robot.bridge_core import EMERGENCY, describe_off
+from borfeo_ros.run.ports import (Arrival, FaceTaken, RobotFault, RobotShutdown, RobotUnavailable, Score,
+                                  ScorerUnavailable, TrialInvalid)
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
-from borfeo_ros.run.loop import (Arrival, FaceTaken, RobotFault, RobotShutdown, RobotUnavailable, Score,
-                                 ScorerUnavailable, TrialInvalid)
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 
 

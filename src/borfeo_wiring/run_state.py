@@ -21,7 +21,7 @@ TOPIC = "borfeo/run_state"
 CANCEL = "borfeo/cancel_run"
 ACTIVE = ("starting", "running", "cancelling", "writing_report")
 ENDED = ("done", "cancelled", "failed")
-# An outcome the node gives a run (optimizer_node.EXIT), as the state that ends it.
+# An outcome of a run (run.runner.EXIT), as the state that ends it.
 OUTCOME_STATE = {"done": "done", "cancelled": "cancelled", "failed": "failed", "refused": "failed"}
 
 

@@ -22,112 +22,59 @@ A frame scored but given no objective (too few people rated it in time,
 failure_cause "rating") is written with its image and scores, and not told.
 """
 
+import dataclasses
 import itertools
 import logging
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, List, Optional
+from typing import Any, Callable, List, Optional, Tuple
 
 import numpy as np
 
 from ..emotions import EMOTIONS
 from .camera_check import camera_saw_move
+from .config import RunConfig
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
-from .objective import objective_value
+from .objective import RATED_OBJECTIVES, objective_value
+from .ports import (Arrival, FaceTaken, Robot, RobotFault, RobotShutdown, RobotUnavailable, RunCancelled, Score,
+                    Scorer, ScorerUnavailable, TrialInvalid)
 from .trial_log import utc_now
 from .trial_record import new_trial
-
-
-class RobotUnavailable(RuntimeError):
-    """The robot refused a command or stopped answering."""
-
-
-class RobotFault(RobotUnavailable):
-    """The robot reports a fault (a controller error, a publisher bypassing the
-    safety gate) and refuses moves until it is cleared; retrying cannot help."""
-
-
-class FaceTaken(RobotUnavailable):
-    """The run lost the face: the operator took it back, or the lease expired."""
-
-
-class RobotShutdown(RobotUnavailable):
-    """This process is shutting down (Ctrl-C, the launch ends): the robot cannot be asked
-    any more, and the bridge's own last move (~neutral_on_shutdown) takes the face to neutral."""
-
-
-class TrialInvalid(RuntimeError):
-    """The face did not do what this trial told it (pose not reached, moved by
-    someone else, feedback lapsed): the trial cannot be trusted, the run goes on."""
-
-
-@dataclass
-class Arrival:
-    """A move that arrived: when (the clock of not_before), and where the face was measured."""
-    stamp: float
-    measured: Optional[List[int]] = None     # None: the robot has no feedback (open loop)
-    seconds: float = 0.0                     # from the command to the measured arrival
-    max_error: float = 0.0                   # largest |measured - target| at arrival
-    snapshot: Any = None                     # the robot's own record, for verify()
-
-
-class ScorerUnavailable(RuntimeError):
-    """The scorer could not be reached or timed out."""
-
-
-class RunCancelled(Exception):
-    """The run was asked to stop."""
 
 
 class RunAborted(RuntimeError):
     """Too many trials failed in a row: something outside the loop is broken."""
 
 
-@dataclass
-class Score:
-    scores: np.ndarray              # 7 probabilities, project order
-    face_found: bool
-    image: Optional[np.ndarray] = None   # the scored frame (BGR), saved with the trial
-    backend: str = ""
-    message: str = ""
-    # Where the scoring time went, if the scorer says: waiting for frames, scoring them.
-    capture_s: Optional[float] = None
-    inference_s: Optional[float] = None
-    # Stamp of the last scored frame (the clock of not_before), if the scorer
-    # films: a retry then asks for frames after it, not the same frames again.
-    frame_stamp: Optional[float] = None
-    # 1 - correlation of the scored frames' locked face crop with the neutral one
-    # (None: the scorer locks no face box): the camera's own look at whether the face moved.
-    change_from_neutral: Optional[float] = None
-    # A frame that was scored but gives no objective (e.g. "rating": too few people rated
-    # it in time): the trial fails with this cause and `message`, and keeps its image and scores.
-    failure_cause: Optional[str] = None
+def _run_config_default(name):
+    """RunConfig's default of one of its settings (RunConfig is their one definition)."""
+    return RunConfig.__dataclass_fields__[name].default
 
 
 @dataclass
 class RunSettings:
+    """The loop's share of a run's settings.
+
+    RunConfig defines them (type, default, doc line, validation) and a run builds
+    these with from_config; a test may name a few and take RunConfig's defaults
+    for the rest. Only the last three fields are the loop's own."""
     emotion: str
-    n_trials: int = 100
-    objective: str = "target"
-    return_to_neutral: bool = True
-    settle: float = 0.5
-    score_retries: int = 2
-    robot_retries: int = 2
-    robot_retry_wait: float = 2.0
+    n_trials: int = _run_config_default("n_trials")
+    objective: str = _run_config_default("objective")
+    return_to_neutral: bool = _run_config_default("return_to_neutral")
+    settle: float = _run_config_default("settle")
+    score_retries: int = _run_config_default("score_retries")
+    robot_retries: int = _run_config_default("robot_retries")
+    robot_retry_wait: float = _run_config_default("robot_retry_wait")
+    max_consecutive_failures: int = _run_config_default("max_consecutive_failures")
+    max_consecutive_hidden_faces: int = _run_config_default("max_consecutive_hidden_faces")
+    on_robot_fault: str = _run_config_default("on_robot_fault")
     save_images: bool = True
-    # Failed trials in a row (scorer gone, camera off the face) that end the
-    # run instead of spending the whole budget on failures.
-    max_consecutive_failures: int = 3
-    # Poses in a row that hid a face seen at neutral: the optimizer learns from
-    # each, so more are allowed; so many mean the camera frames the face badly.
-    max_consecutive_hidden_faces: int = 10
-    # A robot fault (controller error, bypass of the gate): "abort" the run, or
-    # "pause" until it is cleared (/borfeo/clear_fault) and go on.
-    on_robot_fault: str = "abort"
-    # objective "human_model": the loaded model of people's ratings (analysis.human_model).
+    # objective "human_model": the loaded model of people's ratings (run.human_model).
     objective_model: Any = None
-    # The last confirm_top trials of the budget re-film the best candidates by
-    # the model's posterior mean (phase "confirm", confirm.py); 0: none.
+    # The last confirm_top trials of the budget re-film the best candidates by the
+    # model's posterior mean (phase "confirm", confirm.py); 0: none. A run's is
+    # RunConfig.confirm_trials, its confirm_top less what the budget cannot afford.
     confirm_top: int = 0
 
     def __post_init__(self):
@@ -135,6 +82,16 @@ class RunSettings:
             raise ValueError("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
         if not 0 <= int(self.confirm_top) < max(1, int(self.n_trials)):
             raise ValueError("confirm_top must be in [0, n_trials), got %r" % (self.confirm_top,))
+
+    @classmethod
+    def from_config(cls, cfg: RunConfig, objective_model=None) -> "RunSettings":
+        """The settings of a run of `cfg`; `objective_model` the loaded model of objective human_model."""
+        values = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cls)
+                  if f.name in RunConfig.__dataclass_fields__}
+        # People's ratings are turned into an objective by the rating scale's own objective.
+        values["objective"] = cfg.human_objective if cfg.objective in RATED_OBJECTIVES else cfg.objective
+        values.update(objective_model=objective_model, confirm_top=cfg.confirm_trials)
+        return cls(**values)
 
 
 @dataclass
@@ -158,13 +115,10 @@ class RunState:
 
 
 class OptimizationRun:
-    """Drives trials. `robot` has move(values) -> Arrival, start_move(values),
-    wait_idle() -> Arrival, verify(arrival) -> the measured pose now (None open
-    loop; raises TrialInvalid if the face did not hold the pose), and, for
-    on_robot_fault "pause", wait_fault_cleared(should_stop). `score(not_before)`
-    returns a Score or raises ScorerUnavailable."""
+    """Drives trials on a `robot` (ports.Robot; ports.PausingRobot for on_robot_fault
+    "pause") scored by `score` (ports.Scorer)."""
 
-    def __init__(self, settings, space, optimizer, robot, score, log, neutral,
+    def __init__(self, settings, space, optimizer, robot: Robot, score: Scorer, log, neutral,
                  seeds=(), logger=None, should_stop: Callable[[], bool] = lambda: False,
                  on_trial: Callable[[dict, RunState], None] = lambda t, s: None):
         self.settings = settings
@@ -214,7 +168,7 @@ class OptimizationRun:
                 self.logger.warning("robot unavailable (%s); pausing %.1f s", e, self.settings.robot_retry_wait)
                 time.sleep(self.settings.robot_retry_wait)
 
-    def _measure(self, values, timings):
+    def _measure(self, values, timings) -> Tuple[Optional[Score], Optional[str], Arrival, Optional[List[int]]]:
         """Move, settle, score, verify: (Score, error, Arrival, measured pose).
 
         Raises TrialInvalid when the face did not do what it was told, and

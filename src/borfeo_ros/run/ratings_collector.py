@@ -42,7 +42,7 @@ import numpy as np
 
 from ..emotions import EMOTIONS, emotion_index
 from .objective import OBJECTIVES, RATED_OBJECTIVES
-from .loop import RunCancelled, Score
+from .ports import RunCancelled, Score
 from .trial_log import utc_now
 
 RATING_MIN = 1

@@ -1,0 +1,342 @@
+"""One run from its settings to its outcome, without ROS.
+
+optimizer_node is the ROS wiring around a Runner: it reads the parameters,
+checks the controller, camera and scorer, takes the face and serves the
+goals; the Runner decides everything else.
+
+    runner = Runner(base_config, robot, runs_root, library_at)
+    plan = runner.prepare(emotion="sadness")        # RunConfigError: refused, nothing written
+    result = runner.run(plan, robot_port, scorer_port, should_stop)
+    raise SystemExit(result.exit_status)
+
+`prepare` checks what needs no robot: the settings, the run to resume (under
+the runs root, its own settings kept), the earlier runs to warm start from
+(~prior_runs) and the model of people's ratings (objective human_model).
+`run` opens the run directory (run.yaml), seeds and builds the optimizer,
+spends the budget through run.loop, and finishes: best.yaml, the expression
+library (changed only when the run earned it: results.library_decision),
+summary.md, the report (a callable: the node's writes it with another
+process) and outcome.yaml, whose exit status a one-run node exits with.
+"""
+
+import logging
+import os
+import platform
+import time
+from dataclasses import dataclass, field
+from typing import Any, Callable, List, Optional
+
+import yaml
+
+from .. import __version__
+from ..files import folder_problem, write_shared_file
+from ..robot.expressions import ExpressionError
+from ..robot.space import ParameterSpace
+from .config import RunConfig, RunConfigError
+from .human_model import HumanModelError, load_human_model, run_record
+from .loop import OptimizationRun, RunAborted, RunSettings
+from .objective import MODEL_OBJECTIVES, RATED_OBJECTIVES
+from .optimizer import ExpressionOptimizer
+from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInvalid
+from .prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
+from .ratings_collector import RatedScorer
+from .results import best_record, library_decision, save_to_library, summary_text
+from .trial_log import RUN, RunLog, read_run_config
+
+# The exit status of a one-run node for each outcome (also in outcome.yaml): scripts can tell how a run ended.
+EXIT = {"done": 0, "failed": 1, "refused": 2, "cancelled": 3}
+OUTCOME = "outcome.yaml"
+# What ends a run before its first trial: a refused setting, or a robot or scorer that failed a check.
+SETUP_ERRORS = (RunConfigError, RobotUnavailable, ScorerUnavailable, TrialInvalid)
+
+
+def outcome_of(error: BaseException) -> str:
+    """The outcome of a run that `error` (one of SETUP_ERRORS) ended before its trials:
+    refused for a setting, failed for a robot or a scorer."""
+    return "refused" if isinstance(error, RunConfigError) else "failed"
+
+
+@dataclass
+class ScorerIdentity:
+    """The scorer a run is scored by, as it says (None: it has not said)."""
+    backend: Optional[str] = None
+    version: Optional[str] = None
+
+    @property
+    def label(self) -> str:
+        """'backend version', as summary.md and the library's entries name it."""
+        return "%s %s" % (self.backend or "?", self.version or "?")
+
+    def record(self) -> dict:
+        """run.yaml's scorer mapping."""
+        return {"backend": self.backend or "unknown", "version": self.version or "unknown"}
+
+
+@dataclass
+class Plan:
+    """A run that passed every check that needs no robot."""
+    cfg: RunConfig
+    warnings: List[str]
+    model: Any = None          # objective human_model: the loaded model
+    run_dir: str = ""          # resume: the run to continue
+    stored: Any = None         # resume: its run.yaml
+    prior: Any = None          # ~prior_runs: the earlier runs' trials (PriorTrials)
+
+
+@dataclass
+class RunResult:
+    """How a run ended: what outcome.yaml says, and the best trial's record for the node's result."""
+    outcome: str               # done, failed or cancelled (EXIT)
+    message: str
+    run_dir: str
+    trials_done: int
+    best: Optional[dict] = None        # best.yaml's record (results.best_record), None: no trial succeeded
+    best_trial: Optional[dict] = None  # the best observed ok trial's record
+    saved: List[str] = field(default_factory=list)   # the library names the run saved
+    why: str = ""              # why the library changed or did not
+    report: str = ""           # the report's index.html, '' when not written
+
+    @property
+    def exit_status(self) -> int:
+        """The exit status of a one-run node."""
+        return EXIT[self.outcome]
+
+    @property
+    def success(self) -> bool:
+        """The run finished its budget with a best."""
+        return self.outcome == "done" and self.best is not None
+
+
+class RunEvents:
+    """What a runner says while a run goes on (optimizer_node's RunStatus publishes it); silent here."""
+
+    def running(self, run_dir: str, trials_done: int = 0) -> None:
+        """The run directory is open; `trials_done` earlier trials (a resume)."""
+
+    def writing_report(self, trials_done: int, record: Optional[dict]) -> None:
+        """The trials are over; the report is being written."""
+
+    def ended(self, outcome: str, message: str, report: str = "", record: Optional[dict] = None) -> None:
+        """The run ended (outcome.yaml is written)."""
+
+
+def package_versions() -> dict:
+    """The versions of what a run's numbers depend on, for run.yaml."""
+    import numpy
+    import sklearn
+    import skopt
+    return {"borfeo": __version__, "python": platform.python_version(), "numpy": numpy.__version__,
+            "scikit-optimize": skopt.__version__, "scikit-learn": sklearn.__version__}
+
+
+def seeds_for(cfg: RunConfig, library) -> list:
+    """[(label, values)] the run evaluates first: the emotion's prototype and the saved earlier best."""
+    seeds = []
+    if cfg.seed_with_prototype and cfg.emotion != "neutral":
+        seeds.append(("prototype", library.get("prototype_" + cfg.emotion)))
+    if cfg.seed_with_best and "borfeo_" + cfg.emotion in library.names():
+        seeds.append(("earlier_best", library.get("borfeo_" + cfg.emotion)))
+    return seeds
+
+
+def write_outcome(result: RunResult) -> None:
+    """outcome.yaml in the run directory: how the run ended, for scripts and for the next person."""
+    record = result.best
+    data = {"outcome": result.outcome, "exit_status": result.exit_status, "message": result.message,
+            "trials_done": result.trials_done,
+            "best": None if record is None else {"objective": record["objective"], "trial": record["index"]},
+            "library": {"saved": result.saved, "why": result.why}, "report": result.report,
+            "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    write_shared_file(os.path.join(result.run_dir, OUTCOME), lambda f: yaml.safe_dump(data, f, sort_keys=False))
+
+
+class Runner:
+    """Runs of one robot under one runs root, with the node's settings as `base`.
+
+    `library_at(root)` is the expression library of a runs root (the node's
+    adds ~expression_file); `logger` has info, warning and error (%-style)."""
+
+    def __init__(self, base: RunConfig, robot, runs_root: str, library_at: Callable[[str], Any],
+                 allow_resume_outside: bool = False, logger=None):
+        base.validate()
+        problem = folder_problem(runs_root)
+        if problem:
+            raise RunConfigError("runs_root %s: %s; runs_root:= a folder this user can write" % (runs_root, problem))
+        self.base = base
+        self.robot = robot
+        self.runs_root = runs_root
+        self.library_at = library_at
+        self.allow_resume_outside = allow_resume_outside
+        self.logger = logger or logging.getLogger("borfeo.run")
+
+    # ---- before anything moves -------------------------------------------------
+    def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0,
+                scorer: ScorerIdentity = ScorerIdentity()) -> Plan:
+        """Check the settings, the resume directory, the earlier runs and the model file
+        (made for `scorer`); RunConfigError says what is refused. Nothing moves, nothing is written."""
+        asked = self.base.with_changes(emotion=emotion or None, n_trials=n_trials or None,
+                                       n_initial=n_initial or None, seed=seed)
+        if resume_dir:
+            run_dir = self.resume_dir(resume_dir)
+            stored = read_run_config(run_dir)
+            cfg = self.base.resumed(RunConfig.from_stored(stored), asked, extend_to)
+        else:
+            if not asked.emotion:
+                raise RunConfigError("no emotion given (emotion:=sadness, or a goal's emotion)")
+            if extend_to:
+                raise RunConfigError("extend_to lengthens a resumed run; a new run takes n_trials")
+            run_dir, stored, cfg = "", None, asked
+        warnings = cfg.validate()
+        return Plan(cfg, warnings, self.human_model(cfg, scorer), run_dir, stored,
+                    self.prior_trials(cfg, run_dir, stored))
+
+    def resume_dir(self, path: str) -> str:
+        """The real path of a run to resume; refused outside the runs root unless allowed."""
+        run_dir = os.path.realpath(os.path.expanduser(path))
+        root = os.path.realpath(self.runs_root)
+        if not self.allow_resume_outside and os.path.commonpath([run_dir, root]) != root:
+            raise RunConfigError("resume %s is not under the runs root %s (~allow_resume_outside_runs_root:=true "
+                                 "allows it)" % (run_dir, root))
+        return run_dir
+
+    def prior_trials(self, cfg: RunConfig, run_dir: str = "", stored: Optional[dict] = None) -> PriorTrials:
+        """~prior_runs: the earlier runs' trials, refused when a named run does not match this one.
+        A resumed run takes the runs it was started with (auto would find newer ones)."""
+        if not cfg.prior_runs:
+            return PriorTrials()
+        settings = {"space": cfg.space, "antagonists": cfg.antagonists, "objective": cfg.objective}
+        told = ((stored or {}).get("prior_trials") or {}).get("runs")
+        if run_dir and told is not None:
+            dirs, strict = [r["dir"] for r in told if r.get("used")], False
+        elif cfg.prior_runs == "auto":
+            dirs, strict = find_prior_runs(self.runs_root, cfg.emotion, self.robot.sha256, settings,
+                                           exclude=[run_dir]), False
+        else:
+            dirs, strict = split_dirs(cfg.prior_runs), True
+        space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
+        try:
+            return load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict)
+        except ValueError as e:
+            raise RunConfigError("~prior_runs: %s" % e) from None
+
+    @staticmethod
+    def human_model(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()):
+        """objective human_model: the model of people's ratings, refused if made for another scorer
+        (None for the other objectives)."""
+        if cfg.objective not in MODEL_OBJECTIVES:
+            return None
+        if not cfg.human_model:
+            raise RunConfigError("objective human_model needs ~human_model:=FILE (from rosrun borfeo fit_human_model)")
+        try:
+            return load_human_model(os.path.expanduser(cfg.human_model), backend=scorer.backend,
+                                    version=scorer.version)
+        except HumanModelError as e:
+            raise RunConfigError("~human_model: %s" % e) from None
+
+    # ---- a run ------------------------------------------------------------------
+    def run(self, plan: Plan, robot, score, should_stop: Callable[[], bool] = lambda: False,
+            on_trial: Callable[[dict, Any], None] = lambda record, state: None, events: RunEvents = RunEvents(),
+            face_box=None, ratings=None, scorer: ScorerIdentity = ScorerIdentity(),
+            report: Callable[[str], str] = lambda run_dir: "") -> RunResult:
+        """Run `plan` on `robot` (ports.Robot) scored by `score` (ports.Scorer) until its budget
+        is spent, `should_stop()` or a failure; then finish it (RunResult, outcome.yaml).
+
+        `face_box` is the box the scorer locked at the pre-flight (run.yaml keeps it);
+        `ratings` the RatingCollector people rate through (objective human or blend);
+        `report(run_dir)` writes the report and returns its path ('' when not written)."""
+        cfg = plan.cfg
+        log, earlier = self._open_log(plan, face_box, scorer)
+        events.running(log.run_dir, len(earlier))
+        # The library of the runs root that holds the run (a resumed run's own).
+        library = self.library_at(os.path.dirname(log.run_dir))
+        space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
+        seeds = seeds_for(cfg, library)
+        for w in cfg.budget_warnings(len(seeds)):
+            if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
+                self.logger.warning("optimizer: %s", w)
+        optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
+        if plan.prior is not None and len(plan.prior):
+            optimizer.warm_start(plan.prior.xs, plan.prior.ys, plan.prior.hidden)
+            self.logger.info("warm start: %d trials of %d earlier runs told to the model first",
+                             len(plan.prior), sum(1 for r in plan.prior.runs if r.get("used")))
+        if cfg.objective in RATED_OBJECTIVES:
+            score = RatedScorer(ratings, score, cfg.emotion, cfg.objective, cfg.human_weight, cfg.min_raters,
+                                cfg.rating_timeout or None, cfg.rate_all_emotions, objective=cfg.human_objective,
+                                trial_index=lambda: len(loop.state.trials), should_stop=should_stop)
+        loop = OptimizationRun(RunSettings.from_config(cfg, plan.model), space, optimizer, robot, score, log,
+                               self.robot.neutral, seeds=seeds, logger=self.logger, should_stop=should_stop,
+                               on_trial=on_trial)
+        if earlier:
+            loop.restore(earlier)
+            self.logger.info("resume: %d earlier trials told to the optimizer in one fit; %d to go",
+                             len(earlier), max(0, cfg.n_trials - len(earlier)))
+        self.logger.info("optimizing %s: %d trials (%d initial) in the %s space (%d dims), run %s",
+                         cfg.emotion, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
+        started = time.monotonic()
+        outcome, message = "done", ""
+        try:
+            loop.run()
+        except RunCancelled:
+            outcome, message = "cancelled", "cancelled after %d trials" % len(loop.state.trials)
+        except (RobotUnavailable, ScorerUnavailable, RunAborted) as e:
+            outcome, message = "failed", "stopped after %d trials: %s" % (len(loop.state.trials), e)
+            self.logger.error("optimizer: %s", message)
+        return self._finish(loop, log, library, cfg, time.monotonic() - started, outcome, message, events,
+                            scorer, report)
+
+    def _open_log(self, plan, face_box, scorer):
+        """(RunLog, earlier trials): the resumed run's, its plan lengthened by extend_to, or a new one."""
+        if plan.run_dir:
+            log, _, trials, problem = RunLog.resume(plan.run_dir)
+            if problem:
+                self.logger.warning("resume: %s", problem)
+            if plan.cfg.n_trials != plan.stored.get("n_trials"):
+                plan.stored["n_trials"] = plan.cfg.n_trials       # extend_to: the run's new plan
+                write_shared_file(os.path.join(plan.run_dir, RUN),
+                                  lambda f: yaml.safe_dump(plan.stored, f, sort_keys=False))
+            return log, trials
+        robot = self.robot
+        ctl = robot.controller
+        stored = dict(plan.cfg.to_dict(),
+                      robot={"name": robot.name, "file": robot.source, "sha256": robot.sha256,
+                             # Whether arrival is measured (feedback) or assumed (open loop).
+                             "feedback": ctl.feedback, "return_topic": ctl.return_topic,
+                             "arrival_tolerance": max(robot.arrival_tolerance.values()),
+                             "speed_limit": min(robot.speed_limits.values())},
+                      scorer=scorer.record(), versions=package_versions(),
+                      started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), face_box_locked=face_box)
+        if plan.prior is not None and plan.prior.runs:
+            stored["prior_trials"] = plan.prior.record()
+        if plan.model is not None:
+            stored["human_model_record"] = run_record(plan.model)
+        return RunLog.open_new(self.runs_root, plan.cfg.emotion, stored), []
+
+    def _finish(self, loop, log, library, cfg, elapsed, outcome, message, events, scorer, report):
+        """best.yaml, the library decision, summary.md, the report and outcome.yaml."""
+        trials = loop.state.trials
+        chosen = loop.confirmed_best() if cfg.confirm_trials else None
+        record = best_record(trials, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
+        result = RunResult(outcome, message, log.run_dir, len(trials), best=record, best_trial=loop.state.best)
+        if record is not None:
+            log.write_best(record)
+            save, result.why = library_decision(library, record, outcome, cfg.save, scorer.label, cfg.objective,
+                                                cfg.save_as)
+            if save:
+                try:
+                    result.saved = save_to_library(library, record, log.run_dir, scorer.label, cfg.objective,
+                                                   cfg.save_as)
+                except (ExpressionError, OSError) as e:
+                    result.why = "could not save: %s" % e
+            self.logger.info("best %s = %.3f (trial %d); library: %s", cfg.emotion, record["objective"],
+                             record["index"], "saved as %s (%s)" % (", ".join(result.saved), result.why)
+                             if result.saved else "unchanged, %s" % result.why)
+        log.write_text("summary.md", summary_text(trials, record, cfg.emotion, elapsed, scorer.label,
+                                                    self.robot.controller.feedback))
+        result.message = message or "%d trials; best %.3f" % (
+            len(trials), record["objective"] if record else float("nan"))
+        events.writing_report(len(trials), record)
+        result.report = report(log.run_dir)
+        write_outcome(result)
+        events.ended(outcome, result.message, result.report, record)
+        self.logger.info("run %s: %s (%s)", outcome, result.message, log.run_dir)
+        return result
