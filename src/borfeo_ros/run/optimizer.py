@@ -19,7 +19,9 @@ the confirm phase ranks poses by `posterior_mean`.
 
 The settings (optimizer_settings.py) come from RunConfig.optimizer_options().
 Variants that were measured and not kept live in benchmarks/proposers/, as
-subclasses that override `_propose` and `_skopt_proposes`.
+subclasses that override `_propose` (the point before the repair),
+`_skopt_proposes` (whether skopt's own search is worth running in tell) and
+`mark_face_hidden`.
 """
 
 import contextlib
