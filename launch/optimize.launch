@@ -26,12 +26,10 @@
   <arg name="web_token" default="saved" doc="web:=true, a LAN bind: the access token; saved: the one kept in runs_root/web_token (made the first time), so a tablet's URL works every day; new: a new one every launch"/>
   <arg name="settle" default="0.5" doc="s to wait after the face arrives, before scoring"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
-  <arg name="acquisition" default="ucb" doc="ucb: GP-UCB, the paper's (kappa, kappa_exploit, thompson_every); logei: log expected improvement, the kappas and thompson_every unused; measured with n_initial:=10, which it needs (with 7 it is behind on happiness and sadness; docs/benchmarks.md, tenth and eleventh passes)"/>
-  <arg name="acq_search" default="skopt" doc="how GP-UCB's next point is searched: local (candidates near the best points seen and on the bounds too, L-BFGS from the best of them and from the best point seen) | skopt (skopt's own); logei always searches locally (docs/benchmarks.md, tenth pass)"/>
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
   <arg name="kappa_exploit" default="0.5" doc="GP-UCB's kappa for every other proposal after kappa_exploit_from observations: a refining step between exploring ones (docs/benchmarks.md)"/>
   <arg name="kappa_exploit_from" default="30" doc="observations after which every other proposal takes kappa_exploit (0: kappa throughout, the paper's)"/>
-  <arg name="thompson_every" default="3" doc="acquisition ucb: every k-th exploring proposal is a Thompson draw of the GP instead of GP-UCB's maximum, which tries actuators mid-range (sadness's better faces need one there); 0: GP-UCB throughout, the paper's (docs/benchmarks.md, eleventh pass)"/>
+  <arg name="thompson_every" default="3" doc="every k-th exploring proposal is a Thompson draw of the GP instead of GP-UCB's maximum, which tries actuators mid-range (sadness's better faces need one there); 0: GP-UCB throughout, the paper's (docs/benchmarks.md, eleventh pass)"/>
   <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
   <arg name="gp_prior" default="dim_scaled" doc="dim_scaled: the GP fitted by MAP with length-scale and noise priors for the first gp_prior_until trials (docs/benchmarks.md); none: maximum likelihood throughout (the paper's)"/>
   <arg name="objective_warp" default="auto" doc="logit: the GP models the logit of the objective on its 0..1 (margin: -1..1) range, so faces that all score near 0 still differ (docs/benchmarks.md); none: the objective itself (the paper's); auto: logit for the scorer's objectives, none for people's ratings"/>
@@ -109,8 +107,6 @@
     <param name="objective" value="$(arg objective)"/>
     <param name="settle" value="$(arg settle)"/>
     <param name="n_frames" value="$(arg n_frames)"/>
-    <param name="acquisition" value="$(arg acquisition)"/>
-    <param name="acq_search" value="$(arg acq_search)"/>
     <param name="kappa" value="$(arg kappa)"/>
     <param name="kappa_exploit" value="$(arg kappa_exploit)"/>
     <param name="kappa_exploit_from" value="$(arg kappa_exploit_from)"/>
