@@ -84,28 +84,13 @@ def timed_log_class():
 
 
 def run_borfeo(space, robot, n_trials, seed, frame, root, kwargs):
-    from borfeo_ros.run.loop import Arrival, OptimizationRun, RunSettings, Score
+    from borfeo_ros.run.loop import OptimizationRun, RunSettings
+    from borfeo_ros.run.ports import Score
+    from borfeo_ros.run.stand_in import InstantRobot
     from borfeo_ros.run.trial_log import read_trials
 
     bump = Bump(space, seed)
-
-    class Rig:
-        pose = list(robot.neutral)
-
-        def move(self, values):
-            self.pose = list(values)
-            return Arrival(time.monotonic(), self.pose)
-
-        def start_move(self, values):
-            self.pose = list(values)
-
-        def wait_idle(self):
-            return Arrival(time.monotonic(), self.pose)
-
-        def verify(self, arrival, after=None):
-            return self.pose
-
-    rig = Rig()
+    rig = InstantRobot(robot.neutral)
 
     def score(not_before):
         return Score(bump.scores(rig.pose), True, frame, "analytic")

@@ -1,35 +1,11 @@
-"""Test rigs for the optimization loop: an instant robot and an analytic face."""
-import time
-
+"""Test rigs for the optimization loop: the core's stand-in robot and an analytic face."""
 import numpy as np
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.loop import Arrival, RobotUnavailable, Score, ScorerUnavailable
+from borfeo_ros.run.ports import Score, ScorerUnavailable
+from borfeo_ros.run.stand_in import InstantRobot
 
-
-class InstantRobot:
-    """Reaches every pose at once; can be told to fail."""
-
-    def __init__(self, neutral, fail_after=None):
-        self.pose = list(neutral)
-        self.moves = []
-        self.fail_after = fail_after
-
-    def move(self, values):
-        if self.fail_after is not None and len(self.moves) >= self.fail_after:
-            raise RobotUnavailable("controller stopped answering")
-        self.pose = list(values)
-        self.moves.append(list(values))
-        return Arrival(time.monotonic(), list(values))
-
-    def start_move(self, values):
-        self.pose = list(values)
-
-    def wait_idle(self):
-        return Arrival(time.monotonic(), list(self.pose))
-
-    def verify(self, arrival, after=None):
-        return list(self.pose)
+__all__ = ["AnalyticFace", "InstantRobot"]
 
 
 class AnalyticFace:

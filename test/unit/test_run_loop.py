@@ -8,8 +8,9 @@ import pytest
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.robot.robot_file import load_robot
-from borfeo_ros.run.loop import (FaceTaken, OptimizationRun, RobotFault, RobotShutdown, RobotUnavailable, RunAborted,
-                                 RunCancelled, RunSettings, Score, TrialInvalid)
+from borfeo_ros.run.loop import OptimizationRun, RunAborted, RunSettings
+from borfeo_ros.run.ports import (FaceTaken, RobotFault, RobotShutdown, RobotUnavailable, RunCancelled, Score,
+                                  TrialInvalid)
 from borfeo_ros.run.results import best_record
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.trial_log import RunLog, read_trials
@@ -134,7 +135,7 @@ def test_the_loop_on_the_simulated_face_and_the_real_scorer(tmp_path):
                           seeds=[("prototype", lib.get("prototype_surprise_open"))])
     state = run.run()
     trials = read_trials(log.run_dir)[0]
-    assert len(trials) == 8 and rig.moves == 8
+    assert len(trials) == 8 and len(rig.moves) == 8
     ok = [t for t in trials if t["status"] == "ok"]
     assert ok, "the scorer found no face in any rendered frame"
     for t in ok:

@@ -6,7 +6,7 @@ import pytest
 
 from borfeo_ros.run import results as run_results, trial_log
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.loop import Arrival
+from borfeo_ros.run.ports import Arrival
 from borfeo_ros.run.trial_record import (FIELDS, TrialFileError, append_trial, is_ok, new_trial, prototype_trial,
                                      read_trials_file)
 

@@ -10,7 +10,7 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.objective import objective_value
 from borfeo_ros.run.ratings_collector import (RatedScorer, RatingCollector, RatingRefused, RatingsTimedOut,
                                           rating_to_unit, summarize)
-from borfeo_ros.run.loop import RunCancelled, Score
+from borfeo_ros.run.ports import RunCancelled, Score
 
 SAD = EMOTIONS.index("sadness")
 

@@ -1,51 +1,32 @@
 """The whole loop in one process: the simulated face filmed and scored
-directly, no ROS. Used by tests and benchmarks; the same interfaces as the
-ROS clients (borfeo_wiring.clients), so OptimizationRun cannot tell.
+directly, no ROS. Used by tests and benchmarks; the same ports as the ROS
+clients (run.ports, borfeo_wiring.clients), so OptimizationRun cannot tell.
 """
 
 import time
 
-from ..run.loop import Arrival, Score
-from ..robot.safety import require_safe
+from ..run.ports import Score
+from ..run.stand_in import InstantRobot
 from ..scoring import average_results
 
 
-class InProcessRig:
-    """A robot that reaches each pose at once, with a camera and a scorer.
+class InProcessRig(InstantRobot):
+    """The stand-in robot (it reaches each pose at once, checked against the
+    robot file's safety rules as robot_bridge would) with a camera and a scorer.
 
     `render(values, seed)` -> BGR frame; `backend.score(bgr)` -> EmotionResult.
-    Every pose is checked against the safety rules, as robot_bridge would.
     """
 
     def __init__(self, robot, render, backend, n_frames=1, move_time=0.0, keep_image=True):
-        self.robot = robot
+        super().__init__(robot.neutral, robot=robot, move_time=move_time)
         self.render = render
         self.backend = backend
         self.n_frames = int(n_frames)
-        self.move_time = float(move_time)
         self.keep_image = keep_image
-        self.pose = list(robot.neutral)
         self.frame_seed = 0
-        self.moves = 0
-
-    def move(self, values):
-        self.pose = require_safe(self.robot, values)
-        self.moves += 1
-        if self.move_time:
-            time.sleep(self.move_time)
-        return Arrival(time.monotonic(), list(self.pose))
-
-    def start_move(self, values):
-        self.pose = require_safe(self.robot, values)
-
-    def wait_idle(self):
-        return Arrival(time.monotonic(), list(self.pose))
-
-    def verify(self, arrival, after=None):
-        """The face is exactly where it was told: the pose is the measurement."""
-        return list(self.pose)
 
     def score(self, not_before=None):
+        """The run loop's scorer (ports.Scorer): `n_frames` renderings of the pose, averaged."""
         results, frame = [], None
         capture = inference = 0.0
         for _ in range(self.n_frames):
