@@ -1,21 +1,30 @@
-"""The core's import rules, for every module under src/borfeo_ros/.
+"""The import rules of borfeo's three packages, for every module under src/.
 
-* No module of the core imports rospy, directly or through anything it imports.
-* The run-time modules (every core module outside ``analysis/``: what the
-  nodes, the run loop and the optimizer load) import neither pandas nor
-  matplotlib nor the analysis package, at import time or inside a function.
-  pandas may still arrive with scikit-learn (``sklearn.utils.fixes`` imports it
-  when installed): that is a third party's import, not ours.
-* The core has no import cycle, counting imports inside functions: a cycle
-  dodged with a function-level import is still one idea in two homes.
+* No module of the core (borfeo_ros) or of the web pieces (borfeo_web) imports
+  rospy, directly or through anything it imports.
+* The run-time modules never import pandas, matplotlib or the analysis package,
+  at import time or inside a function: every core module outside ``analysis/``
+  and every module of borfeo_wiring and borfeo_web except the TOOLS (what the
+  nodes, the run loop and the optimizer load). pandas may still arrive with
+  scikit-learn (``sklearn.utils.fixes`` imports it when installed): that is a
+  third party's import, not ours.
+* TOOLS are command lines a person runs (scripts/), outside any run; they may
+  use analysis (a commissioning report, a rating study's files). None is a node,
+  and no run-time module imports one, so what they import never reaches a node.
+* Layers: the core imports neither borfeo_wiring nor borfeo_web, the web pieces
+  do not import borfeo_wiring; only the run (run.runner) imports the run loop,
+  the robot and scorer ports' users import run.ports.
+* No import cycle, counting imports inside functions: a cycle dodged with a
+  function-level import is still one idea in two homes.
 
-The dynamic part imports every core module in one fresh interpreter with an
-import hook that records who imports what; the static part reads every
-module's import statements (ast), so lazy imports count too.
+The dynamic part imports every module in fresh interpreters with an import hook
+that records who imports what; the static part reads every module's import
+statements (ast), so lazy imports count too.
 """
 import ast
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -23,16 +32,28 @@ import pytest
 
 REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 SRC = os.path.join(REPO, "src")
-CORE = "borfeo_ros"
+CORE, WIRING, WEB = "borfeo_ros", "borfeo_wiring", "borfeo_web"
+PACKAGES = (CORE, WIRING, WEB)
 ANALYSIS = CORE + ".analysis"
 FORBIDDEN_AT_RUN_TIME = ("pandas", "matplotlib", ANALYSIS)
 KNOWN_CYCLES = []      # none: a new one fails the test
+# Command lines outside any run, exempt from the run-time rule: module -> why it may use analysis.
+TOOLS = {
+    WIRING + ".commission": "scripts/commission measures a face's actuators; its report is "
+                            "analysis.commissioning_report (matplotlib)",
+    WEB + ".study": "scripts/rating_study serves a rating study's questionnaire from its export "
+                    "(analysis.stimuli's scale, analysis.jspsych, pandas)",
+    WEB + ".study_store": "the rating study's answers, in the files analysis.ratings_io reads (study.py's)",
+}
+# The modules that may import the run loop: what runs one (everything else needs only run.ports).
+LOOP = CORE + ".run.loop"
+RUNS_A_LOOP = {CORE + ".run.runner"}
 
 
-def core_modules():
-    """{module name: path} of every .py under src/borfeo_ros."""
+def package_modules(package):
+    """{module name: path} of every .py under src/<package>."""
     mods = {}
-    for d, dirs, files in os.walk(os.path.join(SRC, CORE)):
+    for d, dirs, files in os.walk(os.path.join(SRC, package)):
         dirs[:] = sorted(x for x in dirs if x != "__pycache__")
         for f in sorted(files):
             if f.endswith(".py"):
@@ -42,8 +63,21 @@ def core_modules():
     return mods
 
 
+def core_modules():
+    """{module name: path} of every .py under src/borfeo_ros."""
+    return package_modules(CORE)
+
+
+def all_modules():
+    """{module name: path} of every module of the three packages."""
+    mods = {}
+    for package in PACKAGES:
+        mods.update(package_modules(package))
+    return mods
+
+
 def is_run_time(name):
-    return not (name == ANALYSIS or name.startswith(ANALYSIS + "."))
+    return not (_within(name, ANALYSIS) or name in TOOLS)
 
 
 def _within(name, prefix):
@@ -126,7 +160,7 @@ def hook(name, globals=None, locals=None, fromlist=(), level=0):
             full = importlib.util.resolve_name("." * level + name, (globals or {}).get("__package__") or "")
         except (ImportError, ValueError):
             pass
-    if importer.startswith("borfeo_ros"):
+    if importer.split(".")[0] in ("borfeo_ros", "borfeo_wiring", "borfeo_web"):
         seen.append([importer, full])
         seen.extend([importer, full + "." + f] for f in fromlist or () if f != "*")
     return real(name, globals, locals, fromlist, level)
@@ -141,42 +175,62 @@ print(json.dumps({"seen": seen, "failed": failed, "rospy": "rospy" in sys.module
 """
 
 
+def _ros_importable():
+    """rospy and the workspace's messages, which the wiring's modules import (source tools/env.sh)."""
+    try:
+        import borfeo.msg  # noqa: F401
+        import rospy  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _run_probe(names, pythonpath):
+    r = subprocess.run([sys.executable, "-c", PROBE] + names, capture_output=True, text=True, cwd=REPO,
+                       env=dict(os.environ, PYTHONPATH=os.pathsep.join(pythonpath)), timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return json.loads(r.stdout.strip().splitlines()[-1])
+
+
 @pytest.fixture(scope="module")
 def probe():
-    mods = core_modules()
-    env = dict(os.environ, PYTHONPATH=SRC)
-    run_time = sorted(m for m in mods if is_run_time(m))
-    analysis = sorted(m for m in mods if not is_run_time(m))
-    # Two fresh interpreters: the run-time modules alone (so anything loaded
-    # there was loaded for them), then every module.
-    out = {}
-    for key, names in (("run_time", run_time), ("all", run_time + analysis)):
-        r = subprocess.run([sys.executable, "-c", PROBE] + names, capture_output=True, text=True, env=env,
-                           cwd=REPO, timeout=300)
-        assert r.returncode == 0, r.stderr[-2000:]
-        out[key] = json.loads(r.stdout.strip().splitlines()[-1])
+    """The imports seen in fresh interpreters: "run_time", the core's and the web pieces' run-time
+    modules alone (so anything loaded there was loaded for them), "all" of their modules, both with
+    only src/ on the path (no ROS); "wiring", the wiring's run-time modules with the ROS workspace
+    on the path (None without it)."""
+    mods = all_modules()
+    ros_free = sorted(m for m in mods if not _within(m, WIRING))
+    run_time = [m for m in ros_free if is_run_time(m)]
+    out = {"run_time": _run_probe(run_time, [SRC]),
+           "all": _run_probe(run_time + [m for m in ros_free if not is_run_time(m)], [SRC]),
+           "wiring": None}
+    if _ros_importable():
+        wiring = sorted(m for m in mods if _within(m, WIRING) and is_run_time(m))
+        out["wiring"] = _run_probe(wiring, [SRC] + sys.path)
     return mods, out
 
 
-def test_there_are_core_modules_to_check():
-    mods = core_modules()
-    assert "borfeo_ros.run.loop" in mods and "borfeo_ros.run.trial_record" in mods and len(mods) > 40
+def test_there_are_modules_to_check():
+    mods = all_modules()
+    assert "borfeo_ros.run.loop" in mods and "borfeo_ros.run.trial_record" in mods and len(core_modules()) > 40
     assert any(not is_run_time(m) for m in mods) and is_run_time("borfeo_ros.scoring.backends")
+    assert {"borfeo_wiring.optimizer_node", "borfeo_web.console"} <= set(mods) and set(TOOLS) <= set(mods)
 
 
 @pytest.mark.slow
-def test_every_core_module_imports_in_a_fresh_interpreter_without_rospy(probe):
+def test_every_core_and_web_module_imports_in_a_fresh_interpreter_without_rospy(probe):
     mods, out = probe
     assert out["all"]["failed"] == {}
     # the hook sees imports (or an empty list below would prove nothing)
     assert ["borfeo_ros.analysis.ratings_io", "pandas"] in out["all"]["seen"]
+    assert ["borfeo_web.console", "aiohttp"] in out["run_time"]["seen"]
     assert not out["all"]["rospy"], [s for s in out["all"]["seen"] if _within(s[1], "rospy")]
     assert [s for s in out["all"]["seen"] if _within(s[1], "rospy")] == []
 
 
-def test_no_core_module_names_rospy_anywhere_in_its_code():
+def test_no_core_or_web_module_names_rospy_anywhere_in_its_code():
     offenders = {m: sorted(d for d in static_imports(m, p) if _within(d, "rospy"))
-                 for m, p in core_modules().items()}
+                 for m, p in all_modules().items() if not _within(m, WIRING)}
     assert {m: d for m, d in offenders.items() if d} == {}
 
 
@@ -184,27 +238,77 @@ def test_no_core_module_names_rospy_anywhere_in_its_code():
 @pytest.mark.parametrize("what", FORBIDDEN_AT_RUN_TIME)
 def test_run_time_modules_do_not_import_analysis_libraries(probe, what):
     mods, out = probe
-    dynamic = sorted({"%s imports %s" % (imp, name) for imp, name in out["run_time"]["seen"]
+    seen = out["run_time"]["seen"] + (out["wiring"]["seen"] if out["wiring"] else [])
+    dynamic = sorted({"%s imports %s" % (imp, name) for imp, name in seen
                       if is_run_time(imp) and _within(name, what)})
     static = sorted("%s imports %s" % (m, d) for m, p in mods.items() if is_run_time(m)
                     for d in static_imports(m, p) if _within(d, what))
     assert dynamic == [] and static == []
 
 
+def test_the_wiring_modules_import_with_ros(probe):
+    mods, out = probe
+    if out["wiring"] is None:
+        pytest.skip("rospy or the workspace's messages are not importable (source tools/env.sh)")
+    assert out["wiring"]["failed"] == {}
+    assert ["borfeo_wiring.optimizer_node", "borfeo_ros.run.runner.Runner"] in out["wiring"]["seen"]
+
+
 @pytest.mark.slow
 def test_the_run_time_interpreter_never_loads_matplotlib_or_the_analysis_package():
-    env = dict(os.environ, PYTHONPATH=SRC)
-    names = sorted(m for m in core_modules() if is_run_time(m))
     code = ("import importlib, sys\nfor m in sys.argv[1:]: importlib.import_module(m)\n"
             "print(sorted(m for m in sys.modules if m.split('.')[0] == 'matplotlib' or m.startswith('%s')))"
             % ANALYSIS)
-    r = subprocess.run([sys.executable, "-c", code] + names, capture_output=True, text=True, env=env, timeout=300)
-    assert r.returncode == 0, r.stderr[-2000:]
-    assert r.stdout.strip() == "[]"
+    names = sorted(m for m in all_modules() if is_run_time(m))
+    ros_free = [m for m in names if not _within(m, WIRING)]
+    runs = [(ros_free, [SRC])]
+    if _ros_importable():
+        runs.append(([m for m in names if _within(m, WIRING)], [SRC] + sys.path))
+    for modules, path in runs:
+        r = subprocess.run([sys.executable, "-c", code] + modules, capture_output=True, text=True, timeout=300,
+                           env=dict(os.environ, PYTHONPATH=os.pathsep.join(path)))
+        assert r.returncode == 0, r.stderr[-2000:]
+        assert r.stdout.strip() == "[]", modules
 
 
-def test_the_core_has_no_import_cycle():
-    found = cycles(import_graph(core_modules()))
+def _script_modules():
+    """The modules whose main() a command line in scripts/ runs."""
+    found = set()
+    for name in os.listdir(os.path.join(REPO, "scripts")):
+        with open(os.path.join(REPO, "scripts", name)) as f:
+            found.update(re.findall(r"^from (borfeo_\w+(?:\.\w+)*) import main\b", f.read(), re.M))
+    return found
+
+
+def test_tools_are_command_lines_that_no_node_and_no_run_time_module_imports():
+    mods = all_modules()
+    graph = import_graph(mods)
+    scripts, nodes = _script_modules(), {WIRING + "." + n for n in os.listdir(os.path.join(REPO, "nodes"))}
+    for tool in TOOLS:
+        importers = {m for m, deps in graph.items() if tool in deps}
+        # A command line's own module, or a part of tools alone.
+        assert tool in scripts or (importers and importers <= set(TOOLS)), tool
+        assert tool not in nodes
+    reaches = sorted("%s imports %s" % (m, d) for m, deps in graph.items() if is_run_time(m)
+                     for d in deps if d in TOOLS)
+    assert reaches == []
+
+
+def test_the_layers_point_one_way():
+    """The core imports neither the wiring nor the web pieces; the web pieces do not import the wiring."""
+    above = {CORE: (WIRING, WEB), WEB: (WIRING,), WIRING: ()}
+    wrong = sorted("%s imports %s" % (m, d) for m, p in all_modules().items()
+                   for d in static_imports(m, p) if any(_within(d, up) for up in above[m.split(".")[0]]))
+    assert wrong == []
+
+
+def test_only_what_runs_a_loop_imports_it_the_rest_take_the_ports():
+    graph = import_graph(all_modules())
+    assert sorted(m for m, deps in graph.items() if LOOP in deps) == sorted(RUNS_A_LOOP)
+
+
+def test_the_packages_have_no_import_cycle():
+    found = cycles(import_graph(all_modules()))
     assert [c for c in found if c not in KNOWN_CYCLES] == []
 
 
