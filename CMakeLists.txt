@@ -45,6 +45,7 @@ catkin_install_python(PROGRAMS
   nodes/web_node
   scripts/analyze_ratings
   scripts/calibrate_face
+  scripts/commission
   scripts/expressions
   scripts/export_stimuli
   scripts/fit_human_model

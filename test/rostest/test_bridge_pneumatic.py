@@ -73,10 +73,12 @@ class BridgePneumatic(unittest.TestCase):
         self.go(pose_with(x9=255, x13=255, x19=255, x23=255))
         both = []
         with self.feedback.lock:
-            poses = [readings(m) for _, m in self.feedback.history]
-        for p in poses:
-            if p is not None:
-                both += [min(p[a - 1], p[b - 1]) for a, b in ROBOT.antagonists]
+            poses = [p for p in (readings(m) for _, m in self.feedback.history) if p is not None]
+        # As the bridge reads them: the median of three readings (a single spike is the
+        # potentiometer's, not the muscle's).
+        for k in range(2, len(poses)):
+            p = [sorted(column)[1] for column in zip(*poses[k - 2:k + 1])]
+            both += [min(p[a - 1], p[b - 1]) for a, b in ROBOT.antagonists]
         # The muscles, measured: never both of a pair above the threshold (plus the readings' noise).
         self.assertLessEqual(max(both), ROBOT.controller.handover_threshold + 5, "both antagonists were active")
         self.go(list(ROBOT.neutral))

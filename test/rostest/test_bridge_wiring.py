@@ -157,6 +157,14 @@ class BridgeWiring(unittest.TestCase):
         said = log.seen(lambda m: m.name.endswith("robot_bridge") and "ignoring malformed message" in m.msg, 10)
         log.sub.unregister()
         self.assertIsNotNone(said, "the bridge never read the malformed feedback")
+        # A second node publishing on the controller's return topic is itself a fault, named.
+        named = self.state.wait_for(lambda m: rospy.get_name() in m.fault and "not believed" in m.fault, 5)
+        self.assertIsNotNone(named, "the junk's publisher was not named")
+        junk.unregister()
+        deadline = time.monotonic() + 15
+        while not self.clear_fault().success and time.monotonic() < deadline:
+            time.sleep(0.3)
+        self.assertIsNotNone(self.state.wait_for(lambda m: not m.fault and not m.feedback_problem, 5))
         resp = self.set_expression(name="neutral")
         self.assertTrue(resp.success, resp.message)
         self.assertIsNotNone(self.arrive(list(bytearray(resp.values))), "the bridge stopped measuring arrival")
@@ -223,8 +231,12 @@ class BridgeWiring(unittest.TestCase):
             self.assertEqual(back.owner, "")
             self.assertEqual(list(bytearray(back.target)), ROBOT.neutral)
             self.assertFalse(lease(lease=taken.lease, ttl=10.0).success)      # the run cannot renew
+            # The stop latches: nothing moves the face until the operator clears it.
+            self.assertTrue(back.emergency_stop)
+            self.assertEqual(self.set_expression(name="surprise").refused, "emergency")
         finally:
             lease(lease=taken.lease, release=True)
+            self.clear_fault()
 
     def clear_fault(self):
         return rospy.ServiceProxy("/borfeo/clear_fault", Trigger)()
