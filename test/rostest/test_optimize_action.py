@@ -16,6 +16,7 @@ import rospy
 import rostest
 import yaml
 from actionlib_msgs.msg import GoalStatus
+from sensor_msgs.msg import Image
 from std_msgs.msg import UInt8MultiArray
 
 from borfeo.msg import EmotionScores, OptimizeAction, OptimizeGoal, Trial
@@ -216,6 +217,12 @@ class OptimizeRuns(unittest.TestCase):
 
     def test_7_preflight_finds_a_camera_without_a_face_in_seconds(self):
         rospy.set_param("/sim_nikola/lens_cap", True)
+        # The simulated camera looks at ~lens_cap twice a second: the goal goes once it films
+        # darkness, or the pre-flight's neutral frames may be half lit (no lock, not no face).
+        frames = Latest("/camera/image_raw", Image)
+        dark = frames.wait_for(lambda m: m.data and sum(bytearray(m.data[::997])) / len(m.data[::997]) < 40, 10)
+        frames.sub.unregister()
+        self.assertIsNotNone(dark, "the lens cap never darkened the camera")
         try:
             start = time.monotonic()
             state, result = self.run_goal(timeout=60, emotion="anger", n_trials=5)
