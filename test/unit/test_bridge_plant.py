@@ -301,3 +301,13 @@ def test_an_uncommissioned_bridge_lets_a_weak_axis_be_measured_and_still_sees_a_
     face.plant.reset(ROBOT.neutral, face.now)       # a fast restart, readings never stop
     status = face.run(1.0)
     assert "x10 reads" in status.fault
+
+
+def test_a_cleared_fault_takes_the_next_command_at_once():
+    face = PlantFace()
+    face.run(0.5)
+    face.core.controller_error("valve 3", face.now)
+    face.run(0.3)
+    assert face.core.clear_fault(face.now)[0]
+    face.move(pose_with(x32=80))                    # no wait for the face to be located anew
+    assert face.run(2.0).arrival == "arrived" and face.core.fault == ""

@@ -353,7 +353,10 @@ class BridgeCore:
             return True, "no fault"
         cleared, self.fault, self.emergency = self.fault, "", False
         if self.spec.feedback and not self.player.moving:
-            self._located = False     # relocated from the readings before the next move
+            # Located anew from the readings: now, from the filtered pose the operator sees,
+            # when they are fresh (the next command may come at once); else once they are.
+            self._located = False
+            self._locate(now, steady=False)
         return True, "cleared: %s" % cleared
 
     # ---- feedback -----------------------------------------------------------
@@ -374,10 +377,13 @@ class BridgeCore:
         if self.following.failed and not self.fault and not self._blind_ok:
             self._raise_fault(self.following.describe(self.feedback.measured, self.robot.neutral), now)
 
-    def _locate(self, now):
+    def _locate(self, now, steady=True):
         """Take the face's pose from steady readings: at start (then ramp to neutral or
-        hold), after a feedback lapse and after a cleared fault."""
-        if self._located or not (self.feedback.filled and self.feedback.fresh(now)) or not self._steady():
+        hold), after a feedback lapse and after a cleared fault (there from the filtered
+        readings as they are, `steady` False: the face rests under the fault's stop)."""
+        if self._located or not (self.feedback.filled and self.feedback.fresh(now)):
+            return
+        if steady and not self._steady():
             return
         measured = list(self.feedback.measured)
         self._located = True
