@@ -51,6 +51,19 @@ class Latest:
         return None
 
 
+def clear_fault(timeout=15.0):
+    """Clear the bridge's fault once its cause is gone (another publisher takes a poll of
+    the master to vanish); False if it still stood after `timeout` s."""
+    from std_srvs.srv import Trigger
+    clear = rospy.ServiceProxy("/borfeo/clear_fault", Trigger)
+    deadline = time.monotonic() + timeout
+    while not clear().success:
+        if time.monotonic() >= deadline:
+            return False
+        time.sleep(0.3)
+    return True
+
+
 def node_pid(name):
     """The process id of a ROS node, asked of the node itself (its getPid API)."""
     import xmlrpc.client

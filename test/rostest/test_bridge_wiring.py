@@ -21,7 +21,7 @@ from borfeo.msg import ActuatorCommand, ActuatorState
 from borfeo.srv import FaceLease, SetExpression
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.robot.robot_file import load_robot
-from rostest_utils import Latest, wait_for_subscribers
+from rostest_utils import Latest, clear_fault, wait_for_subscribers
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
@@ -161,9 +161,7 @@ class BridgeWiring(unittest.TestCase):
         named = self.state.wait_for(lambda m: rospy.get_name() in m.fault and "not believed" in m.fault, 5)
         self.assertIsNotNone(named, "the junk's publisher was not named")
         junk.unregister()
-        deadline = time.monotonic() + 15
-        while not self.clear_fault().success and time.monotonic() < deadline:
-            time.sleep(0.3)
+        clear_fault()
         self.assertIsNotNone(self.state.wait_for(lambda m: not m.fault and not m.feedback_problem, 5))
         resp = self.set_expression(name="neutral")
         self.assertTrue(resp.success, resp.message)
@@ -265,9 +263,7 @@ class BridgeWiring(unittest.TestCase):
         finally:
             intruder.send_signal(signal.SIGINT)
             intruder.wait(20)
-        deadline = time.monotonic() + 10
-        while not self.clear_fault().success and time.monotonic() < deadline:
-            time.sleep(0.2)
+        clear_fault(10.0)
         self.assertIsNotNone(self.state.wait_for(lambda m: m.fault == "", 5))
 
     def test_b_output_keeps_flowing_under_a_fast_command_stream(self):

@@ -39,7 +39,7 @@ from borfeo_ros.robot.commissioning import load_commissioning
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer
-from rostest_utils import Latest, node_pid
+from rostest_utils import Latest, clear_fault, node_pid
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
@@ -89,14 +89,6 @@ def measured_pose(msg):
 
 def at_neutral(pose):
     return pose is not None and all(abs(p - n) <= t for p, n, t in zip(pose, ROBOT.neutral, TOLERANCE))
-
-
-def clear_fault(timeout=15.0):
-    """Clear the bridge's fault once its cause is gone (another publisher takes a poll to vanish)."""
-    clear = rospy.ServiceProxy("/borfeo/clear_fault", Trigger)
-    deadline = time.monotonic() + timeout
-    while not clear().success and time.monotonic() < deadline:
-        time.sleep(0.3)
 
 
 class OptimizeFaults(unittest.TestCase):
