@@ -19,7 +19,7 @@ from borfeo.srv import SetExpression
 from borfeo_ros.robot import nikola_protocol
 from borfeo_ros.robot.commissioning import load_commissioning
 from borfeo_ros.robot.robot_file import load_robot
-from rostest_utils import Latest, node_pid
+from rostest_utils import Latest, clear_fault, node_pid
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 ROBOT = load_robot(os.path.join(PKG, "config", "nikola.yaml"))
@@ -43,6 +43,12 @@ def readings(msg):
     return None if values is None else COMMISSIONING.to_command_units(values)
 
 
+def median3(poses):
+    """Per axis, the median of three readings: the pose as the bridge reads it (a single
+    spike is the potentiometer's, not the muscle's)."""
+    return [sorted(column)[1] for column in zip(*poses)]
+
+
 def near(pose, target):
     return pose is not None and all(abs(p - t) <= tol for p, t, tol in zip(pose, target, TOLERANCE))
 
@@ -59,6 +65,12 @@ class BridgePneumatic(unittest.TestCase):
         assert cls.state.wait_for(lambda m: m.commissioning and not m.feedback_problem and not m.moving, 30), \
             "the bridge never located the face with its commissioning"
 
+    def measured_now(self):
+        """The last three readings' median, in command units."""
+        with self.feedback.lock:
+            recent = [p for p in (readings(m) for _, m in self.feedback.history[-6:]) if p is not None]
+        return median3(recent[-3:]) if len(recent) >= 3 else None
+
     def go(self, pose, timeout=6.0):
         r = self.set_expression(values=bytes(pose))
         self.assertTrue(r.success, r.message)
@@ -74,10 +86,8 @@ class BridgePneumatic(unittest.TestCase):
         both = []
         with self.feedback.lock:
             poses = [p for p in (readings(m) for _, m in self.feedback.history) if p is not None]
-        # As the bridge reads them: the median of three readings (a single spike is the
-        # potentiometer's, not the muscle's).
         for k in range(2, len(poses)):
-            p = [sorted(column)[1] for column in zip(*poses[k - 2:k + 1])]
+            p = median3(poses[k - 2:k + 1])
             both += [min(p[a - 1], p[b - 1]) for a, b in ROBOT.antagonists]
         # The muscles, measured: never both of a pair above the threshold (plus the readings' noise).
         self.assertLessEqual(max(both), ROBOT.controller.handover_threshold + 5, "both antagonists were active")
@@ -90,7 +100,7 @@ class BridgePneumatic(unittest.TestCase):
         self.assertTrue(rospy.ServiceProxy("/borfeo/emergency_neutral", Trigger)().success)
         s = self.state.wait_for(lambda m: m.emergency_stop and m.arrival == "arrived", 6)
         self.assertIsNotNone(s, "the face was not brought to neutral and held")
-        self.assertTrue(near(readings(self.feedback.msg), ROBOT.neutral))
+        self.assertTrue(near(self.measured_now(), ROBOT.neutral))
         refused = self.set_expression(name="happiness")
         self.assertFalse(refused.success)
         self.assertEqual(refused.refused, "emergency")
@@ -112,9 +122,7 @@ class BridgePneumatic(unittest.TestCase):
         finally:
             replay.send_signal(signal.SIGINT)
             replay.wait(20)
-        deadline = time.monotonic() + 15
-        while not self.clear().success and time.monotonic() < deadline:
-            time.sleep(0.3)
+        clear_fault()
         self.assertIsNotNone(self.state.wait_for(lambda m: not m.fault, 5))
 
     def test_4_a_face_left_by_a_killed_bridge(self):
@@ -122,7 +130,7 @@ class BridgePneumatic(unittest.TestCase):
         posed = pose_with(x32=100, x10=220, x14=220)
         self.go(posed)
         time.sleep(2.5)         # longer than the watchdog: the bridge's keepalive holds the face
-        self.assertTrue(near(readings(self.feedback.msg), posed), "the face left its pose under a live bridge")
+        self.assertTrue(near(self.measured_now(), posed), "the face left its pose under a live bridge")
         os.kill(node_pid("/robot_bridge"), signal.SIGKILL)
         killed = time.monotonic()
         self.assertIsNotNone(self.feedback.wait_for(lambda m: near(readings(m), ROBOT.neutral), 10),
