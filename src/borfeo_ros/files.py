@@ -7,6 +7,7 @@ import tempfile
 
 
 def current_umask():
+    """The process's umask (read by setting one and putting it back)."""
     mask = os.umask(0o022)
     os.umask(mask)
     return mask

@@ -54,6 +54,7 @@ def load_thresholds(path=None):
 
 @dataclass
 class Health:
+    """One part's health: a diagnostic level, a one-line reason and the figures behind it."""
     level: int
     message: str
     values: Dict[str, str] = field(default_factory=dict)

@@ -67,6 +67,8 @@ class StepTrace:
 
 @dataclass
 class AxisCommissioning:
+    """What commissioning measured of one axis: how its reading follows the command, its lag,
+    deadband, hysteresis and noise, and the flags of what was wrong with it."""
     axis: int
     name: str
     reading_gain: float           # reading = reading_offset + reading_gain * command
@@ -88,11 +90,14 @@ class AxisCommissioning:
         return (float(reading) - self.reading_offset) / self.reading_gain
 
     def arrival_tolerance(self, base):
+        """The arrival tolerance (command units): deadband, half the hysteresis and three noise
+        stds, or `base` when that is larger."""
         return int(math.ceil(max(float(base), self.deadband + self.hysteresis / 2.0 + 3.0 * self.noise) - 1e-9))
 
 
 @dataclass
 class Commissioning:
+    """One robot's commissioning file: the measured axes and the settings and poses that measured them."""
     robot: str
     robot_sha256: str
     date: str                       # ISO 8601, UTC
@@ -123,9 +128,11 @@ class Commissioning:
         return int(math.ceil(base)) if axis is None else axis.arrival_tolerance(base)
 
     def epoch(self):
+        """When it was made, in seconds since the epoch."""
         return calendar.timegm(time.strptime(self.date, "%Y-%m-%dT%H:%M:%SZ"))
 
     def age_days(self, now_epoch):
+        """Its age in days at `now_epoch`."""
         return (float(now_epoch) - self.epoch()) / 86400.0
 
     def faulty(self):
@@ -171,6 +178,7 @@ def summary_lines(c):
 
 
 def iso_utc(epoch):
+    """`epoch` as an ISO 8601 UTC time, the form commissioning files store."""
     return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(epoch))
 
 
@@ -314,6 +322,7 @@ class CommissioningAborted(RuntimeError):
 
 @dataclass(frozen=True)
 class CommissionSettings:
+    """How the procedure measures: levels, holds, windows and step sizes."""
     levels: int = 5                      # static map levels over the axis's safe range
     deadband_steps: Tuple[int, ...] = (1, 2, 3, 4, 6, 8, 11, 16)   # command offsets tried from rest
     rest: float = 1.0                    # s at neutral before each axis: every reading's baseline
@@ -371,6 +380,7 @@ def safe_range(robot, axis_id):
 
 
 def static_levels(lo, hi, n):
+    """The distinct integer levels of `n` evenly spaced from `lo` to `hi`, sorted."""
     return sorted(set(int(round(v)) for v in np.linspace(lo, hi, n)))
 
 

@@ -101,6 +101,7 @@ class ExpressionLibrary:
             self._saved[str(name)] = _checked(self.robot, entry["values"], key)
 
     def names(self):
+        """Every name the library resolves, sorted: static poses, saved bests and the emotions that stand for one."""
         aliases = [e for e in EMOTIONS if e != "neutral" and self._resolve(e) is not None]
         return sorted(set(self._static) | set(self._saved) | set(aliases))
 
@@ -149,6 +150,7 @@ class ExpressionLibrary:
         return (self._read().get("expressions") or {}).get(name)
 
     def entries(self):
+        """{name: entry} of the saved expressions."""
         return dict(self._read().get("expressions") or {})
 
     def history(self):

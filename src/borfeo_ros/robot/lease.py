@@ -11,6 +11,8 @@ import uuid
 
 
 class FaceLease:
+    """The face's lease: who holds it, until when, and the tokens the operator took back."""
+
     def __init__(self, default_ttl=5.0):
         self.default_ttl = float(default_ttl)
         self.token = None
@@ -19,6 +21,7 @@ class FaceLease:
         self.revoked = set()
 
     def held(self, now):
+        """Whether someone holds the lease at `now` (an expired one is dropped)."""
         if self.token is not None and now >= self.expires:
             self.token, self.holder = None, ""
         return self.token is not None
@@ -32,6 +35,7 @@ class FaceLease:
         return True, "the face is yours (%s)" % self.holder, self.token
 
     def renew(self, token, ttl, now):
+        """(ok, message): the holder's lease extended by `ttl` (or the default), or why not."""
         if token in self.revoked:
             return False, "the lease was taken back by the operator (emergency neutral)"
         if not self.held(now) or token != self.token:
@@ -40,18 +44,21 @@ class FaceLease:
         return True, "renewed"
 
     def release(self, token, now):
+        """(ok, message): the lease given up, when `token` holds it."""
         if self.held(now) and token == self.token:
             self.token, self.holder = None, ""
             return True, "released"
         return False, "not the holder of the face"
 
     def revoke(self):
+        """Take the lease back (emergency neutral); its token stays refused. Returns who held it."""
         if self.token is not None:
             self.revoked.add(self.token)
         holder, self.token, self.holder = self.holder, None, ""
         return holder
 
     def allows(self, token, now):
+        """Whether a move with `token` may go: nobody holds the face, or `token` does."""
         if token and token in self.revoked:
             return False
         return not self.held(now) or token == self.token
@@ -63,5 +70,6 @@ class FaceLease:
         return self.busy_message(now)
 
     def busy_message(self, now):
+        """Who holds the face, for how long, and how to take it back."""
         return "the face is in use by %s (lease for %.1f s more, renewed while it runs); " \
                "rosservice call /borfeo/emergency_neutral takes it back" % (self.holder, self.expires - now)

@@ -18,6 +18,7 @@ DEFAULT_RUNS_ROOT = "~/borfeo_runs"
 
 
 def build_parser():
+    """The `expressions` command line: its commands and the options each takes."""
     # Given to the main parser and to each command, so the options work before or after the command.
     common = argparse.ArgumentParser(add_help=False)
     common.add_argument("--runs-root", default=argparse.SUPPRESS,

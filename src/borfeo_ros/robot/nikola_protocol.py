@@ -23,6 +23,7 @@ class ProtocolError(ValueError):
 
 @dataclass(frozen=True)
 class ReturnMessage:
+    """One parsed message from `rc/return`: its kind and what that kind carries."""
     kind: str                           # PotentioVals | PotentioValsBase64 | PotentioAxes | Error
     values: Optional[List[int]] = None  # potentiometer readings (both Potentio* kinds)
     axes: Optional[List[int]] = None    # PotentioAxes
@@ -30,19 +31,23 @@ class ReturnMessage:
 
 
 def encode_move_all_axes(values):
+    """The MoveAllAxes command for one value per axis."""
     return json.dumps({"Command": MOVE_ALL_AXES, "Vals": ",".join(str(int(v)) for v in values)})
 
 
 def encode_potentio_vals(values):
+    """A PotentioVals message (the readings as text), as the controller sends it."""
     return json.dumps({"Message": "PotentioVals", "Vals": ",".join(str(int(v)) for v in values)})
 
 
 def encode_potentio_vals_base64(values):
+    """A PotentioValsBase64 message (one byte per reading), as the controller sends it."""
     return json.dumps({"Message": "PotentioValsBase64",
                        "ValsBase64": base64.b64encode(bytes(int(v) for v in values)).decode("ascii")})
 
 
 def encode_error(text):
+    """An Error message, as borfeo's stub sends it."""
     return json.dumps({"Message": "Error", "Error": str(text)})
 
 

@@ -23,6 +23,7 @@ class RobotFileError(ValueError):
 
 @dataclass(frozen=True)
 class Axis:
+    """One axis of a robot file: its action unit, side, neutral and safe range."""
     id: int
     name: str
     au: Optional[str]
@@ -35,15 +36,18 @@ class Axis:
 
 @dataclass(frozen=True)
 class LinearLimit:
+    """A cap on the sum of some axes' values."""
     axes: Tuple[int, ...]
     max: int
 
     def describe(self):
+        """The limit as it reads in messages: "x1 + x6 <= 300"."""
         return "%s <= %d" % (" + ".join("x%d" % a for a in self.axes), self.max)
 
 
 @dataclass(frozen=True)
 class SpaceSpec:
+    """A parameter space a robot file names: the axes it drives and whether it mirrors them."""
     name: str
     axes: Tuple[int, ...]
     mirror: bool
@@ -79,6 +83,7 @@ class ControllerSpec:
 
 @dataclass
 class RobotModel:
+    """A loaded robot file: axes, pair and sum rules, speed limits, spaces and how to talk to it."""
     name: str
     axes: List[Axis]
     mirrors: List[Tuple[int, int]]
@@ -100,6 +105,7 @@ class RobotModel:
 
     @property
     def n_axes(self):
+        """How many axes the robot has."""
         return len(self.axes)
 
     @property
@@ -110,10 +116,12 @@ class RobotModel:
         return self.head_axes is not None and set(self.head_axes) <= set(self.fixed)
 
     def axis(self, axis_id):
+        """The axis with the 1-based id `axis_id`."""
         return self.axes[axis_id - 1]
 
     @property
     def neutral(self):
+        """The neutral pose, one value per axis."""
         return [a.neutral for a in self.axes]
 
     def mirror_of(self, axis_id):
@@ -391,4 +399,5 @@ def package_dir():
 
 
 def default_robot_file():
+    """The path of Nikola's robot file, the default."""
     return os.path.join(package_dir(), "config", "nikola.yaml")

@@ -14,6 +14,7 @@ from .actuator_range import ACTUATOR_MAX, ACTUATOR_MIN
 
 @dataclass(frozen=True)
 class Violation:
+    """One broken rule: its kind, the axes involved and a message naming both."""
     kind: str               # length | type | range | bounds | antagonist | linear_limit
     axes: Tuple[int, ...]   # 1-based axis ids involved (empty for length)
     message: str
@@ -28,6 +29,7 @@ class UnsafeCommand(ValueError):
 
 
 def describe(violations):
+    """The violations' messages as one line."""
     return "; ".join(v.message for v in violations)
 
 

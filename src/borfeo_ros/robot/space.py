@@ -21,6 +21,7 @@ ANTAGONIST_ENCODINGS = ("signed", "dominant")
 
 @dataclass(frozen=True)
 class Dimension:
+    """One dimension of a parameter space: its range and the axes its value sets."""
     name: str                   # "x1", or "x8|x9" for a signed antagonist pair
     low: int
     high: int
@@ -30,10 +31,13 @@ class Dimension:
 
     @property
     def signed(self):
+        """Whether it is a signed antagonist pair (a negative value drives the second axis)."""
         return bool(self.neg_axes)
 
 
 class ParameterSpace:
+    """A robot's named space: the optimizer's integer box and its mapping to and from safe commands."""
+
     def __init__(self, robot, name="symmetric", antagonists="signed"):
         if name not in robot.spaces:
             raise ValueError("robot %r has no space %r; it has: %s"
@@ -136,10 +140,12 @@ class ParameterSpace:
     # ---- mapping ------------------------------------------------------
     @property
     def n_dims(self):
+        """How many dimensions the space has."""
         return len(self.dimensions)
 
     @property
     def bounds(self):
+        """(low, high) of each dimension."""
         return [(d.low, d.high) for d in self.dimensions]
 
     def _raw_values(self, params):
@@ -240,4 +246,5 @@ class ParameterSpace:
         return self.to_values(self.from_values(values)) == [int(v) for v in values]
 
     def describe(self):
+        """One line per dimension: its name, range and label."""
         return ["%-8s %4d..%-4d %s" % (d.name, d.low, d.high, d.label) for d in self.dimensions]
