@@ -163,7 +163,7 @@ def main(argv=None):
     args = ap.parse_args(argv)
     if args.quick:
         args.faces, args.seeds, args.trials = 40, 2, 20
-    from borfeo_ros.analysis import human_model_fit as F
+    from borfeo_ros.analysis.studies import human_model_fit as F
     from borfeo_ros.run.human_model import load_human_model
     from borfeo_ros.run.objective import model_objective_value, objective_value
 

@@ -129,7 +129,7 @@ def main(argv=None):
     ap.add_argument("--participants", type=int, default=16)
     ap.add_argument("--docs", action="store_true", help="copy the pictures into docs/images/")
     args = ap.parse_args(argv)
-    from borfeo_ros.analysis import human_model_fit, ratings, stimuli
+    from borfeo_ros.analysis.studies import human_model_fit, ratings, stimuli
     from borfeo_ros.simface import prototypes
     from borfeo_web.access import resolve_access
     from borfeo_web.server import WebServer

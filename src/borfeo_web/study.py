@@ -39,8 +39,8 @@ import yaml
 from aiohttp import web
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN
-from borfeo_ros.analysis.stimuli import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
+from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.studies.stimuli import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
 
 from .access import DEFAULT_HOST, resolve_access
 from .server import ServerError, WebServer
@@ -201,8 +201,8 @@ def build_parser():
 
 def _offline(args):
     """--jspsych / --from-jspsych; returns the exit status."""
-    from borfeo_ros.analysis import jspsych
-    from borfeo_ros.analysis.ratings_io import RatingsFileError
+    from borfeo_ros.analysis.studies import jspsych
+    from borfeo_ros.analysis.studies.ratings_io import RatingsFileError
     try:
         if args.jspsych:
             paths = jspsych.write_jspsych(args.export, args.jspsych)

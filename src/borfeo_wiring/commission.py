@@ -20,7 +20,7 @@ import sys
 import threading
 import time
 
-from borfeo_ros.analysis.commissioning_report import write_report
+from borfeo_ros.analysis.reports.commissioning_report import write_report
 from borfeo_ros.robot import nikola_protocol as proto
 from borfeo_ros.robot.commissioning import (CommissioningAborted, commission, save_commissioning,
                                             summary_lines)

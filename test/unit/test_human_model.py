@@ -9,8 +9,8 @@ import pytest
 import yaml
 
 from borfeo_ros.run import human_model as H
-from borfeo_ros.analysis import human_model_fit as F
-from borfeo_ros.analysis import ratings as R
+from borfeo_ros.analysis.studies import human_model_fit as F
+from borfeo_ros.analysis.studies import ratings as R
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.objective import model_objective_value
 

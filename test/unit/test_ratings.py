@@ -8,8 +8,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import synthetic as S
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import synthetic as S
 from borfeo_ros.emotions import EMOTIONS
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -288,7 +288,7 @@ def test_tool_disagreement_is_detected(monkeypatch):
         t = real(c)
         t.loc[0, "F"] += 1e-3
         return t
-    from borfeo_ros.analysis import ratings_stats   # where two_way_rm_anova looks it up
+    from borfeo_ros.analysis.studies import ratings_stats   # where two_way_rm_anova looks it up
     monkeypatch.setattr(ratings_stats, "statsmodels_rm_anova", off)
     with pytest.raises(R.AnalysisError, match="disagree"):
         R.two_way_rm_anova(cells)

@@ -7,9 +7,9 @@ import pandas as pd
 import pytest
 from scipy import stats
 
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import study_stats as T
-from borfeo_ros.analysis import synthetic as S
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import study_stats as T
+from borfeo_ros.analysis.studies import synthetic as S
 from borfeo_ros.emotions import EMOTIONS
 
 

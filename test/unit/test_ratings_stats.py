@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import synthetic as S
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import synthetic as S
 
 N_SIM = 200
 ALPHA = 0.05

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 import yaml
 
-from borfeo_ros.analysis import report as R
+from borfeo_ros.analysis.reports import report as R
 from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.robot.robot_file import load_robot
@@ -217,8 +217,8 @@ def test_cli_default_out_dir_and_roslaunch_args(runs_root, tmp_path):
 
 
 def test_the_summary_names_the_runs_acquisition(runs_root):
-    from borfeo_ros.analysis.report_html import _summary_rows
-    from borfeo_ros.analysis.report_run import optimizer_description
+    from borfeo_ros.analysis.reports.report_html import _summary_rows
+    from borfeo_ros.analysis.reports.report_run import optimizer_description
     _, dirs = runs_root
     s = R.summary(R.read_run(dirs["happy"]))     # a run.yaml without the setting: the paper's GP-UCB
     assert s["acquisition"] == "ucb"
@@ -234,7 +234,7 @@ def test_the_summary_names_the_runs_acquisition(runs_root):
 
 def test_the_model_of_a_run_of_a_removed_variant_is_its_own_gp(runs_root):
     """A run of LogEI (a removed setting) does not resume, but its report still shows its GP."""
-    from borfeo_ros.analysis.report_model import rebuild_optimizer
+    from borfeo_ros.analysis.reports.report_model import rebuild_optimizer
     _, dirs = runs_root
     run = R.read_run(dirs["happy"])
     run.meta.update(acquisition="logei", gp_prior="dim_scaled", gp_prior_until=40)
@@ -244,7 +244,7 @@ def test_the_model_of_a_run_of_a_removed_variant_is_its_own_gp(runs_root):
 
 
 def test_the_convergence_legend_names_the_runs_acquisition(runs_root):
-    from borfeo_ros.analysis.report_figures import plot_convergence
+    from borfeo_ros.analysis.reports.report_figures import plot_convergence
     _, dirs = runs_root
     run = R.read_run(dirs["happy"])
 
@@ -259,7 +259,7 @@ def test_the_convergence_legend_names_the_runs_acquisition(runs_root):
 # ---- the model plot: the few dimensions of largest effect ----------------------------------------------------
 
 def test_the_model_plot_draws_the_dimensions_the_objective_depends_on():
-    from borfeo_ros.analysis.report_model import dimension_effects, dimension_label, drawn_dimensions
+    from borfeo_ros.analysis.reports.report_model import dimension_effects, dimension_label, drawn_dimensions
     from borfeo_ros.run.optimizer import ExpressionOptimizer
     space = ParameterSpace(load_robot(NIKOLA), "symmetric", "signed")
     lo, hi = (np.array([b[k] for b in space.bounds], float) for k in (0, 1))

@@ -9,8 +9,8 @@ import sys
 
 import pytest
 
-from borfeo_ros.analysis import report as R
-from borfeo_ros.analysis.report_faces import CROP_SIZE
+from borfeo_ros.analysis.reports import report as R
+from borfeo_ros.analysis.reports.report_faces import CROP_SIZE
 from synthetic_runs import write_synthetic_run
 from web_browser import new_browser, wait_for
 

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 import yaml
 
-from borfeo_ros.analysis import report as R
+from borfeo_ros.analysis.reports import report as R
 from borfeo_ros.analysis.face_crop import align_face
-from borfeo_ros.analysis.report_faces import (ALIGNED, BOX_MARGIN, CROP_SIZE, DETECTED_BOX, LOCKED_BOX, WHOLE_FRAME,
-                                              FaceCropper)
+from borfeo_ros.analysis.reports.report_faces import (ALIGNED, BOX_MARGIN, CROP_SIZE, DETECTED_BOX, LOCKED_BOX,
+                                                      WHOLE_FRAME, FaceCropper)
 from borfeo_ros.scoring.face_detect import square_crop
 from synthetic_runs import write_synthetic_run
 from test_report import check_refs, parse

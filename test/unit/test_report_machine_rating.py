@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from borfeo_ros.analysis import machine_rating as M
+from borfeo_ros.analysis.studies import machine_rating as M
 from synthetic_runs import write_synthetic_run
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.robot.expressions import ExpressionLibrary
@@ -86,7 +86,7 @@ def test_table_has_every_emotion_and_both_conditions(runs, library, tmp_path):
                 with open(best_path) as f:
                     values = yaml.safe_load(f)["values"]
             else:
-                from borfeo_ros.analysis.report import best_trial, read_run
+                from borfeo_ros.analysis.reports.report import best_trial, read_run
                 values = best_trial(read_run(run_dir))["values"]
         p = score.lookup(render(values))
         assert row.target_score == pytest.approx(p[EMOTIONS.index(row.emotion)])

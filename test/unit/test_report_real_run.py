@@ -3,7 +3,7 @@ import os
 
 import pytest
 
-from borfeo_ros.analysis import report as R
+from borfeo_ros.analysis.reports import report as R
 from borfeo_ros.robot.expressions import ExpressionLibrary
 from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.robot.robot_file import load_robot

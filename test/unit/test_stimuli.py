@@ -16,8 +16,8 @@ import yaml
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import stimuli as X
 from borfeo_ros.emotions import EMOTIONS
 
 HERE = os.path.dirname(os.path.abspath(__file__))

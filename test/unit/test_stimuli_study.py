@@ -10,7 +10,7 @@ import pytest
 import yaml
 
 from borfeo_ros.analysis import face_crop as C
-from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.analysis.studies import stimuli as X
 from borfeo_ros.emotions import EMOTIONS
 
 from helpers import NIKOLA

@@ -11,8 +11,8 @@ import os
 import numpy as np
 import pytest
 
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import stimuli as X
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_web.access import resolve_access
 from borfeo_web.server import WebServer

@@ -8,9 +8,9 @@ import subprocess
 import numpy as np
 import pytest
 
-from borfeo_ros.analysis import jspsych as J
-from borfeo_ros.analysis import ratings as R
-from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.analysis.studies import jspsych as J
+from borfeo_ros.analysis.studies import ratings as R
+from borfeo_ros.analysis.studies import stimuli as X
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_web import study
 

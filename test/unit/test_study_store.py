@@ -8,7 +8,7 @@ import urllib.request
 
 import pytest
 
-from borfeo_ros.analysis import stimuli as X
+from borfeo_ros.analysis.studies import stimuli as X
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_web.access import resolve_access
 from borfeo_web.server import WebServer

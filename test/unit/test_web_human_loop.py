@@ -101,7 +101,7 @@ def test_a_timed_out_trial_fails_untold_and_a_resumed_human_run_goes_on(tmp_path
 
 def test_the_report_shows_the_ratings_beside_the_machine_score(tmp_path):
     """A human run's report: mean and spread per trial, machine vs human per trial."""
-    from borfeo_ros.analysis.report import write_report
+    from borfeo_ros.analysis.reports.report import write_report
     run, log, rater = human_run(tmp_path, 5)
     try:
         run.run()

@@ -1,4 +1,4 @@
-"""Face crops for rating stimuli: the same face position and size in every picture.
+"""Face crops for rating stimuli and the report's gallery: the same face position and size in every picture.
 
 Rating studies show faces cropped alike, not whole camera frames with the
 lab, a flag or a uniform in view.  :func:`align_face` finds the 478 face-mesh

@@ -1,6 +1,6 @@
 """A scorer adapted to people: the mean human rating of a face predicted from the scorer's seven outputs.
 
-``fit_human_model`` (:mod:`borfeo_ros.analysis.human_model_fit`, offline) fits, per emotion, a
+``fit_human_model`` (:mod:`borfeo_ros.analysis.studies.human_model_fit`, offline) fits, per emotion, a
 ridge regression of a finished study's mean ratings on the scorer's seven
 scores of the same faces, and writes a model file (JSON).  This module is
 the run-time side, light enough for the optimizer (numpy and json only, no

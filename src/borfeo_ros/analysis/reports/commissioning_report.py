@@ -11,7 +11,7 @@ import html
 import numpy as np
 from matplotlib.figure import Figure
 
-from borfeo_ros.analysis.report_figures import data_uri, figure_png
+from borfeo_ros.analysis.reports.report_figures import data_uri, figure_png
 from borfeo_ros.files import write_shared_file
 from borfeo_ros.robot.commissioning import describe_flag
 

@@ -31,14 +31,15 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
 from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
 # The pieces, by concern (report_run, _figures, _model, _html); their names stay report.<name>.
-from borfeo_ros.analysis.report_run import (ReportError, RunData, best_so_far, best_trial, confirmed_best, read_run,
-                                            run_times, summary, top_trials)
-from borfeo_ros.analysis.report_figures import (FAILED_STYLE, PHASE_STYLE, aggregate_best_so_far, data_uri, figure_png,
-                                                plot_aggregate, plot_convergence, plot_scores, score_entries)
-from borfeo_ros.analysis.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
-                                              dimension_effects, model_description, plot_partial_dependence,
-                                              rebuild_optimizer, resolve_robot_file)
-from borfeo_ros.analysis.report_html import (CSS, GALLERY_WIDTH, emotion_page, index_page, run_page)
+from borfeo_ros.analysis.reports.report_run import (ReportError, RunData, best_so_far, best_trial, confirmed_best,
+                                                    read_run, run_times, summary, top_trials)
+from borfeo_ros.analysis.reports.report_figures import (FAILED_STYLE, PHASE_STYLE, aggregate_best_so_far, data_uri,
+                                                        figure_png, plot_aggregate, plot_convergence, plot_scores,
+                                                        score_entries)
+from borfeo_ros.analysis.reports.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
+                                                      dimension_effects, model_description, plot_partial_dependence,
+                                                      rebuild_optimizer, resolve_robot_file)
+from borfeo_ros.analysis.reports.report_html import (CSS, GALLERY_WIDTH, emotion_page, index_page, run_page)
 
 __all__ = ["CSS", "DEFAULT_MIN_DISTANCE", "DEFAULT_PD_DIMS", "DEFAULT_PD_POINTS", "DEFAULT_PD_SAMPLES",
            "DEFAULT_TOP_K", "FAILED_STYLE", "GALLERY_WIDTH", "PHASE_STYLE", "ReportError", "ReportResult", "RunData",

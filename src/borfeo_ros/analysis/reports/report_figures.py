@@ -9,10 +9,10 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.rating_plots import EMOTION_COLORS
+from borfeo_ros.analysis.palette import EMOTION_COLORS
 from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
-from borfeo_ros.analysis.report_run import (acquisition_name, best_so_far, confirmed_best, counted, observed_best,
-                                            top_trials)
+from borfeo_ros.analysis.reports.report_run import (acquisition_name, best_so_far, confirmed_best, counted,
+                                                    observed_best, top_trials)
 
 
 PHASE_STYLE = {                # colour, marker, label

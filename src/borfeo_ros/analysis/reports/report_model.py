@@ -8,7 +8,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from borfeo_ros.run.trial_record import (finite_number, is_ok)
-from borfeo_ros.analysis.report_run import ReportError
+from borfeo_ros.analysis.reports.report_run import ReportError
 
 
 # Partial dependence: each of the pair panels has n_points^2 grid points,

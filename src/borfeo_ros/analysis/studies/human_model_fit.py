@@ -32,10 +32,10 @@ import yaml
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.human_model import EmotionModel, HumanModel, HumanModelError, model_to_dict
-from borfeo_ros.analysis.ratings_io import RatingsFileError, load_manifest, load_ratings
-from borfeo_ros.analysis.scores import SCORE_COLUMNS
-from borfeo_ros.analysis.stimuli import file_sha256
-from borfeo_ros.analysis.tables import to_markdown
+from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest, load_ratings
+from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
+from borfeo_ros.analysis.studies.stimuli import file_sha256
+from borfeo_ros.analysis.studies.tables import to_markdown
 
 ALPHAS = tuple(float(a) for a in np.logspace(-3, 3, 13))
 DEFAULT_FOLDS = 5

@@ -26,8 +26,8 @@ import shutil
 import pandas as pd
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN, RatingsFileError, load_manifest
-from borfeo_ros.analysis.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
+from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN, RatingsFileError, load_manifest
+from borfeo_ros.analysis.studies.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
 
 TRIAL_TAG = "borfeo_face"
 

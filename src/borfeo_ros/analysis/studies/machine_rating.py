@@ -34,8 +34,8 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.scores import SCORE_COLUMNS, seven_scores
-from borfeo_ros.analysis.report import ReportError, best_trial, read_run, resolve_robot_file
+from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS, seven_scores
+from borfeo_ros.analysis.reports.report import ReportError, best_trial, read_run, resolve_robot_file
 from borfeo_ros.run.trial_record import prototype_trial
 from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
 
@@ -411,7 +411,7 @@ def main(argv=None):
         render = default_renderer(robot, args.render_seed)
         protos = None
         if args.prototypes:
-            from borfeo_ros.analysis.prototype_photos import find_prototypes
+            from borfeo_ros.analysis.studies.prototype_photos import find_prototypes
             protos = {e: {v: spec["image"] for v, spec in vs.items()}
                       for e, vs in find_prototypes(args.prototypes).items()}
         emotions = [e.strip().lower() for e in args.emotions.split(",") if e.strip()] if args.emotions else None

@@ -8,7 +8,7 @@ from typing import Dict, Mapping
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
                                      read_trials_file, select_dissimilar)
-from borfeo_ros.analysis.scores import seven_scores
+from borfeo_ros.analysis.studies.scores import seven_scores
 from borfeo_ros.analysis.run_folders import RunFolderError as StimulusExportError
 
 
@@ -106,7 +106,7 @@ def score_prototypes(protos, score):
     """Fill each prototype's ``scores`` (7 floats, NaN without a face) and ``machine_score`` with ``score``.
 
     ``score``: callable BGR image -> a scorer's answer (see
-    :func:`analysis.scores.seven_scores`).  Returns notes (faces not found).
+    :func:`analysis.studies.scores.seven_scores`).  Returns notes (faces not found).
     """
     notes = []
     for emo in sorted(protos):

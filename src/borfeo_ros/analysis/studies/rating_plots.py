@@ -6,11 +6,11 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from borfeo_ros.analysis.ratings_io import CONDITIONS
+from borfeo_ros.analysis.palette import EMOTION_COLORS
+from borfeo_ros.analysis.studies.ratings_io import CONDITIONS
 
 COLORS = {"prototype": "#8c8c8c", "borfeo": "#1f77b4"}
 MARKERS = {"prototype": "o", "borfeo": "s"}
-EMOTION_COLORS = ("#d62728", "#8c564b", "#9467bd", "#ff7f0e", "#1f77b4", "#2ca02c", "#7f7f7f")
 
 
 def _save(fig, path):
@@ -22,7 +22,7 @@ def _save(fig, path):
 def plot_cell_means(summary, path, ylabel="rating", ylim=None, title=None):
     """Grouped bars: mean per emotion x condition with 95% CI error bars.
 
-    ``summary`` is :func:`borfeo_ros.analysis.ratings.cell_summary`'s table.
+    ``summary`` is :func:`borfeo_ros.analysis.studies.ratings.cell_summary`'s table.
     """
     emotions = list(dict.fromkeys(summary["emotion"]))
     fig = Figure(figsize=(max(5.0, 1.1 * len(emotions) + 1.5), 4.0))

@@ -35,16 +35,16 @@ import pandas as pd
 
 # The reading and the statistics live in their own modules; their public names stay reachable here
 # (``ratings.load_ratings``, ``ratings.two_way_rm_anova``, ...), as before the split.
-from borfeo_ros.analysis.ratings_io import (  # noqa: F401
+from borfeo_ros.analysis.studies.ratings_io import (  # noqa: F401
     AGREEMENT_TOL, CONDITIONS, INCOMPLETE_POLICIES, MANIFEST_REQUIRED, MAX_LISTED_PROBLEMS, MEASURE_TITLES,
     MEASURES, PADJUST_METHODS, RATING_MAX, RATING_MIN, RATINGS_COLUMNS, AnalysisError, RatingsFileError,
     load_manifest, load_ratings, validate_ratings)
-from borfeo_ros.analysis.ratings_stats import (  # noqa: F401
+from borfeo_ros.analysis.studies.ratings_stats import (  # noqa: F401
     ANOVA_COLUMNS, FEW_PARTICIPANTS, MIN_ERROR_DF, SOURCES, AnovaResult, TooFewParticipants, _emotions_in,
     cell_summary, machine_human_correlation, measure_cells, normalized_cells, pingouin_rm_anova, simple_effects,
     small_sample_warning, statsmodels_rm_anova, stimulus_means, stimulus_scores, target_cells, two_way_rm_anova)
-from borfeo_ros.analysis.tables import to_markdown  # noqa: F401
-from borfeo_ros.analysis import study_stats
+from borfeo_ros.analysis.studies.tables import to_markdown  # noqa: F401
+from borfeo_ros.analysis.studies import study_stats
 
 # --------------------------------------------------------------------------
 # The whole study
@@ -214,7 +214,7 @@ def write_report(analysis, out_dir, plots=True):
         table(a.attention, "attention")
     figs = {}
     if plots:
-        from borfeo_ros.analysis import rating_plots
+        from borfeo_ros.analysis.studies import rating_plots
         for m in MEASURES:
             p = os.path.join(out_dir, "means_%s.png" % m)
             rating_plots.plot_cell_means(a.summary[m], p, ylabel=MEASURE_TITLES[m],
@@ -417,7 +417,7 @@ def main(argv=None):
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s: %(message)s")
     if args.demo:
-        from borfeo_ros.analysis import synthetic
+        from borfeo_ros.analysis.studies import synthetic
         ratings_path, manifest_path = synthetic.write_demo(args.demo, seed=args.seed)
         out = args.out or os.path.join(args.demo, "analysis")
     else:

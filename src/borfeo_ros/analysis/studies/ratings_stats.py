@@ -13,8 +13,8 @@ import numpy as np
 import pandas as pd
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.ratings_io import (AGREEMENT_TOL, CONDITIONS, MEASURES, PADJUST_METHODS, AnalysisError,
-                                            load_manifest)
+from borfeo_ros.analysis.studies.ratings_io import (AGREEMENT_TOL, CONDITIONS, MEASURES, PADJUST_METHODS, AnalysisError,
+                                                    load_manifest)
 
 MIN_ERROR_DF = 2         # a test over participants with fewer error degrees of freedom is refused
 FEW_PARTICIPANTS = 10    # below this many, p-values are reported with a warning in words

@@ -42,15 +42,15 @@ import yaml
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
 from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
-from borfeo_ros.analysis.scores import SCORE_COLUMNS
+from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
 # Reading runs, the study design and the prototype photos have their own modules;
 # their names stay reachable as stimuli.<name>.
 from borfeo_ros.analysis.run_folders import Run, RunFolderError, discover_runs, load_run  # noqa: F401
-from borfeo_ros.analysis.study_design import DEFAULT_PARTICIPANTS, participant_ids  # noqa: F401
-from borfeo_ros.analysis.study_design import presentation_orders, questionnaire  # noqa: F401
-from borfeo_ros.analysis.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL  # noqa: F401
-from borfeo_ros.analysis.prototype_photos import IMAGE_EXTS, find_prototypes, score_prototypes  # noqa: F401
-from borfeo_ros.analysis.prototype_photos import _normalize_prototypes, _read_image  # noqa: F401
+from borfeo_ros.analysis.studies.study_design import DEFAULT_PARTICIPANTS, participant_ids  # noqa: F401
+from borfeo_ros.analysis.studies.study_design import presentation_orders, questionnaire  # noqa: F401
+from borfeo_ros.analysis.studies.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL  # noqa: F401
+from borfeo_ros.analysis.studies.prototype_photos import IMAGE_EXTS, find_prototypes, score_prototypes  # noqa: F401
+from borfeo_ros.analysis.studies.prototype_photos import _normalize_prototypes, _read_image  # noqa: F401
 
 # An unusable run, prototype or output folder; the message names file, line and key.
 StimulusExportError = RunFolderError

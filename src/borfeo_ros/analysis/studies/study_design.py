@@ -10,7 +10,7 @@ import pandas as pd
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
                                      read_trials_file, select_dissimilar)
-from borfeo_ros.analysis.ratings_io import RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN
 
 
 DEFAULT_PARTICIPANTS = 40

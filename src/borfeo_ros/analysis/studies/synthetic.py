@@ -25,7 +25,7 @@ import numpy as np
 import pandas as pd
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN
+from borfeo_ros.analysis.studies.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN
 
 
 @dataclass

@@ -1,0 +1,1 @@
+"""A run's report: the HTML pages of optimizer runs (``report``) and of a commissioning."""
