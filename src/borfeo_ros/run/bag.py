@@ -75,6 +75,7 @@ class RunWatch:
         return started[0] if len(started) == 1 else None
 
     def ended(self, run_dir):
+        """Whether `run_dir` wrote its end file since ``since``."""
         t = _mtime(os.path.join(run_dir, END_FILE))
         return t is not None and t >= self.since
 

@@ -69,6 +69,7 @@ class MapFit:
         self.maxiter = int(maxiter)
 
     def __call__(self, obj_func, initial_theta, bounds):
+        """(theta, value) at the MAP: the fitted log-hyperparameters and the minimized objective."""
         if len(initial_theta) != len(self.loc):
             raise ValueError("the kernel has %d hyperparameters, the prior %d"
                              % (len(initial_theta), len(self.loc)))
@@ -98,6 +99,7 @@ class MaxLikelihoodFit:
         self.ftol = float(ftol)
 
     def __call__(self, obj_func, initial_theta, bounds):
+        """(theta, value): the fitted log-hyperparameters and their negative log marginal likelihood."""
         res = minimize(obj_func, initial_theta, method="L-BFGS-B", jac=True, bounds=bounds,
                        options={"ftol": self.ftol})
         return res.x, res.fun
@@ -117,6 +119,7 @@ class MapGaussianProcess(GaussianProcessRegressor):
         self.theta0 = theta0
 
     def fit(self, X, y):
+        """Fit on (X, y), starting from ``theta0`` when it fits the kernel; returns self."""
         if self.theta0 is not None and self.kernel is not None:
             th = np.asarray(self.theta0, dtype=float)
             if th.shape == self.kernel.theta.shape and np.all(np.isfinite(th)):

@@ -96,18 +96,22 @@ class RunSettings:
 
 @dataclass
 class RunState:
+    """The trials so far and which ok trial is the best."""
     trials: List[dict] = field(default_factory=list)
     best_index: int = -1
     best_objective: float = float("-inf")
 
     @property
     def best(self):
+        """The best ok trial, or None before there is one."""
         return self.trials_by_index().get(self.best_index)
 
     def trials_by_index(self):
+        """{trial index: trial}."""
         return {t["index"]: t for t in self.trials}
 
     def add(self, trial):
+        """Append a trial; an ok one with a higher objective becomes the best."""
         self.trials.append(trial)
         if trial.get("status") == "ok" and trial["objective"] > self.best_objective:
             self.best_objective = trial["objective"]

@@ -46,6 +46,7 @@ class ObjectiveWarp:
         self.kind, self.low, self.high, self.eps = kind, low, high, eps
 
     def __call__(self, y):
+        """The latent value the GP is told for objective `y`."""
         y = float(y)
         if self.kind == "none":
             return y

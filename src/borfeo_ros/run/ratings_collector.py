@@ -226,6 +226,7 @@ class RatingCollector:
 
     # -- what the pages show -------------------------------------------------------------------
     def snapshot(self) -> dict:
+        """What the pages show: whether a trial awaits ratings, who rated it, how long it waited, the last outcome."""
         with self._cond:
             return self._snapshot()
 
@@ -300,6 +301,7 @@ class RatedScorer:
         self.should_stop = should_stop
 
     def __call__(self, not_before: float) -> RatedScore:
+        """The trial's RatedScore: the machine's scores and, once people rated the face, its objective."""
         index = self.trial_index()
         machine = self.machine_score(not_before)
         if self.mode == "blend" and not machine.face_found:

@@ -139,6 +139,7 @@ def save_to_library(library, record, run_dir, scorer, objective="target", name="
 
 
 def summary_text(trials, record, emotion, elapsed, scorer, feedback=True):
+    """The run's summary (Markdown): trials and failures, how arrival was checked, the scorer and the best."""
     ok = [t for t in trials if is_ok(t)]
     causes = collections.Counter(t.get("failure_cause") or "?" for t in trials if t.get("status") != "ok")
     lines = ["# Run summary: %s" % emotion, "",

@@ -25,10 +25,12 @@ IMAGES = "images"
 
 
 def utc_now():
+    """The current UTC time, ISO 8601 with microseconds."""
     return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
 
 
 def write_yaml_atomic(path, data):
+    """Replace `path` with `data` as YAML, fsynced then renamed into place."""
     write_shared_file(path, lambda f: yaml.safe_dump(data, f, sort_keys=False, default_flow_style=None))
 
 
@@ -71,6 +73,7 @@ class RunLog:
 
     @classmethod
     def open_new(cls, root, emotion, config):
+        """A RunLog in a new directory <emotion>_<stamp> under `root`, its run.yaml written from `config`."""
         stamp = datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
         base = os.path.join(root, "%s_%s" % (emotion, stamp))
         run_dir, k = base, 1
@@ -97,6 +100,7 @@ class RunLog:
         return log, config, trials, problem
 
     def image_path(self, index, suffix=""):
+        """The path of a trial's image, relative to the run directory."""
         return os.path.join(IMAGES, "trial_%04d%s.png" % (index, suffix))
 
     def save_image(self, index, bgr):
@@ -113,7 +117,9 @@ class RunLog:
         append_trial(self.path, record)
 
     def write_best(self, data):
+        """Replace best.yaml with `data`."""
         write_yaml_atomic(os.path.join(self.run_dir, BEST), data)
 
     def write_text(self, name, text):
+        """Replace the run directory's file `name` with `text`."""
         write_shared_file(os.path.join(self.run_dir, name), lambda f: f.write(text))
