@@ -41,6 +41,7 @@ class Backend(abc.ABC):
 
     @abc.abstractmethod
     def score(self, bgr: np.ndarray) -> EmotionResult:
+        """The EmotionResult for one uint8 HxWx3 BGR frame."""
         raise NotImplementedError
 
     def score_frames(self, frames: Iterable[np.ndarray]) -> EmotionResult:

@@ -138,6 +138,7 @@ class FaceBoxLock:
 
     @property
     def locked(self):
+        """Whether a face box is locked."""
         return self.box is not None
 
     def lock(self, box, neutral_frames=()):
@@ -149,6 +150,7 @@ class FaceBoxLock:
         return self.box
 
     def release(self):
+        """Drop the lock and its check; the backend goes back to the configured box."""
         self.box = None
         self.check = None
         self.backend.face_box = self.configured

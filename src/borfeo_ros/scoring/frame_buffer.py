@@ -10,6 +10,8 @@ import time
 
 
 class FrameBuffer:
+    """The last `size` camera frames, and a wait for frames stamped after a time."""
+
     def __init__(self, size=30, clock=time.monotonic, stamp_of=lambda frame: frame.header.stamp):
         self.frames = collections.deque(maxlen=int(size))
         self.clock = clock
@@ -18,9 +20,11 @@ class FrameBuffer:
 
     @property
     def size(self):
+        """How many frames it keeps."""
         return self.frames.maxlen
 
     def add(self, frame):
+        """Keep a frame (the oldest goes when full) and wake whoever waits for one."""
         with self.cond:
             self.frames.append(frame)
             self.cond.notify_all()

@@ -31,6 +31,7 @@ class DeviceSource:
         self.loop = False
 
     def describe(self):
+        """What it reads, for messages."""
         return "camera %s" % self.device
 
     def open(self):
@@ -65,12 +66,14 @@ class DeviceSource:
         return notes
 
     def read(self):
+        """The next frame (BGR); SourceError when the camera delivers none."""
         ok, frame = self.cap.read() if self.cap is not None else (False, None)
         if not ok or frame is None:
             raise SourceError("camera %s delivered no frame" % self.device)
         return frame
 
     def close(self):
+        """Release the device (again is harmless)."""
         if self.cap is not None:
             self.cap.release()
             self.cap = None
@@ -84,9 +87,11 @@ class VideoFileSource(DeviceSource):
         self.loop = loop
 
     def describe(self):
+        """What it reads, for messages."""
         return "video %s" % self.device
 
     def open(self):
+        """Open the file; returns no notes (a file has no settings to refuse)."""
         if not os.path.isfile(self.device):
             raise SourceError("no such video file: %s" % self.device)
         self.cap = cv2.VideoCapture(self.device)
@@ -95,10 +100,12 @@ class VideoFileSource(DeviceSource):
         return []
 
     def native_fps(self):
+        """The frame rate the file was recorded at, or None when it does not say."""
         fps = self.cap.get(cv2.CAP_PROP_FPS) if self.cap is not None else 0
         return fps if fps and fps > 0 else None
 
     def read(self):
+        """The next frame, from the start again at the end when looping; SourceError once it runs out."""
         ok, frame = self.cap.read()
         if not ok and self.loop:
             self.cap.set(cv2.CAP_PROP_POS_FRAMES, 0)
@@ -118,9 +125,11 @@ class ImageFolderSource:
         self.i = 0
 
     def describe(self):
+        """What it reads, for messages."""
         return "image folder %s" % self.path
 
     def open(self):
+        """List the folder's images, in name order; returns no notes."""
         self.files = sorted(f for f in glob.glob(os.path.join(self.path, "*"))
                             if f.lower().endswith(IMAGE_EXTENSIONS))
         if not self.files:
@@ -129,6 +138,7 @@ class ImageFolderSource:
         return []
 
     def read(self):
+        """The next image, from the first again at the end when looping; SourceError once it runs out."""
         if self.i >= len(self.files):
             if not self.loop:
                 raise SourceError("image folder %s has no more images" % self.path)
@@ -141,6 +151,7 @@ class ImageFolderSource:
         return frame
 
     def close(self):
+        """Nothing to release."""
         pass
 
 
@@ -178,11 +189,13 @@ class Backoff:
         self.delay = first
 
     def next(self):
+        """The delay to wait now; the next one doubles, up to the cap."""
         d = self.delay
         self.delay = min(self.cap, self.delay * 2)
         return d
 
     def reset(self):
+        """Start again from the first delay (after a success)."""
         self.delay = self.first
 
 
@@ -194,12 +207,14 @@ class RateMeter:
         self.times = []
 
     def tick(self, now=None):
+        """Count a frame at `now` (default: the monotonic clock)."""
         now = time.monotonic() if now is None else now
         self.times.append(now)
         while self.times and now - self.times[0] > self.window:
             self.times.pop(0)
 
     def rate(self):
+        """Frames per second over the window; 0 before two frames."""
         if len(self.times) < 2:
             return 0.0
         return (len(self.times) - 1) / (self.times[-1] - self.times[0])

@@ -85,6 +85,7 @@ class MiniXceptionBackend(Backend):
         return self.model.predict(preprocess(crops))
 
     def score(self, bgr: np.ndarray) -> EmotionResult:
+        """The EmotionResult for one BGR frame: the configured face box, else the face the detector finds."""
         gray = face_detect.to_gray(bgr)
         if self.face_box is not None:
             # The configured box is used as is (consistent framing); the part

@@ -116,4 +116,5 @@ class OnnxMiniXception:
         return probs.astype(np.float64), logits.astype(np.float64)
 
     def predict(self, x: np.ndarray) -> np.ndarray:
+        """The probabilities, float64 (N, 7), for preprocessed input (N, 1, 64, 64) float32."""
         return self.run(x)[0]

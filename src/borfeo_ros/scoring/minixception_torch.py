@@ -40,6 +40,7 @@ from borfeo_ros.scoring.minixception_weights import tf_same_pads as _tf_same_pad
 
 
 def tf_same_max_pool(x: torch.Tensor, kernel: int = 3, stride: int = 2) -> torch.Tensor:
+    """Max pooling with TF 'same' padding (padded with -inf, as TF pads)."""
     top, bottom = _tf_same_pads(x.shape[-2], kernel, stride)
     left, right = _tf_same_pads(x.shape[-1], kernel, stride)
     if top or bottom or left or right:
@@ -91,6 +92,7 @@ class MiniXception(nn.Module):
         self.head = nn.Conv2d(128, 7, 3, padding=0, bias=True)
 
     def logits(self, x):
+        """The seven logits of each input (N, 1, 64, 64)."""
         x = self.conv1(x).relu_()
         x = self.conv2(x).relu_()
         for block in self.blocks:
@@ -99,6 +101,7 @@ class MiniXception(nn.Module):
         return x.mean(dim=(2, 3))
 
     def forward(self, x):
+        """The seven probabilities of each input (softmax of the logits)."""
         return torch.softmax(self.logits(x), dim=1)
 
 
@@ -146,12 +149,14 @@ class TorchMiniXception:
         self.model = load_minixception(weights_path)
 
     def run(self, x: np.ndarray):
+        """(probs, logits), float64 (N, 7), for preprocessed input (N, 1, 64, 64) float32."""
         t = torch.from_numpy(np.ascontiguousarray(x, np.float32))
         with torch.inference_mode():
             logits = self.model.logits(t)
             return torch.softmax(logits, dim=1).double().numpy(), logits.double().numpy()
 
     def predict(self, x: np.ndarray) -> np.ndarray:
+        """The probabilities, float64 (N, 7), for preprocessed input (N, 1, 64, 64) float32."""
         t = torch.from_numpy(np.ascontiguousarray(x, np.float32))
         with torch.inference_mode():
             return self.model(t).double().numpy()

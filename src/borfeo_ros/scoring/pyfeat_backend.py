@@ -92,6 +92,7 @@ def default_cache_dir() -> Optional[str]:
 
 
 def repo_folder(cache_dir: str, repo_id: str) -> str:
+    """The folder a huggingface_hub cache keeps a repository in."""
     return os.path.join(cache_dir, "models--" + repo_id.replace("/", "--"))
 
 
@@ -115,6 +116,7 @@ def cached_file(cache_dir: str, repo_id: str, filename: str, revision: str = "ma
 
 
 def cache_commit(cache_dir: str, repo_id: str, revision: str = "main") -> Optional[str]:
+    """The commit a huggingface_hub cache's ref `revision` names, or None."""
     ref = os.path.join(repo_folder(cache_dir, repo_id), "refs", revision)
     try:
         with open(ref) as f:
@@ -284,6 +286,7 @@ class PyFeatBackend(Backend):
                     mod.get_resource_path = fn
 
     def score(self, bgr: np.ndarray) -> EmotionResult:
+        """The EmotionResult for one BGR frame: the configured face box, else the largest face py-feat finds."""
         from borfeo_ros.scoring.face_detect import clip_box, to_gray
 
         to_gray(bgr)  # validates dtype/shape

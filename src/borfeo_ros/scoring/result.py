@@ -37,6 +37,7 @@ class EmotionResult:
 
 
 def no_face_result(backend, version, message="no face found"):
+    """The EmotionResult of a frame without a face: zero scores, `message` saying why."""
     return EmotionResult(
         scores=np.zeros(N_EMOTIONS, dtype=np.float64),
         face_found=False,

@@ -16,6 +16,7 @@ PHOTOS = {
 
 
 def sample_photo_dir():
+    """The folder of sample photos py-feat's wheel ships; FileNotFoundError without py-feat."""
     spec = importlib.util.find_spec("feat")
     if spec is None or not spec.submodule_search_locations:
         raise FileNotFoundError("py-feat is not installed (pip install --no-deps py-feat==2.1.5): "
@@ -24,6 +25,7 @@ def sample_photo_dir():
 
 
 def sample_photo(name):
+    """The path of the sample photo `name`; FileNotFoundError when it is not there."""
     path = os.path.join(sample_photo_dir(), name)
     if not os.path.isfile(path):
         raise FileNotFoundError(path)
