@@ -40,6 +40,7 @@ class ModelToImage:
         self.linear = (self.scale * self.rot)[:2]          # (2, 3)
 
     def displacement(self, d3):
+        """Model-frame displacements (n, 3) in image pixels (n, 2)."""
         return d3 @ self.linear.T
 
     @property

@@ -45,6 +45,7 @@ class BaseFace:
 
     @property
     def size(self):
+        """(width, height) of the photo."""
         return self.image.shape[1], self.image.shape[0]
 
 

@@ -93,6 +93,7 @@ class Problem:
         self.group_prior = np.array([self.prior[self.group == g][0] for g in range(len(keys))])
 
     def gains(self, group_gains):
+        """The gain of each term, from the gain of each group."""
         return np.asarray(group_gains)[self.group]
 
     def predict(self, values, group_gains, dead_zone, saturation):
@@ -222,6 +223,7 @@ def gains_for_file(result):
 
 
 def report(result, names):
+    """The fit as text: R^2 and RMSE (fit and leave-one-pose-out), the response, the per-AU figures and the gains."""
     s = result["stats"]
     lines = ["Calibration of the actuator -> AU model (OpenFace intensities 0-5)",
              "  poses: %d, fitted AUs: %d, parameters: %d gains + dead zone + saturation + %d intercepts"
@@ -273,6 +275,7 @@ def write_results(face_file, result, data_path):
 
 
 def main(argv=None):
+    """`calibrate_face`: fit the face file's gains to the measured poses, print the report; --write stores it."""
     parser = argparse.ArgumentParser(prog="calibrate_face", description=__doc__.split("\n\n")[0])
     parser.add_argument("--robot", default=os.path.join(package_dir(), "config", "nikola.yaml"))
     parser.add_argument("--face", default=None, help="face file (default config/<robot>_face.yaml)")

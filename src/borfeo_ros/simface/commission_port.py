@@ -17,6 +17,8 @@ FEEDBACK_RATE = 20.0     # Hz: readings per second, as sim_nikola publishes them
 
 
 class PlantPort:
+    """A commissioning port on a simulated pneumatic face, its time simulated."""
+
     def __init__(self, robot, spec, seed=0, feedback_rate=FEEDBACK_RATE, start=None):
         start = list(robot.neutral if start is None else start)
         controller = robot.controller
@@ -31,6 +33,7 @@ class PlantPort:
         self.plant.step(0.0)
 
     def now(self):
+        """The simulated time (s)."""
         return self.time
 
     def move(self, values, duration=0.0):
@@ -42,6 +45,7 @@ class PlantPort:
         self._log.append((t, commanded, readings))
 
     def sleep(self, seconds):
+        """Advance the simulated time by `seconds`: the move's steps and the readings due meanwhile."""
         end = self.time + max(0.0, float(seconds))
         while True:
             tick_at, read_at = self._ticks * self.tick_period, self._reads * self.read_period

@@ -125,6 +125,7 @@ def _merge(base, extra):
 
 
 def default_face_file(robot):
+    """The path of a robot's face file: config/<robot>_face.yaml."""
     return os.path.join(package_dir(), "config", "%s_face.yaml" % robot.name)
 
 

@@ -123,6 +123,7 @@ class SimulatedController:
 
     @property
     def should_exit(self):
+        """Whether the controller has had its `exit_after` commands (the node then exits, as a crashed one)."""
         return 0 <= self.exit_after <= self.received
 
     def restart(self, seconds, now):

@@ -283,6 +283,7 @@ class AUMeshModel:
         return self.model_aus.index(key)
 
     def set_mapping(self, robot_au, mix):
+        """Drive the robot AU `robot_au` by a mix {mesh AU: weight} (or one mesh AU)."""
         if isinstance(mix, str):
             mix = {mix: 1.0}
         row = np.zeros(len(self.model_aus))
@@ -305,6 +306,7 @@ class AUMeshModel:
         return row
 
     def mapped_aus(self):
+        """The robot AUs given a mapping, sorted."""
         return sorted(self.mapping)
 
     def inputs(self, aus):

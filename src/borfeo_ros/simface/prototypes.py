@@ -21,6 +21,7 @@ PROTOTYPE_EMOTIONS = [e for e in EMOTIONS if e != "neutral"]
 
 
 def prototype_names(library):
+    """Neutral and the prototypes (and their _open variants) the library has, in emotion order."""
     names = ["neutral"]
     known = set(library.names())
     for e in PROTOTYPE_EMOTIONS:
@@ -31,6 +32,7 @@ def prototype_names(library):
 
 
 def render_all(renderer, library, names, seed=0):
+    """{name: rendered image} of the library's poses `names`."""
     return {n: renderer.render(library.get(n), seed=seed) for n in names}
 
 
@@ -62,6 +64,7 @@ def sheet_order(names):
 
 
 def face_crop(renderer, margin=0.45):
+    """(x0, y0, x1, y1): a square around the face's landmarks, `margin` wider each side, within the image."""
     lm = renderer.face.landmarks[:, :2]
     lo, hi = lm.min(axis=0), lm.max(axis=0)
     c = (lo + hi) / 2.0
@@ -114,6 +117,7 @@ def scores_table(results, names):
 
 
 def main(argv=None):
+    """`render_prototypes`: the prototypes' contact sheet, and their scores when a scorer is available."""
     from .renderer import FaceRenderer
     root = package_dir()
     parser = argparse.ArgumentParser(prog="render_prototypes", description=__doc__.split("\n\n")[0])

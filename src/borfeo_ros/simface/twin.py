@@ -124,6 +124,7 @@ def make_twin(photo, out_dir, width=640, height=480, face_width=0.36, center_y=0
 
 
 def main(argv=None):
+    """`make_face_twin`: a twin folder from a neutral frontal photo."""
     parser = argparse.ArgumentParser(
         prog="make_face_twin",
         description="Make a simulated-face folder from a neutral frontal photo "
