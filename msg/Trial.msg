@@ -4,7 +4,13 @@ std_msgs/Header header
 uint32 index
 uint32 n_trials
 string emotion
-# seed / initial / model
+# The run's directory (absolute) and the trial's scored frame relative to it, as
+# trials.jsonl's "image" has it ("" when no frame was saved): with them a console
+# or a bag finds the trial's record and image without guessing which run wrote it.
+string run_dir
+string image
+# seed (a named pose tried first) / initial (space-filling) / model (chosen by the
+# GP) / confirm (one of the best candidates filmed again at the end of the run)
 string phase
 # ok / failed; a failed trial's cause: pose (hid the face) | setup (camera,
 # scorer) | robot (the face did not do what it was told) | rating (too few people

@@ -39,9 +39,11 @@ def scores_msg(record):
                          face_found=bool(record.get("face_found")), n_frames=0, backend=record.get("backend", ""))
 
 
-def trial_msg(record, state, n_trials):
+def trial_msg(record, state, n_trials, run_dir):
+    """borfeo/trials' message of a trial record of the run in `run_dir`."""
     timings = record.get("timings") or {}
     msg = Trial(index=record["index"], n_trials=n_trials, emotion=record["emotion"], phase=record["phase"],
+                run_dir=os.path.abspath(run_dir) if run_dir else "", image=record.get("image") or "",
                 status=record["status"], failure_cause=record.get("failure_cause") or "",
                 failure=record.get("failure") or "",
                 params=[float(p) for p in record["params"]], values=bytes(record["values"]),
@@ -141,7 +143,8 @@ class OptimizerNode:
             rospy.logwarn("optimizer: %s", w)
 
         def on_trial(record, state):
-            msg = trial_msg(record, state, cfg.n_trials)
+            # The run directory is the one the runner announced (RunStatus.running) before its first trial.
+            msg = trial_msg(record, state, cfg.n_trials, self.status.run_dir)
             self.trials_pub.publish(msg)
             feedback(msg)
 

@@ -47,6 +47,12 @@ class RunStatus:
     def running(self, run_dir, trials_done=0):
         self.update("running", run_dir=run_dir, trials_done=trials_done)
 
+    @property
+    def run_dir(self):
+        """The directory of the run in progress ('' before the runner has opened it)."""
+        with self._lock:
+            return self._msg.run_dir
+
     def writing_report(self, trials_done, record):
         self.update("writing_report", trials_done=trials_done, **best_fields(record))
 

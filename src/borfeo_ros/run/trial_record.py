@@ -36,7 +36,8 @@ FAILURE_CAUSES = ("robot", "pose", "setup", "rating")
 
 FIELDS = {
     "index": "0-based trial number within the run",
-    "phase": "seed (a named pose tried first), initial (space-filling) or model (chosen by the GP)",
+    "phase": "seed (a named pose tried first), initial (space-filling), model (chosen by the GP) or confirm "
+             "(one of the best candidates filmed again at the end of the run, confirm.py)",
     "seed": "a seed trial's label (e.g. prototype, earlier_best); absent otherwise",
     "emotion": "the run's target emotion",
     "params": "the point in the search space (integers, one per search dimension)",
