@@ -16,12 +16,14 @@
   the robot and scorer ports' users import run.ports.
 * No import cycle, counting imports inside functions: a cycle dodged with a
   function-level import is still one idea in two homes.
+* Inside analysis: every module is a run's report (``analysis.reports``), a
+  rating study (``analysis.studies``) or one of ANALYSIS_SHARED, which both use;
+  a report imports no study, and the shared modules import neither.
 
 The dynamic part imports every module in fresh interpreters with an import hook
 that records who imports what; the static part reads every module's import
 statements (ast), so lazy imports count too.
 """
-import ast
 import json
 import os
 import re
@@ -30,37 +32,27 @@ import sys
 
 import pytest
 
-REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-SRC = os.path.join(REPO, "src")
-CORE, WIRING, WEB = "borfeo_ros", "borfeo_wiring", "borfeo_web"
-PACKAGES = (CORE, WIRING, WEB)
+from code_imports import (CORE, REPO, SRC, WEB, WIRING, all_modules, cycles, import_graph, package_modules,
+                          static_imports)
+from code_imports import within as _within
+
 ANALYSIS = CORE + ".analysis"
 FORBIDDEN_AT_RUN_TIME = ("pandas", "matplotlib", ANALYSIS)
+REPORTS, STUDIES = ANALYSIS + ".reports", ANALYSIS + ".studies"
+# What a run's report and a rating study both use, beside the two subpackages.
+ANALYSIS_SHARED = {ANALYSIS + ".run_folders", ANALYSIS + ".face_crop", ANALYSIS + ".palette"}
 KNOWN_CYCLES = []      # none: a new one fails the test
 # Command lines outside any run, exempt from the run-time rule: module -> why it may use analysis.
 TOOLS = {
     WIRING + ".commission": "scripts/commission measures a face's actuators; its report is "
-                            "analysis.commissioning_report (matplotlib)",
+                            "analysis.reports.commissioning_report (matplotlib)",
     WEB + ".study": "scripts/rating_study serves a rating study's questionnaire from its export "
-                    "(analysis.stimuli's scale, analysis.jspsych, pandas)",
-    WEB + ".study_store": "the rating study's answers, in the files analysis.ratings_io reads (study.py's)",
+                    "(analysis.studies: stimuli's scale, jspsych; pandas)",
+    WEB + ".study_store": "the rating study's answers, in the files analysis.studies.ratings_io reads (study.py's)",
 }
 # The modules that may import the run loop: what runs one (everything else needs only run.ports).
 LOOP = CORE + ".run.loop"
 RUNS_A_LOOP = {CORE + ".run.runner"}
-
-
-def package_modules(package):
-    """{module name: path} of every .py under src/<package>."""
-    mods = {}
-    for d, dirs, files in os.walk(os.path.join(SRC, package)):
-        dirs[:] = sorted(x for x in dirs if x != "__pycache__")
-        for f in sorted(files):
-            if f.endswith(".py"):
-                path = os.path.join(d, f)
-                name = os.path.relpath(path, SRC)[:-3].replace(os.sep, ".")
-                mods[name[:-len(".__init__")] if name.endswith(".__init__") else name] = path
-    return mods
 
 
 def core_modules():
@@ -68,82 +60,8 @@ def core_modules():
     return package_modules(CORE)
 
 
-def all_modules():
-    """{module name: path} of every module of the three packages."""
-    mods = {}
-    for package in PACKAGES:
-        mods.update(package_modules(package))
-    return mods
-
-
 def is_run_time(name):
     return not (_within(name, ANALYSIS) or name in TOOLS)
-
-
-def _within(name, prefix):
-    return name == prefix or name.startswith(prefix + ".")
-
-
-def static_imports(name, path, modules=None):
-    """Every module an import statement of ``path`` names (absolute), at any depth of the code.
-
-    ``from pkg import sub`` names pkg.sub only when sub is one of ``modules``
-    (importing a submodule runs its package's __init__, but that is not a
-    dependency on what the __init__ defines).
-    """
-    package = name if path.endswith("__init__.py") else name.rsplit(".", 1)[0]
-    out = set()
-    for node in ast.walk(ast.parse(open(path).read(), path)):
-        if isinstance(node, ast.Import):
-            out.update(a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom):
-            if node.level:
-                parts = package.split(".")
-                base = ".".join(parts[:len(parts) - node.level + 1])
-                base = base + "." + node.module if node.module else base
-            else:
-                base = node.module
-            subs = {base + "." + a.name for a in node.names if a.name != "*"}
-            if modules is None or not subs or not subs <= set(modules):
-                out.add(base)
-            out.update(subs)
-    return out
-
-
-def import_graph(mods):
-    return {m: {d for d in static_imports(m, p, mods) if d in mods and d != m} for m, p in mods.items()}
-
-
-def cycles(graph):
-    """The strongly connected components of more than one module (Tarjan)."""
-    index, low, stack, on, found, counter = {}, {}, [], set(), [], [0]
-
-    def visit(v):
-        index[v] = low[v] = counter[0]
-        counter[0] += 1
-        stack.append(v)
-        on.add(v)
-        for w in sorted(graph[v]):
-            if w not in index:
-                visit(w)
-                low[v] = min(low[v], low[w])
-            elif w in on:
-                low[v] = min(low[v], index[w])
-        if low[v] == index[v]:
-            comp = set()
-            while True:
-                w = stack.pop()
-                on.discard(w)
-                comp.add(w)
-                if w == v:
-                    break
-            if len(comp) > 1:
-                found.append(comp)
-
-    for v in sorted(graph):
-        if v not in index:
-            visit(v)
-    return found
 
 
 # Run in a fresh interpreter: import every module given, recording for each
@@ -222,7 +140,7 @@ def test_every_core_and_web_module_imports_in_a_fresh_interpreter_without_rospy(
     mods, out = probe
     assert out["all"]["failed"] == {}
     # the hook sees imports (or an empty list below would prove nothing)
-    assert ["borfeo_ros.analysis.ratings_io", "pandas"] in out["all"]["seen"]
+    assert ["borfeo_ros.analysis.studies.ratings_io", "pandas"] in out["all"]["seen"]
     assert ["borfeo_web.console", "aiohttp"] in out["run_time"]["seen"]
     assert not out["all"]["rospy"], [s for s in out["all"]["seen"] if _within(s[1], "rospy")]
     assert [s for s in out["all"]["seen"] if _within(s[1], "rospy")] == []
@@ -305,6 +223,27 @@ def test_the_layers_point_one_way():
 def test_only_what_runs_a_loop_imports_it_the_rest_take_the_ports():
     graph = import_graph(all_modules())
     assert sorted(m for m, deps in graph.items() if LOOP in deps) == sorted(RUNS_A_LOOP)
+
+
+def test_every_analysis_module_is_a_report_a_study_or_shared_by_both():
+    mods = all_modules()
+    analysis = sorted(m for m in mods if _within(m, ANALYSIS) and m != ANALYSIS)
+    loose = [m for m in analysis if not (_within(m, REPORTS) or _within(m, STUDIES) or m in ANALYSIS_SHARED)]
+    assert loose == [] and ANALYSIS_SHARED <= set(analysis)
+    assert REPORTS + ".report" in mods and STUDIES + ".ratings" in mods
+    graph = import_graph(mods)
+    for shared in sorted(ANALYSIS_SHARED):   # shared means a report and a study use it, or it belongs to one
+        users = {m for m, deps in graph.items() if shared in deps}
+        assert any(_within(u, REPORTS) for u in users) and any(_within(u, STUDIES) for u in users), shared
+
+
+def test_a_report_imports_no_study_and_the_shared_modules_neither():
+    """A study may read a run as the report does (machine_rating takes report_run's best trial); not the reverse."""
+    wrong = []
+    for m, p in all_modules().items():
+        banned = (STUDIES,) if _within(m, REPORTS) else (STUDIES, REPORTS) if m in ANALYSIS_SHARED else ()
+        wrong += ["%s imports %s" % (m, d) for d in sorted(static_imports(m, p)) if any(_within(d, b) for b in banned)]
+    assert wrong == []
 
 
 def test_the_packages_have_no_import_cycle():
