@@ -1,6 +1,6 @@
 <launch>
   <!-- The emotion scorer. Can run on another machine of the same ROS graph
-       (e.g. a GPU workstation); see the README. -->
+       (e.g. a GPU workstation); see docs/interfaces.md. -->
   <arg name="backend" default="minixception" doc="minixception (offline, default) | pyfeat (the paper's)"/>
   <arg name="n_frames" default="3" doc="camera frames averaged per score"/>
   <arg name="frame_timeout" default="5.0" doc="s to wait for fresh camera frames before a score request fails"/>

@@ -21,7 +21,7 @@ from borfeo_ros.run.trial_log import RUN
 
 BAG_NAME = "run.bag"
 BAGS_DIR = "bags"
-# The optimizer writes summary.md last, when a run has ended (README: the run directory).
+# The optimizer writes summary.md last, when a run has ended (docs/running.md: the run directory).
 END_FILE = "summary.md"
 
 
