@@ -54,6 +54,11 @@ SAME_FACE = 2.6
 # A new move starts from the latest measured pose the bridge had: the test hears
 # that feedback at about the same time, give or take this (s).
 FEEDBACK_LAG = 0.25
+# ... and may hear it after the step it led to (each topic has its own receiving thread
+# here; on a loaded machine one runs behind the other by a reading): readings up to this
+# long after a step count too. The fastest axis of the plant (dead time 30 ms, tau 0.12 s)
+# has not followed a jump of 42 units to within the limit by then, so a jump is still seen.
+READING_AFTER = 0.06
 
 
 def trials_of(run_dir):
@@ -160,10 +165,21 @@ class OptimizeFaults(unittest.TestCase):
                 t0, a = previous
                 restarted = [pose for _, back, pose in restarts if t0 < back <= t1]
                 starts = [restarted[-1]] if restarted else [a] + outside + [
-                    p for t, p in measured if t0 - FEEDBACK_LAG <= t <= t1]
+                    p for t, p in measured if t0 - FEEDBACK_LAG <= t <= t1 + READING_AFTER]
                 step = min(max(abs(x - y) for x, y in zip(start, b)) for start in starts)
-                self.assertLessEqual(step, MAX_STEP + max(TOLERANCE), "a jump of %d units on rc/command" % step)
+                if step > MAX_STEP + max(TOLERANCE):
+                    self.fail("a jump of %d units on rc/command: %s" % (step, self._jump_detail(
+                        t0, a, t1, b, [p for t, p in measured if t0 - FEEDBACK_LAG <= t <= t1],
+                        [p for t, p in measured if t1 + READING_AFTER < t <= t1 + 1.0])))
             previous, outside = (t1, b), []
+
+    @staticmethod
+    def _jump_detail(t0, previous, t1, step, before, later):
+        """Where the worst axis of a jump was: the step before, this step, the readings around."""
+        axis = max(range(len(step)), key=lambda i: abs(step[i] - previous[i]))
+        return "x%d %d -> %d, %.2f s after the step before; read before %s, next %s" % (
+            axis + 1, previous[axis], step[axis], t1 - t0, [p[axis] for p in before[-8:]],
+            [p[axis] for p in later[:8]])
 
     @staticmethod
     def named_while_there(node):
