@@ -74,6 +74,22 @@ def _box(pts, shape, pad=2):
     return x0, y0, x1, y1
 
 
+def _lid_grid(image, lid_now, lid_rest, lowered, least):
+    """(now, box, grid) to paint between a lid's margin now and at rest: the margin now as an
+    array, the box around both margins and `_between` over it; None when the lid moved by
+    `least` px or less (down when `lowered`, else up) or the box is too small to paint."""
+    now = np.asarray(lid_now, dtype=np.float64)
+    rest = np.asarray(lid_rest, dtype=np.float64)
+    moved = now[:, 1] - rest[:, 1] if lowered else rest[:, 1] - now[:, 1]
+    if moved.max() <= least:
+        return None
+    box = _box(np.vstack([now, rest]), image.shape)
+    x0, y0, x1, y1 = box
+    if x1 - x0 < 2 or y1 - y0 < 2:
+        return None
+    return now, box, _between(now, rest, x0, y0, x1, y1)
+
+
 def _blend(image, box, colour, alpha):
     x0, y0, x1, y1 = box
     a = cv2.GaussianBlur(alpha.astype(np.float32), (3, 3), 0)[..., None]
@@ -93,15 +109,11 @@ def paint_lid(image, lid_now, lid_rest, skin, cfg=None):
     (darker towards the margin), keeping some of the warped texture.
     """
     cfg = dict(DEFAULTS, **(cfg or {}))
-    now = np.asarray(lid_now, dtype=np.float64)
-    rest = np.asarray(lid_rest, dtype=np.float64)
-    if (now[:, 1] - rest[:, 1]).max() <= 0.5:
+    found = _lid_grid(image, lid_now, lid_rest, lowered=True, least=0.5)
+    if found is None:
         return
-    box = _box(np.vstack([now, rest]), image.shape)
+    now, box, (gx, gy, y_now, y_rest) = found
     x0, y0, x1, y1 = box
-    if x1 - x0 < 2 or y1 - y0 < 2:
-        return
-    gx, gy, y_now, y_rest = _between(now, rest, x0, y0, x1, y1)
     span = np.maximum(y_now - y_rest, 1e-3)
     depth = np.clip((gy - y_rest) / span, 0.0, 1.0)          # 0 at the old margin, 1 at the new
     fade = max(float(cfg["sclera_fade_px"]), 1e-3)
@@ -125,15 +137,10 @@ def paint_sclera(image, lid_now, lid_rest, sclera=None, iris=None, cfg=None):
     whose top the lid hid; sclera: its colour (default from cfg).
     """
     cfg = dict(DEFAULTS, **(cfg or {}))
-    now = np.asarray(lid_now, dtype=np.float64)
-    rest = np.asarray(lid_rest, dtype=np.float64)
-    if (rest[:, 1] - now[:, 1]).max() <= 0.3:
+    found = _lid_grid(image, lid_now, lid_rest, lowered=False, least=0.3)
+    if found is None:
         return
-    box = _box(np.vstack([now, rest]), image.shape)
-    x0, y0, x1, y1 = box
-    if x1 - x0 < 2 or y1 - y0 < 2:
-        return
-    gx, gy, top, bottom = _between(now, rest, x0, y0, x1, y1)
+    now, box, (gx, gy, top, bottom) = found
     depth = np.clip((gy - top) / np.maximum(bottom - top, 1e-3), 0.0, 1.0)
     fade = max(float(cfg["sclera_fade_px"]), 1e-3)
     inside = np.clip((gy - top) / fade + 0.5, 0, 1) * np.clip((bottom + 1.0 - gy) / fade, 0, 1)
