@@ -22,6 +22,7 @@ the existing ROS interfaces); nothing here talks to ROS.
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import json
 import os
 from typing import Optional
@@ -104,6 +105,19 @@ class EventHub:
         for c in list(self.clients):
             c.wake.set()
 
+    @contextlib.contextmanager
+    def client(self):
+        """A stream's client, woken with the others while the block runs; a connection the
+        browser dropped ends the block quietly."""
+        client = _Client()
+        self.clients.add(client)
+        try:
+            yield client
+        except (ConnectionResetError, ConnectionError):
+            pass
+        finally:
+            self.clients.discard(client)
+
 
 def _event(name: str, data) -> bytes:
     return ("event: %s\ndata: %s\n\n" % (name, json.dumps(data, separators=(",", ":")))).encode("utf-8")
@@ -159,9 +173,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
         response = web.StreamResponse(headers={"Content-Type": "text/event-stream",
                                                "Cache-Control": "no-cache", "X-Accel-Buffering": "no"})
         await response.prepare(request)
-        client = _Client()
-        hub.clients.add(client)
-        try:
+        with hub.client() as client:
             full = True
             while not hub.closing:
                 if full:
@@ -186,10 +198,6 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
                     client.sent += len(new)
                     await response.write(_event("trials", new))
                 await response.write(_event("live", live))
-        except (ConnectionResetError, ConnectionError):
-            pass
-        finally:
-            hub.clients.discard(client)
         return response
 
     async def camera(request):
@@ -210,10 +218,8 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
         # is complete, so with frames coming at camera_rate the page is one frame behind.
         next_part = ("\r\n--%s\r\nContent-Type: image/jpeg\r\n" % boundary).encode("ascii")
         await response.write(next_part[2:])
-        client = _Client()
-        hub.clients.add(client)
         sent = None
-        try:
+        with hub.client() as client:
             while not hub.closing:
                 seq, jpeg = state.camera()
                 if jpeg is not None and seq != sent:
@@ -224,10 +230,6 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
                 except asyncio.TimeoutError:
                     pass
                 client.wake.clear()
-        except (ConnectionResetError, ConnectionError):
-            pass
-        finally:
-            hub.clients.discard(client)
         return response
 
     async def trial_image(request):
