@@ -6,6 +6,12 @@ the pages read it through `snapshot()` (GET /api/state, and the first event
 of every event stream) and `live()` plus `trials_since()` (the later events).
 Every write calls `on_change(kind)`; the server coalesces those into events.
 Nothing here knows about ROS or aiohttp, so it is tested on its own.
+
+The state follows one run, named by its directory: a trial names its run's
+directory (the Trial message carries it), and a trial of another run is not
+taken, so two runs that overlap are never mixed. Trials are appended and
+found by index, and the best three are kept as trials come, so a trial costs
+the same at the end of a long run as at its start.
 """
 
 from __future__ import annotations
@@ -53,7 +59,12 @@ class ConsoleState:
                      "ended": None, "message": "", "run_dir": None, "source": None, "best": None,
                      "report": None}
         self._trials: List[dict] = []
-        self._arrivals: List[float] = []
+        self._by_index: Dict[int, int] = {}   # trial index -> its place in _trials
+        self._heard: set = set()              # indexes of trials that came as a message
+        self._arrivals: List[float] = []      # when each of those came (the time left)
+        self._best: List[dict] = []           # the N_BEST best ok trials, best first
+        self._best_objectives: Dict[int, float] = {}   # their objectives when they were ranked
+        self._best_seen = None                # (objective, index) of the best ok trial so far
         self._actuator: Optional[dict] = None
         self._scores: Optional[dict] = None
         self._ratings: dict = {"awaiting": False, "trial": None}
@@ -79,19 +90,23 @@ class ConsoleState:
         self._run = {"status": status, "emotion": emotion, "n_trials": n_trials,
                      "started": self._clock(), "ended": None, "message": "", "run_dir": None,
                      "source": source, "best": None, "report": None}
-        self._trials, self._arrivals = [], []
+        self._trials, self._by_index, self._heard, self._arrivals = [], {}, set(), []
+        self._best, self._best_objectives, self._best_seen = [], {}, None
         self._error = None
         self._generation += 1
 
     def run_update(self, status: str, **fields) -> None:
         """The run's state (borfeo/run_state): `status` one of RUN_STATES, and what is known
         of emotion, n_trials, source, run_dir, message, best ({index, objective, rule}) and
-        report (the index.html path). "starting", or an active state after an ended run, is
-        a new run; a field given as None is left as it was."""
+        report (the index.html path). "starting", an active state after an ended run, or an
+        active state naming another run directory than the one followed, is a new run; a
+        field given as None is left as it was."""
         if status not in RUN_STATES:
             raise ValueError("run status must be one of %s, got %r" % (", ".join(RUN_STATES), status))
         with self._lock:
-            if status == "starting" or (status in ACTIVE and self._run["status"] not in ACTIVE):
+            other_dir = (status in ACTIVE and fields.get("run_dir") is not None
+                         and self._run["run_dir"] not in (None, fields["run_dir"]))
+            if status == "starting" or other_dir or (status in ACTIVE and self._run["status"] not in ACTIVE):
                 self._start(fields.get("emotion"), fields.get("n_trials"), fields.get("source"), status)
             self._run.update({k: v for k, v in fields.items() if v is not None}, status=status)
             if status in ENDED:
@@ -109,33 +124,102 @@ class ConsoleState:
             trial = len(self._trials)
         self._error = {"message": shorten_lists(message), "source": source, "time": self._clock(), "trial": trial}
 
-    def set_n_trials(self, n_trials: Optional[int]) -> None:
-        with self._lock:
-            self._run["n_trials"] = n_trials
-        self._changed("run")
-
     def set_run_dir(self, run_dir: str) -> None:
         with self._lock:
             self._run["run_dir"] = run_dir
         self._changed("run")
 
-    def add_trial(self, trial: dict) -> None:
-        """A finished trial: index, phase, objective, best_objective, best_index, scores, values."""
+    def observe(self, trial: dict) -> bool:
+        """Whether `trial` (a dict with `run_dir`, or None: the run followed) is of the run this
+        state follows; a trial when no run is going on starts following its run (one started
+        before this console, or whose start it missed), and the first trial that names the
+        directory of a run not yet known to have one gives it. False: another run's trial."""
+        with self._lock:
+            return self._observe(trial.get("emotion"), trial.get("run_dir"))
+
+    def _observe(self, emotion, run_dir):
+        if self._run["status"] not in ACTIVE:
+            self._start(emotion, None, "observed", "running")
+        if run_dir and self._run["run_dir"] is None:
+            self._run["run_dir"] = run_dir
+        return not run_dir or run_dir == self._run["run_dir"]
+
+    def add_trial(self, trial: dict) -> bool:
+        """A finished trial, as its message says it: index, phase, objective, best_objective,
+        best_index, scores, values, image (relative to the run directory), run_dir (the
+        run's; None: the run followed) and n_trials (the run's budget, taken when the console
+        did not see the run start). False (and not taken): another run's trial, see `observe`."""
         t = dict(trial)
+        run_dir = t.pop("run_dir", None)
+        n_trials = t.pop("n_trials", None)
+        if t.get("image") is None:
+            t.pop("image", None)      # no frame saved, or an optimizer that does not say it
         t["objective"] = _finite(t.get("objective"))
         t["best_objective"] = _finite(t.get("best_objective"))
         with self._lock:
-            if self._run["status"] not in ACTIVE:
-                # A trial of a run this console did not see start (started before it).
-                self._start(t.get("emotion"), None, "observed", "running")
-            known = {x["index"]: n for n, x in enumerate(self._trials)}
-            if t["index"] in known:
-                self._trials[known[t["index"]]].update(t)
-            else:
-                self._trials.append(t)
+            if not self._observe(t.get("emotion"), run_dir):
+                return False
+            if self._run["n_trials"] is None and n_trials:
+                self._run["n_trials"] = n_trials
+            if t["index"] not in self._heard:
+                self._heard.add(t["index"])
                 self._arrivals.append(self._clock())
+            self._put(t)
             self._trial_outcome(t)
         self._changed("trial")
+        return True
+
+    def add_record(self, run_dir: str, record: dict) -> bool:
+        """What trials.jsonl of `run_dir` says of a trial (rundir.TrialFeed reads it): added to
+        the trial its message brought, or a trial of its own when no message did (one before
+        this console followed the run), with the best so far worked out here. False: not the
+        run followed."""
+        t = dict(record)
+        if "objective" in t:
+            t["objective"] = _finite(t["objective"])
+        with self._lock:
+            if run_dir != self._run["run_dir"] or self._run["status"] not in ACTIVE:
+                return False
+            if t["index"] not in self._by_index:
+                best = self._best_seen
+                if t.get("status", "ok") == "ok" and t.get("objective") is not None and (
+                        best is None or t["objective"] > best[0]):
+                    best = (t["objective"], t["index"])
+                t.setdefault("best_objective", best[0] if best else None)
+                t.setdefault("best_index", best[1] if best else 0)
+                self._put(t)
+                self._trial_outcome(t)
+            else:
+                self._put(t)
+        self._changed("trial")
+        return True
+
+    def _put(self, t):
+        """Add trial `t` or update the trial of its index; keep the best few and the best so far."""
+        index = t["index"]
+        place = self._by_index.get(index)
+        if place is None:
+            self._by_index[index] = len(self._trials)
+            self._trials.append(t)
+            current = t
+        else:
+            current = self._trials[place]
+            current.update(t)
+        ok = current.get("status", "ok") == "ok" and current.get("objective") is not None
+        if ok and (self._best_seen is None or current["objective"] > self._best_seen[0]):
+            self._best_seen = (current["objective"], index)
+        kept = [b for b in self._best if b["index"] != index]
+        if len(kept) < len(self._best) and (not ok or current["objective"] < self._best_objective_of(index)):
+            # One of the best got worse: the next best may be any trial.
+            candidates = [x for x in self._trials if x.get("status", "ok") == "ok" and x.get("objective") is not None]
+        else:
+            candidates = kept + ([current] if ok else [])
+        candidates.sort(key=lambda x: (-x["objective"], self._by_index[x["index"]]))
+        self._best = candidates[:N_BEST]
+        self._best_objectives = {b["index"]: b["objective"] for b in self._best}
+
+    def _best_objective_of(self, index):
+        return self._best_objectives.get(index, float("-inf"))
 
     def _trial_outcome(self, t):
         """A failed trial is the last error; a later good one clears what came before it."""
@@ -147,12 +231,9 @@ class ConsoleState:
     def annotate_trial(self, index: int, **fields) -> None:
         """Add what the run directory knows (image, ratings, failure) to a trial."""
         with self._lock:
-            for t in self._trials:
-                if t["index"] == index:
-                    t.update(fields)
-                    break
-            else:
+            if index not in self._by_index:
                 return
+            self._trials[self._by_index[index]].update(fields)
         self._changed("trial")
 
     def set_actuator(self, target, measured, moving: bool, last_error: str) -> None:
@@ -210,10 +291,13 @@ class ConsoleState:
 
     def trial(self, index: int) -> Optional[dict]:
         with self._lock:
-            for t in self._trials:
-                if t["index"] == index:
-                    return dict(t)
-        return None
+            place = self._by_index.get(index)
+            return None if place is None else dict(self._trials[place])
+
+    def generation(self) -> int:
+        """+1 per run: `live()["generation"]`, without building the rest."""
+        with self._lock:
+            return self._generation
 
     def run_dir(self) -> Optional[str]:
         with self._lock:
@@ -269,8 +353,7 @@ class ConsoleState:
             ratings["needed"] = max(0, int(ratings.get("min_raters") or 0) - len(ratings.get("raters") or []))
             ratings["remaining_s"] = (None if self._rating_deadline is None
                                       else round(max(0.0, self._rating_deadline - now), 1))
-        ok = [t for t in self._trials if t.get("objective") is not None and t.get("status", "ok") == "ok"]
-        best = sorted(ok, key=lambda t: -t["objective"])[:N_BEST]
+        best = self._best
         return {
             "server_time": now, "generation": self._generation, "run": run, "current_trial": current,
             "last_trial": dict(last) if last else None,

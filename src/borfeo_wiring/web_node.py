@@ -33,7 +33,7 @@ from borfeo_ros.run.ratings_collector import RatingRefused, check_trial, check_v
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 from borfeo_web.access import TOKEN_FILE, reachable_address, resolve_access
 from borfeo_web.console import ControlError, Controls, EventHub, connect, make_console_app
-from borfeo_web.rundir import trial_record
+from borfeo_web.rundir import TrialFeed
 from borfeo_web.server import ServerError, WebServer
 from borfeo_web.state import ACTIVE, ConsoleState
 from borfeo_wiring.params import runs_root
@@ -45,7 +45,10 @@ GOAL_ACTIVE = (GoalStatus.PENDING, GoalStatus.ACTIVE, GoalStatus.PREEMPTING, Goa
 
 
 def trial_from_msg(msg):
-    return {"index": int(msg.index), "emotion": msg.emotion, "phase": msg.phase, "status": msg.status or "ok",
+    """A Trial message as the console's trial (run_dir and image: None when the message has none)."""
+    return {"index": int(msg.index), "n_trials": int(msg.n_trials) or None, "emotion": msg.emotion,
+            "run_dir": msg.run_dir or None,
+            "image": msg.image or None, "phase": msg.phase, "status": msg.status or "ok",
             "failure": msg.failure or None, "failure_cause": msg.failure_cause or None,
             "objective": float(msg.objective), "best_objective": float(msg.best_objective),
             "best_index": int(msg.best_index), "values": list(bytearray(msg.values)),
@@ -137,6 +140,8 @@ class WebNode:
         self.jpeg_quality = int(p("~jpeg_quality", 80))
         self.max_width = int(p("~max_width", 480))
         self.state = ConsoleState()
+        self.feed = TrialFeed(self.state)
+        self._other_runs = set()     # run directories whose trials were heard and not shown
         self.hub = EventHub()
         self.controls = RosControls(self.state)
         self.server = WebServer(make_console_app(self.state, self.controls, self.hub), self.access)
@@ -175,16 +180,16 @@ class WebNode:
         self.state.run_update(msg.state, emotion=msg.emotion or None, n_trials=int(msg.n_trials) or None,
                               source=msg.source or None, run_dir=msg.run_dir or None, message=msg.message,
                               best=best, report=msg.report or None)
+        if msg.run_dir:
+            self.feed.follow(msg.run_dir)   # a console started mid-run, or a resume: the trials so far
 
     def _on_trial(self, msg):
         trial = trial_from_msg(msg)
-        self.state.add_trial(trial)
-        run = self.state.live()["run"]
-        if run["n_trials"] is None:  # a run this node did not see start
-            self.state.set_n_trials(int(msg.n_trials) or None)
-        record = trial_record(run["run_dir"], trial["index"]) if run["run_dir"] else None
-        if record:
-            self.state.annotate_trial(trial["index"], **record)
+        if not self.feed.trial(trial):
+            if trial["run_dir"] not in self._other_runs:
+                self._other_runs.add(trial["run_dir"])
+                rospy.logwarn("web_node: borfeo/trials carries trials of another run (%s) than the one "
+                              "the console follows (%s): they are not shown", trial["run_dir"], self.state.run_dir())
 
     def _on_actuator(self, msg):
         error = msg.last_error
