@@ -59,6 +59,7 @@ def describe_off(axes, target, measured, most=8):
 
 @dataclass
 class BridgeStatus:
+    """What the bridge knows of the face now: the ActuatorState message's fields."""
     target: List[int]
     measured: List[int]            # empty when the feedback is stale or absent
     moving: bool
@@ -87,6 +88,7 @@ class BridgeStatus:
 
 @dataclass
 class MoveResult:
+    """The answer to a request: taken (the planned target and move id) or refused, and why."""
     ok: bool
     message: str
     values: List[int] = field(default_factory=list)
@@ -101,6 +103,8 @@ def _is_seconds(value, zero_ok=True):
 
 
 class BridgeCore:
+    """The safety gate between clients and the controller: requests, lease, feedback, faults, steps."""
+
     def __init__(self, robot, library=None, default_duration=None, idle_timeout=0.0, now=0.0,
                  log_warn=None, feedback_timeout=None, lease_ttl=5.0, commissioning=None, on_start="neutral",
                  keepalive=0.0):
@@ -178,10 +182,12 @@ class BridgeCore:
 
     @property
     def target(self):
+        """The pose the current (or last) move goes to."""
         return self.player.target
 
     @property
     def moving(self):
+        """A move is being played (steps remain, or it waits at a hand-over)."""
         return self.player.moving
 
     # ---- errors -------------------------------------------------------------
@@ -259,6 +265,7 @@ class BridgeCore:
         return seconds
 
     def request_named(self, name, duration, now, source="?", lease=""):
+        """A move to a named expression of the library; the reply names the entry the name resolved to."""
         if self.library is None:
             return MoveResult(False, "no expression library is loaded", reason="unknown_name")
         try:
@@ -295,12 +302,15 @@ class BridgeCore:
 
     # ---- the lease ----------------------------------------------------------
     def take_face(self, holder, ttl, now):
+        """Lease the face to `holder` for `ttl` s (lease.py)."""
         return self.lease.take(holder, ttl, now)
 
     def renew_face(self, token, ttl, now):
+        """Extend the lease `token` by `ttl` s."""
         return self.lease.renew(token, ttl, now)
 
     def release_face(self, token, now):
+        """Give the face back; the token is spent."""
         return self.lease.release(token, now)
 
     # ---- faults -------------------------------------------------------------
@@ -321,6 +331,7 @@ class BridgeCore:
             self._interrupted = True
 
     def controller_error(self, text, now):
+        """The controller reported an Error: a fault, the face stops where it is."""
         self._raise_fault("controller reports an error: %s" % text, now)
 
     def set_foreign_publishers(self, nodes, now, topic=None):
@@ -407,6 +418,7 @@ class BridgeCore:
             self._warn("the face was found off neutral, %s: held there (on_start: %s)" % (where, self.on_start))
 
     def on_malformed_feedback(self, reason):
+        """A message on the return topic that is not valid feedback (counted, shown in the status)."""
         self.feedback.on_malformed(reason)
 
     # ---- time -----------------------------------------------------------------

@@ -19,14 +19,17 @@ class RateMeter:
         self.times = collections.deque()
 
     def add(self, now):
+        """One event at `now`."""
         self.times.append(now)
 
     def rate(self, now):
+        """Events per second over the last window."""
         while self.times and self.times[0] < now - self.window:
             self.times.popleft()
         return len(self.times) / self.window
 
     def age(self, now):
+        """Seconds since the last event (None before the first)."""
         return None if not self.times else now - self.times[-1]
 
 
@@ -37,6 +40,8 @@ def median_pose(poses):
 
 
 class FeedbackMonitor:
+    """The controller's readings: filtered pose, freshness, gaps and malformed messages."""
+
     def __init__(self, timeout, window=1.0, filter_length=3):
         self.timeout = float(timeout)
         self.measured = None          # the filtered readings (list of ints): the pose the bridge trusts
@@ -50,6 +55,7 @@ class FeedbackMonitor:
         self._stale = True
 
     def on_values(self, values, now):
+        """Readings in command units arrived at `now`."""
         if self.last is not None and now - self.last > self.timeout:
             self._recent.clear()      # readings from before a lapse say nothing of the face now
         self.latest = [int(v) for v in values]
@@ -61,6 +67,7 @@ class FeedbackMonitor:
         self._stale = False
 
     def on_malformed(self, reason):
+        """A message that was not valid feedback; the last good readings stand."""
         self.malformed += 1
         self.last_malformed = str(reason)
 

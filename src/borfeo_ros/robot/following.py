@@ -19,6 +19,7 @@ from typing import List
 
 @dataclass(frozen=True)
 class AxisLag:
+    """One axis's lag model: time constant, dead time, and the margin always allowed."""
     tau: float           # s, first-order time constant
     dead_time: float     # s, before a step starts to act
     margin: float        # units: always allowed (tolerance, deadband, hysteresis, noise)
@@ -54,6 +55,7 @@ class LagPredictor:
             q.clear()
 
     def command(self, pose, now):
+        """A step sent at `now`: each axis starts to follow it after its dead time."""
         self.predict(now)
         for i, (lag, v) in enumerate(zip(self.lags, pose)):
             self._queue[i].append((now + lag.dead_time, float(v)))
@@ -84,6 +86,7 @@ class LagPredictor:
 
 @dataclass
 class FollowingResult:
+    """One comparison of the readings with the lag model."""
     error: float            # largest |measured - predicted|
     over: List[int]         # axis ids beyond their band
     predicted: List[float]
@@ -110,15 +113,18 @@ class FollowingCheck:
         self.last = FollowingResult(0.0, [], list(self.model.state))
 
     def reset(self, pose, now):
+        """The face is at rest at `pose` (located, or a cleared fault): no strikes, no history."""
         self.model.reset(pose, now)
         self.strikes = 0
         self._predictions.clear()
         self.last = FollowingResult(0.0, [], list(self.model.state))
 
     def sent(self, pose, now):
+        """A step went to the controller: the model follows it."""
         self.model.command(pose, now)
 
     def band(self, i, predicted):
+        """How far axis i's reading may be from `predicted` (units): the margin plus shares of the lag and travel."""
         sent = self.model.sent[i]
         return (self.model.lags[i].margin + self.share * abs(sent - predicted)
                 + self.weak_share * abs(sent - self.neutral[i]))
@@ -140,6 +146,7 @@ class FollowingCheck:
 
     @property
     def failed(self):
+        """Enough readings in a row were beyond the band: the face does not follow."""
         return self.strikes >= self.persist
 
     def describe(self, measured, neutral, most=4):

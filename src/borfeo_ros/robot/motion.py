@@ -19,6 +19,7 @@ from .safety import validate
 
 
 def ease(t, easing):
+    """The share of a leg done at time share `t` (0..1) for the easing."""
     if easing == "linear":
         return t
     if easing == "smooth":      # smoothstep: zero speed at both ends
@@ -143,6 +144,7 @@ class MotionPlayer:
 
     @property
     def moving(self):
+        """Steps remain to be played (or the move waits at a gate)."""
         return any(poses for poses, _ in self._legs)
 
     @property
@@ -153,6 +155,7 @@ class MotionPlayer:
         return []
 
     def open_gate(self):
+        """The outgoing antagonists measure released: the waiting leg may start."""
         if self._legs:
             self._legs[0][1] = []
 
