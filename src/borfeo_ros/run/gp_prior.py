@@ -69,7 +69,7 @@ class MapFit:
         self.maxiter = int(maxiter)
 
     def __call__(self, obj_func, initial_theta, bounds):
-        """(theta, value) at the MAP: the fitted log-hyperparameters and the minimized objective."""
+        """(theta, value) at the MAP: the fitted log-hyperparameters and -(log marginal likelihood + log prior)."""
         if len(initial_theta) != len(self.loc):
             raise ValueError("the kernel has %d hyperparameters, the prior %d"
                              % (len(initial_theta), len(self.loc)))
