@@ -60,10 +60,11 @@ class WebConsole(unittest.TestCase):
         first, second = self.browsers
         wait_for(first, lambda d: d.find_element("id", "start-emotion").get_attribute("value") == "sadness")
         start_from_page(first, "sadness", 4, 2)
-        seen = []
+        seen, messages = [], []
         for k in range(1, 5):
             msg = self.trials.wait_for(lambda m: m.index == k - 1, timeout=120)
             self.assertIsNotNone(msg, "trial %d never came" % (k - 1))
+            messages.append(msg)
             # Each browser shows the trial count and its scores while the run goes on.
             for b in (first, second):
                 wait_for(b, lambda d: ("(%d of 4 done)" % k) in text(d, "run-trial") or
@@ -80,9 +81,11 @@ class WebConsole(unittest.TestCase):
         self.assertEqual(s["run"]["run_dir"], result.result.run_dir)
         with open(os.path.join(result.result.run_dir, "trials.jsonl")) as f:
             on_disk = [json.loads(line) for line in f]
-        for shown, written in zip(s["trials"], on_disk):
+        for shown, written, msg in zip(s["trials"], on_disk, messages):
             self.assertAlmostEqual(shown["objective"], written["objective"], places=5)
             self.assertEqual(shown["image"], written["image"])
+            # The message names its run and image, so no reader guesses them.
+            self.assertEqual((msg.run_dir, msg.image), (result.result.run_dir, written["image"]))
         # The best expression's image is the one the run saved.
         best = s["best"][0]
         self.assertEqual(best["objective"], max(t["objective"] for t in on_disk))
