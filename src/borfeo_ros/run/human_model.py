@@ -40,6 +40,8 @@ class HumanModelError(ValueError):
 
 @dataclass
 class EmotionModel:
+    """One emotion's ridge regression: coefficients, standardization, penalty, and its cross-validated
+    R² beside the raw score's (`helps`: the model beats the raw score)."""
     intercept: float
     coef: List[float]           # one per feature
     mean: List[float]           # feature standardization
@@ -53,6 +55,8 @@ class EmotionModel:
 
 @dataclass
 class HumanModel:
+    """A loaded model file: the scorer it was made for, the study it was fitted on, the features
+    and a model per emotion."""
     path: str
     scorer: Dict[str, str]
     study: dict
