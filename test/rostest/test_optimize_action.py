@@ -253,12 +253,21 @@ class OptimizeRuns(unittest.TestCase):
         n_ok = sum(t["status"] == "ok" for t in trials_of(earlier))
         before = set(glob.glob(os.path.join(self.root, "*_*")))
         fear = sorted(glob.glob(os.path.join(self.root, "fear_*")))[0]
-        # Another emotion's run, named: refused before anything moves, no run directory.
+        # Another emotion's run is usable (every trial teaches every emotion); a run of another space,
+        # named: refused before anything moves, no run directory.
+        other = os.path.join(tempfile.mkdtemp(prefix="borfeo_other_space_"), "fear_run")
+        shutil.copytree(fear, other)
+        with open(os.path.join(other, "run.yaml")) as f:
+            stored = yaml.safe_load(f)
+        stored["space"] = "asymmetric" if stored.get("space") != "asymmetric" else "symmetric"
+        with open(os.path.join(other, "run.yaml"), "w") as f:
+            yaml.safe_dump(stored, f)
         bad = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
-                              "_prior_runs:=" + fear, "_runs_root:=" + self.root], timeout=60,
+                              "_prior_runs:=" + other, "_runs_root:=" + self.root], timeout=60,
                              stderr=subprocess.PIPE, stdout=subprocess.PIPE)
+        shutil.rmtree(os.path.dirname(other), ignore_errors=True)
         self.assertEqual(bad.returncode, 2)
-        self.assertIn(b"emotion 'fear', not 'sadness'", bad.stdout + bad.stderr)
+        self.assertIn(b"space: that run has '%s'" % stored["space"].encode(), bad.stdout + bad.stderr)
         self.assertEqual(set(glob.glob(os.path.join(self.root, "*_*"))), before)
         proc = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
                                "_n_trials:=3", "_n_initial:=2", "_settle:=0.1", "_n_frames:=2", "_report:=false",

@@ -105,10 +105,12 @@ def test_objective_human_model_is_refused_without_a_usable_model_file(tmp_path):
         make_runner(tmp_path, objective="human_model", human_model=str(tmp_path / "none.json")).prepare("sadness")
 
 
-def test_prior_runs_naming_a_run_of_another_emotion_is_refused(tmp_path, cancelled_run):
+def test_prior_runs_take_another_emotions_run_and_refuse_one_of_another_scorer(tmp_path, cancelled_run):
     _, earlier = cancelled_run
-    with pytest.raises(RunConfigError, match="~prior_runs: .*emotion 'sadness', not 'fear'"):
-        make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear")
+    plan = make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=SCORER)
+    assert len(plan.prior) == 3 and plan.prior.runs == [{"dir": earlier.run_dir, "used": 3, "emotion": "sadness"}]
+    with pytest.raises(RunConfigError, match="~prior_runs: .*scorer.version: that run has '1', this one '2'"):
+        make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=ScorerIdentity("analytic", "2"))
 
 
 def test_a_resume_is_refused_outside_the_runs_root_unless_allowed(tmp_path, cancelled_run):

@@ -106,8 +106,9 @@ class RunConfig:
                                                      "candidates by posterior mean; the best re-filmed is the "
                                                      "run's best (0: the best observed trial)",
                                 kept=True, before=0)
-    prior_runs: str = _setting("", "warm start: run directories (comma separated) or auto (every run of this "
-                                   "emotion, robot and space under the runs root) told to the model first",
+    prior_runs: str = _setting("", "warm start: run directories (comma separated) or auto (every run under the "
+                                   "runs root of this robot file, space, scorer and face lock, of any emotion: "
+                                   "each trial valued for this run from its scores) told to the model first",
                                kept=True)
     face_lock: str = _setting("auto", "lock the face box found at neutral for the run: on | off | auto (on when "
                                       "the robot file says the head does not move)", kept=True, before="off")

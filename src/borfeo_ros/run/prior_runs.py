@@ -1,32 +1,56 @@
-"""Warm start: the trials of earlier runs of the same emotion on the same robot.
+"""Warm start: every earlier trial on the same face, camera and scorer, for any emotion.
 
 A second day at the robot need not start from zero: the trials of earlier
 runs (their run directories) are told to the model before the first new
-trial. Only runs that can be trusted to describe the same black box are used:
-the same emotion, robot file (its sha256 in run.yaml), parameter space,
-antagonist encoding and objective. A run named explicitly that does not
-match is an error (a typo should not silently give a cold start); a run
-found by scanning a runs root that does not match is skipped.
+trial. Each trial's log keeps all seven scores, so a trial of a sadness run
+is an observation of fear's objective too: its objective is recomputed for
+the new run's emotion and objective kind from its logged scores
+(objective.objective_value). Only runs that can be trusted to describe the
+same black box are used: the same robot file (its sha256 in run.yaml),
+parameter space, antagonist encoding, scorer (backend and version) and face
+lock. Objectives that need people's ratings (human, blend) cannot be
+recomputed from the scores; for them a run must also have the same emotion
+and objective, and its logged objective is told (the rule before every
+trial taught every emotion).
+
+A run named explicitly that does not match is an error naming each
+mismatch (key, that run's value, this run's); a typo should not silently
+give a cold start. A run found by scanning a runs root that does not match
+is skipped with the same note. Trials whose scores are missing or malformed
+are skipped and counted.
 """
 
 from __future__ import annotations
 
+import math
 import os
-from typing import Dict, List, Optional
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from ..emotions import EMOTIONS
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, objective_value
 from .trial_log import RUN, read_trials
 
-MATCH_KEYS = ("space", "antagonists", "objective")
+# run.yaml keys a run must share with this one (when this one's settings name them).
+MATCH_KEYS = ("space", "antagonists", "face_lock")
+# Objectives computed from the seven scores (human_model with its model too).
+RECOMPUTABLE = OBJECTIVES + MODEL_OBJECTIVES
+
+Mismatch = Tuple[str, object, object]     # (key, that run's value, this run's)
 
 
 class PriorTrials:
-    """What was loaded: points and values to tell, face-hiding poses, and per run a note."""
+    """What was loaded: points and values to tell, face-hiding poses, and per run a note.
+
+    ``scores`` holds each told trial's seven scores (EMOTIONS order) and
+    ``dirs`` the run directory it came from, for a model of all seven."""
 
     def __init__(self):
         self.xs: List[List[int]] = []
         self.ys: List[float] = []
+        self.scores: List[List[float]] = []
+        self.dirs: List[str] = []
         self.hidden: List[List[int]] = []
         self.runs: List[Dict] = []
 
@@ -42,25 +66,73 @@ def _read_config(run_dir):
     path = os.path.join(run_dir, RUN)
     if not os.path.isfile(path):
         return None
-    with open(path) as f:
-        return yaml.safe_load(f) or {}
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
+def _scorer_of(config):
+    s = config.get("scorer")
+    if not isinstance(s, dict):
+        return None
+    return {"backend": s.get("backend"), "version": None if s.get("version") is None else str(s.get("version"))}
+
+
+def _short(v):
+    return v[:12] if isinstance(v, str) and len(v) == 64 else v
+
+
+def mismatches(config, emotion, robot_sha256, settings) -> List[Mismatch]:
+    """Every way a run's run.yaml does not describe this run's black box: [(key, theirs, ours)].
+
+    ``settings`` may name space, antagonists, face_lock (compared with the
+    run's), scorer ({backend, version}: compared when given and not None),
+    objective and human_objective (a rated objective also needs the same
+    emotion and objective)."""
+    out = []
+    sha = (config.get("robot") or {}).get("sha256") if isinstance(config.get("robot"), dict) else None
+    if not sha or sha != robot_sha256:
+        out.append(("robot.sha256", _short(sha) or "missing", _short(robot_sha256)))
+    for key in MATCH_KEYS:
+        if key in settings:
+            theirs = config.get(key, settings[key])      # a run.yaml older than the key: not compared
+            if theirs != settings[key]:
+                out.append((key, theirs, settings[key]))
+    ours = settings.get("scorer")
+    if ours is not None:
+        ours = {"backend": ours.get("backend"), "version": None if ours.get("version") is None
+                else str(ours.get("version"))}
+        theirs = _scorer_of(config) or {"backend": "missing", "version": "missing"}
+        for part in ("backend", "version"):
+            if theirs[part] != ours[part]:
+                out.append(("scorer." + part, theirs[part], ours[part]))
+    kind = settings.get("objective", "target")
+    if kind not in RECOMPUTABLE:
+        # Ratings are not in the scores: only a run rated for the same emotion the same way.
+        for key, ours_v in (("emotion", emotion), ("objective", kind),
+                            ("human_objective", settings.get("human_objective", "target"))):
+            theirs_v = config.get(key, "target" if key == "human_objective" else None)
+            if theirs_v != ours_v:
+                out.append((key, theirs_v, ours_v))
+    return out
+
+
+def describe(found: Sequence[Mismatch]) -> str:
+    """'key: that run has X, this one Y; ...' for a list of mismatches."""
+    return "; ".join("%s: that run has %r, this one %r" % m for m in found)
 
 
 def mismatch(config, emotion, robot_sha256, settings):
     """Why a run's run.yaml does not describe the same black box (None: it does)."""
-    if config.get("emotion") != emotion:
-        return "emotion %r, not %r" % (config.get("emotion"), emotion)
-    sha = (config.get("robot") or {}).get("sha256")
-    if not sha or sha != robot_sha256:
-        return "robot file hash %s, not %s" % ((sha or "missing")[:12], robot_sha256[:12])
-    for key in MATCH_KEYS:
-        if key in settings and config.get(key, settings[key]) != settings[key]:
-            return "%s %r, not %r" % (key, config.get(key), settings[key])
-    return None
+    found = mismatches(config, emotion, robot_sha256, settings)
+    return describe(found) if found else None
 
 
 def find_prior_runs(runs_root, emotion, robot_sha256, settings=None, exclude=()):
-    """Run directories under runs_root (one level) that match; oldest first."""
+    """Run directories under runs_root (one level) that match, of any emotion; oldest name first."""
     if not os.path.isdir(runs_root):
         return []
     skip = {os.path.realpath(p) for p in exclude if p}
@@ -75,19 +147,39 @@ def find_prior_runs(runs_root, emotion, robot_sha256, settings=None, exclude=())
     return out
 
 
-def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, strict=True):
-    """The usable trials of `run_dirs` for a model over `space`.
+def logged_scores(trial) -> Optional[List[float]]:
+    """A trial's seven scores in EMOTIONS order, or None when missing or malformed."""
+    s = trial.get("scores")
+    if isinstance(s, dict):
+        s = [s.get(e) for e in EMOTIONS]
+    if not isinstance(s, (list, tuple)) or len(s) != len(EMOTIONS):
+        return None
+    out = []
+    for v in s:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            return None
+        out.append(float(v))
+    return out
 
-    ``settings``: the new run's space, antagonists and objective (compared
-    with each run's). ``strict``: a listed run that is missing or does not
-    match raises ValueError (else it is skipped with a note). Trials with
-    status ok are told with their objective; face-hiding poses
-    (failure_cause pose) are returned in ``hidden``; other failures and
-    confirm-phase re-films of the same pose are kept as they are (every
-    re-film is a real observation)."""
+
+def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, strict=True, model=None):
+    """The usable trials of `run_dirs` for a model over `space`, valued for `emotion`.
+
+    ``settings``: the new run's space, antagonists, face_lock, scorer and
+    objective (see mismatches). ``strict``: a listed run that is missing or
+    does not match raises ValueError (else it is skipped with a note). Trials
+    with status ok are told with their objective recomputed from their
+    logged scores for `emotion` and the objective kind (`model`: the human
+    model of objective human_model); a trial without usable scores is
+    skipped and counted (no_scores). Face-hiding poses (failure_cause pose)
+    are returned in ``hidden``; other failures and confirm-phase re-films of
+    the same pose are kept as they are (every re-film is a real
+    observation)."""
     if not robot_sha256:
         raise ValueError("the robot file's sha256 is needed to match earlier runs")
     settings = settings or {}
+    kind = settings.get("objective", "target")
+    recompute = kind in RECOMPUTABLE
     out = PriorTrials()
     for d in run_dirs:
         cfg = _read_config(d)
@@ -98,22 +190,40 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
             out.runs.append({"dir": d, "used": 0, "skipped": why})
             continue
         trials, problem = read_trials(d)
-        used = bad = 0
+        used = bad = no_scores = 0
         for t in trials:
             p = t.get("params")
             if not isinstance(p, list) or len(p) != space.n_dims or not all(
-                    lo <= int(v) <= hi for v, (lo, hi) in zip(p, space.bounds)):
+                    isinstance(v, (int, float)) and lo <= int(v) <= hi for v, (lo, hi) in zip(p, space.bounds)):
                 bad += 1
                 continue
-            if t.get("status") == "ok" and t.get("objective") is not None:
-                out.xs.append([int(v) for v in p])
-                out.ys.append(float(t["objective"]))
+            x = [int(v) for v in p]
+            if t.get("status") == "ok":
+                scores = logged_scores(t)
+                if recompute:
+                    if scores is None:
+                        no_scores += 1
+                        continue
+                    y = objective_value(scores, emotion, kind, model)
+                else:
+                    y = t.get("objective")
+                    if isinstance(y, bool) or not isinstance(y, (int, float)) or not math.isfinite(float(y)):
+                        no_scores += 1
+                        continue
+                out.xs.append(x)
+                out.ys.append(float(y))
+                out.scores.append(scores)
+                out.dirs.append(d)
                 used += 1
             elif t.get("failure_cause") == "pose":
-                out.hidden.append([int(v) for v in p])
+                out.hidden.append(x)
         note = {"dir": d, "used": used}
+        if cfg.get("emotion") and cfg.get("emotion") != emotion:
+            note["emotion"] = cfg.get("emotion")
         if bad:
             note["outside_space"] = bad
+        if no_scores:
+            note["no_scores"] = no_scores
         if problem:
             note["problem"] = problem
         out.runs.append(note)

@@ -129,6 +129,16 @@ def package_versions() -> dict:
             "scikit-optimize": skopt.__version__, "scikit-learn": sklearn.__version__}
 
 
+def prior_settings(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()) -> dict:
+    """What an earlier run must share with a run of `cfg` scored by `scorer` (prior_runs.mismatches);
+    the scorer only when it has said its backend."""
+    settings = {"space": cfg.space, "antagonists": cfg.antagonists, "face_lock": cfg.face_lock,
+                "objective": cfg.objective, "human_objective": cfg.human_objective}
+    if scorer.backend:
+        settings["scorer"] = scorer.record()
+    return settings
+
+
 def seeds_for(cfg: RunConfig, library) -> list:
     """[(label, values)] the run evaluates first: the emotion's prototype and the saved earlier best."""
     seeds = []
@@ -187,8 +197,8 @@ class Runner:
                 raise RunConfigError("extend_to lengthens a resumed run; a new run takes n_trials")
             run_dir, stored, cfg = "", None, asked
         warnings = cfg.validate()
-        return Plan(cfg, warnings, self.human_model(cfg, scorer), run_dir, stored,
-                    self.prior_trials(cfg, run_dir, stored))
+        model = self.human_model(cfg, scorer)
+        return Plan(cfg, warnings, model, run_dir, stored, self.prior_trials(cfg, run_dir, stored, scorer, model))
 
     def resume_dir(self, path: str) -> str:
         """The real path of a run to resume; refused outside the runs root unless allowed."""
@@ -199,12 +209,14 @@ class Runner:
                                  "allows it)" % (run_dir, root))
         return run_dir
 
-    def prior_trials(self, cfg: RunConfig, run_dir: str = "", stored: Optional[dict] = None) -> PriorTrials:
-        """~prior_runs: the earlier runs' trials, refused when a named run does not match this one.
+    def prior_trials(self, cfg: RunConfig, run_dir: str = "", stored: Optional[dict] = None,
+                     scorer: ScorerIdentity = ScorerIdentity(), model=None) -> PriorTrials:
+        """~prior_runs: the earlier runs' trials (of any emotion, valued for this run's), refused
+        when a named run does not match this one; the scorer is compared once it has said what it is.
         A resumed run takes the runs it was started with (auto would find newer ones)."""
         if not cfg.prior_runs:
             return PriorTrials()
-        settings = {"space": cfg.space, "antagonists": cfg.antagonists, "objective": cfg.objective}
+        settings = prior_settings(cfg, scorer)
         told = ((stored or {}).get("prior_trials") or {}).get("runs")
         if run_dir and told is not None:
             dirs, strict = [r["dir"] for r in told if r.get("used")], False
@@ -215,7 +227,8 @@ class Runner:
             dirs, strict = split_dirs(cfg.prior_runs), True
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
         try:
-            return load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict)
+            return load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict,
+                                     model=model)
         except ValueError as e:
             raise RunConfigError("~prior_runs: %s" % e) from None
 
