@@ -9,9 +9,8 @@ so to a layer. The test fails naming the file, the line and the import when
 code imports a layer its row does not allow, when a file of src/ belongs to
 no row, and when the table claims a dependency that no code has.
 
-The links of README.md and docs/ (but benchmarks.md, which keeps its own
-record) are checked too: every relative link names a file that exists, and a
-#fragment a heading of it.
+The links of README.md and docs/ are checked too: every relative link names
+a file that exists, and a #fragment a heading of it.
 """
 import os
 import re
@@ -171,7 +170,7 @@ def anchors(path):
 def pages():
     docs = os.path.join(REPO, "docs")
     return [os.path.join(REPO, "README.md")] + sorted(
-        os.path.join(docs, f) for f in os.listdir(docs) if f.endswith(".md") and f != "benchmarks.md")
+        os.path.join(docs, f) for f in os.listdir(docs) if f.endswith(".md"))
 
 
 def test_every_link_of_the_readme_and_the_docs_resolves():
