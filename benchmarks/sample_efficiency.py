@@ -26,7 +26,7 @@ Methods (--methods, comma separated):
                 e.g. borfeo:kappa=1.0 or borfeo:n_initial=20,initial_point_generator=sobol;
                 also gp_restarts=N (restarts of skopt's GP hyperparameter fit),
                 gp_prior=none (skopt's GP throughout), objective_warp=none (the GP of
-                the raw score: the default before 2026-12-15's fourth pass); the
+                the raw score, not its logit); the
                 variants measured and not kept (proposers/): acq_func=LogEI (borfeo's
                 own search), acq_search=local (GP-UCB by that search), hidden_face=model
                 (a visibility model for poses that hid the face);
@@ -620,7 +620,7 @@ def plot(report, folder):
         bx.set_title("the chosen expression, re-filmed")
         bx.grid(alpha=0.3, axis="y")
         fig.tight_layout()
-        p = os.path.join(folder, "bench_%s.png" % e)
+        p = os.path.join(folder, "convergence_%s.png" % e)
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)
@@ -671,7 +671,7 @@ def main(argv=None):
     p.add_argument("--workers", type=int, default=1, help="processes (<= 2 on the shared machine)")
     p.add_argument("--out", default=None, help="prefix of <out>.jsonl (one line per run, resumable), "
                    "<out>.json (summary) and <out>.csv (every trial); default /tmp/borfeo_bench/sample_efficiency")
-    p.add_argument("--plots", default=None, help="folder for bench_<emotion>.png (default docs/images; "
+    p.add_argument("--plots", default=None, help="folder for convergence_<emotion>.png (default docs/images; "
                    "with --quick the --out folder)")
     p.add_argument("--rescore", type=int, default=8, help="held-out frames to re-score each best trial")
     p.add_argument("--noise", type=float, default=common.DEFAULT_CAMERA["noise"])
