@@ -17,22 +17,24 @@ from borfeo_ros.run.optimizer import ExpressionOptimizer
 from .searched import OPTIONS as SEARCHED_OPTIONS
 from .searched import SearchedAcquisition
 
-# option -> (the value the optimizer runs, where docs/benchmarks.md records what the others did)
+# option -> (the value the optimizer runs, the row of docs/benchmarks.md's "Tried and rejected" that
+# records what the others did)
 DELETED = {
-    "kappa_final": (None, "the falling kappa: fifth pass ('What else was tried for the late search': kappa falls "
-                          "to 1.0 between 30 and 70, 40 and 90, 20 and 60), third and ninth passes"),
+    "kappa_final": (None, "the falling kappa: 1.96 to 1.0 between 30 and 70 observations, within noise of the "
+                          "launch on every emotion"),
     "kappa_decay_from": (0, "the falling kappa (see kappa_final)"),
     "kappa_decay_to": (0, "the falling kappa (see kappa_final)"),
-    "gp_warm_start": (False, "skopt's maximum-likelihood fit started from the previous kernel: second pass, "
-                             "'Pilots on the locked face' (0.355 on happiness @100)"),
-    "thompson_scale": (1.0, "a tempered Thompson draw: sixth pass (thompson_scale 0.5)"),
-    "local_starts": (0, "local refinement from the best points seen: second pass pilots, fourth pass ('No local "
-                        "refinement'), ninth pass"),
-    "gp_kernel": ("matern52", "the MAP GP's kernel is Matern 5/2; rbf was never measured"),
+    "gp_warm_start": (False, "the maximum-likelihood fit warm-started from the last kernel: happiness @100 "
+                             "0.355 against 0.521 started cold"),
+    "thompson_scale": (1.0, "a tempered Thompson draw (thompson_scale 0.5): behind at both budgets on every "
+                            "emotion but sadness at 100 trials"),
+    "local_starts": (0, "local refinement from the best points seen: sadness @100 0.873 against 0.912 "
+                        "without it"),
+    "gp_kernel": ("matern52", "the MAP GP's kernel is Matern 5/2; an RBF kernel had a 3-seed pilot only"),
 }
 DELETED_VALUES = {
-    ("acq_func", "EI"): "skopt's EI: second pass pilots ('MAP GP for 40, EI', 'skopt's GP, EI'), sixth, seventh "
-                        "and eighth passes (EI early, xi 0.3 and 1.0)",
+    ("acq_func", "EI"): "skopt's EI, throughout or in trials 11-30: behind GP-UCB at 100 trials on fear, "
+                        "happiness and surprise",
 }
 
 
@@ -49,7 +51,8 @@ def make_optimizer(space, **options):
     gone += ["%s=%s (%s)" % (name, value, why) for (name, value), why in DELETED_VALUES.items()
              if options.get(name) == value]
     if gone:
-        raise ValueError("removed from the optimizer, recorded in docs/benchmarks.md: %s" % "; ".join(gone))
+        raise ValueError("removed from the optimizer, recorded in docs/benchmarks.md ('Tried and rejected'): %s"
+                         % "; ".join(gone))
     if any(name in options for name in SEARCHED_OPTIONS):
         return SearchedAcquisition(space, **options)
     return ExpressionOptimizer(space, **options)

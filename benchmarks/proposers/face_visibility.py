@@ -9,7 +9,7 @@ optimizer keeps its proposals where the face is probably visible
 (borfeo:hidden_face=model, searched.SearchedAcquisition). On the simulated face in
 detector mode it lost 2-4 times more trials than telling the worst value on
 three emotions of four, most of them after trial 30 (docs/benchmarks.md,
-eleventh pass), so the optimizer tells the worst value and this stays a benchmark variant.
+"Tried and rejected"), so the optimizer tells the worst value and this stays a benchmark variant.
 
 The classifier's kernel is the objective GP's Matern with half its fitted
 length scales, held fixed: with a handful of hidden poses there is too little

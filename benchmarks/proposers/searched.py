@@ -3,12 +3,12 @@ for poses that hid the face: variants of the launch's optimizer that were measur
 and not kept (docs/benchmarks.md), for the benchmarks to run again.
 
 * `acq_func=LogEI`: log expected improvement (acquisition.py, Ament et al. 2023),
-  searched as Optuna's GP sampler searches its own (tenth pass; `xi` its margin);
-* `acq_search=local`: GP-UCB, with the launch's kappas, by the same search (tenth pass);
+  searched as Optuna's GP sampler searches its own (`xi` its margin);
+* `acq_search=local`: GP-UCB, with the launch's kappas, by the same search;
 * `acq_bound_points=N`: that search's candidates on the bounds (0: none);
 * `hidden_face=model`: once the model guides, a pose that hid the face is not told
   as the worst value; proposals stay where face_visibility.py expects a face
-  (eleventh pass, detector mode).
+  (measured in detector mode).
 
 Everything else (the GP, the warp, the seeds, the exploiting steps, the Thompson
 draws where one is due) is the launch's ExpressionOptimizer.
@@ -77,7 +77,7 @@ class SearchedAcquisition(ExpressionOptimizer):
         surprise, whose faces sit on the bounds). L-BFGS-B climbs from the
         n_restarts_optimizer best of them and from the best point seen.
         LogEI is finite and smooth where EI is a flat zero (acquisition.py),
-        so the climb has a gradient to follow (docs/benchmarks.md, tenth pass).
+        so the climb has a gradient to follow (docs/benchmarks.md, "Tried and rejected").
         visible_only: only where the visibility model expects the face to stay
         visible (hidden_face model); if no candidate is, the likeliest one."""
         sk, model = self._opt, self.model

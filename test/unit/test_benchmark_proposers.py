@@ -36,13 +36,14 @@ def test_a_variant_string_builds_its_proposer_and_the_launch_string_the_launch_o
 
 @pytest.mark.parametrize("options, recorded", [
     (dict(kappa_final=1.0, kappa_decay_from=30, kappa_decay_to=70), "kappa_decay_from (the falling kappa"),
-    (dict(gp_warm_start=True), "gp_warm_start (skopt's maximum-likelihood fit started from the previous kernel"),
-    (dict(thompson_scale=0.5), "thompson_scale (a tempered Thompson draw: sixth pass"),
+    (dict(gp_warm_start=True), "gp_warm_start (the maximum-likelihood fit warm-started from the last kernel"),
+    (dict(thompson_scale=0.5), "thompson_scale (a tempered Thompson draw"),
     (dict(local_starts=3), "local_starts (local refinement"),
-    (dict(acq_func="EI"), "acq_func=EI (skopt's EI: second pass pilots"),
+    (dict(acq_func="EI"), "acq_func=EI (skopt's EI, throughout or in trials 11-30"),
 ])
 def test_a_deleted_variant_is_refused_with_where_its_figures_are(options, recorded):
-    said = "removed from the optimizer, recorded in docs/benchmarks.md: .*" + re.escape(recorded)
+    said = r"removed from the optimizer, recorded in docs/benchmarks.md \('Tried and rejected'\): .*"
+    said += re.escape(recorded)
     with pytest.raises(ValueError, match=said):
         make_optimizer(SPACE, **options)
 

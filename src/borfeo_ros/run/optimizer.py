@@ -167,7 +167,7 @@ class ExpressionOptimizer:
         proposals put nearly every axis on a bound. A draw is high wherever the
         model finds a better face plausible, inside the box too: on sadness
         that finds the better faces with the upper lip raiser mid-range
-        (docs/benchmarks.md, "sixth pass")."""
+        (docs/benchmarks.md, "What the launch runs" and "Tried and rejected")."""
         sk, model = self._opt, self.model
         cands = self._random_and_near_best(self.settings.thompson.thompson_candidates)
         X = sk.space.transform(cands.tolist())

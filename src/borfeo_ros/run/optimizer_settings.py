@@ -61,13 +61,13 @@ class GpUcb(_Settings):
     From `kappa_exploit_from` observations on (0: never) every other proposal takes
     the smaller `kappa_exploit`: one step refines the best region, the next still
     explores, so a run neither stalls late nor stops looking for another basin
-    (docs/benchmarks.md, "fifth pass"). Keyed on observations, not on the budget,
+    (docs/benchmarks.md, "Tried and rejected"). Keyed on observations, not on the budget,
     so a resumed or extended run proposes with the kappa it would have had.
 
     skopt's search: `acq_points` random candidates, then (acq_optimizer lbfgs or
     auto) L-BFGS from the `n_restarts_optimizer` best of them. Another count of
     candidates is another random stream with the same settings: how
-    docs/benchmarks.md ("ninth pass") measures that noise.
+    docs/benchmarks.md ("Set-up", random streams) measures that noise.
     """
     kappa: float = 1.96
     kappa_exploit: Optional[float] = None
@@ -103,8 +103,8 @@ class ThompsonDraws(_Settings):
     counted from the first model proposal if that comes later; GP-UCB's exploiting
     steps stay GP-UCB. A draw ranks `thompson_candidates` uniform points and
     `thompson_local` copies of the `thompson_top` best points seen, each with
-    1..`thompson_redraw` coordinates drawn anew (docs/benchmarks.md, sixth and
-    eleventh passes).
+    1..`thompson_redraw` coordinates drawn anew (docs/benchmarks.md, "What
+    the launch runs").
     """
     thompson_from: int = 0
     thompson_every: int = 1
