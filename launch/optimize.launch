@@ -3,7 +3,7 @@
        The launch ends when the run ends. -->
   <arg name="emotion" default="none" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; none: wait for actionlib goals on /borfeo/optimize"/>
   <arg name="n_trials" default="100" doc="trials per run, the initial ones included (100, as in the paper)"/>
-  <arg name="n_initial" default="7" doc="space-filling (Latin hypercube) trials before the GP guides the search, after the prototype (the paper: 10; docs/benchmarks.md, eleventh pass)"/>
+  <arg name="n_initial" default="7" doc="space-filling (Latin hypercube) trials before the GP guides the search, after the prototype (the paper: 10; docs/benchmarks.md)"/>
   <arg name="seed" default="0" doc="random seed of the optimizer (same seed, same proposals)"/>
   <arg name="sim" default="true" doc="true: the simulated Nikola and its camera; false: the real controller and camera_node"/>
   <arg name="backend" default="minixception" doc="emotion scorer: minixception (offline, default) | pyfeat (the paper's ResMaskNet, in the py-feat venv)"/>
@@ -29,7 +29,7 @@
   <arg name="kappa" default="1.96" doc="GP-UCB exploration weight (larger: explore more)"/>
   <arg name="kappa_exploit" default="0.5" doc="GP-UCB's kappa for every other proposal after kappa_exploit_from observations: a refining step between exploring ones (docs/benchmarks.md)"/>
   <arg name="kappa_exploit_from" default="30" doc="observations after which every other proposal takes kappa_exploit (0: kappa throughout, the paper's)"/>
-  <arg name="thompson_every" default="3" doc="every k-th exploring proposal is a Thompson draw of the GP instead of GP-UCB's maximum, which tries actuators mid-range (sadness's better faces need one there); 0: GP-UCB throughout, the paper's (docs/benchmarks.md, eleventh pass)"/>
+  <arg name="thompson_every" default="3" doc="every k-th exploring proposal is a Thompson draw of the GP instead of GP-UCB's maximum, which tries actuators mid-range (sadness's better faces need one there); 0: GP-UCB throughout, the paper's (docs/benchmarks.md)"/>
   <arg name="gp_restarts" default="0" doc="extra starts of the GP kernel fit (2: skopt's own; ~0.4 s more per trial at 100 trials, during the return to neutral)"/>
   <arg name="gp_prior" default="dim_scaled" doc="dim_scaled: the GP fitted by MAP with length-scale and noise priors for the first gp_prior_until trials (docs/benchmarks.md); none: maximum likelihood throughout (the paper's)"/>
   <arg name="objective_warp" default="auto" doc="logit: the GP models the logit of the objective on its 0..1 (margin: -1..1) range, so faces that all score near 0 still differ (docs/benchmarks.md); none: the objective itself (the paper's); auto: logit for the scorer's objectives, none for people's ratings"/>

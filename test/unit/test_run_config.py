@@ -117,7 +117,7 @@ def test_a_removed_setting_at_the_optimizers_value_is_ignored_and_another_is_ref
         RunConfig().resumed(RunConfig.from_stored(read_run_config(str(tmp_path))), asked=RunConfig(emotion="fear"))
     said = str(e.value)
     assert said.startswith("run.yaml: acquisition 'logei' is a removed setting (LogEI (logei) was measured and not "
-                           "kept: docs/benchmarks.md, tenth and eleventh passes")
+                           "kept: docs/benchmarks.md, Tried and rejected")
     assert "local_starts 3 is a removed setting" in said and "the optimizer runs local_starts 0 only" in said
     assert said.endswith("; this run cannot be resumed")
     # as a node parameter: the launch's own values pass, another is refused

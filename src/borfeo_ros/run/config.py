@@ -20,7 +20,7 @@ from .objective_warp import WARPS
 from .optimizer_settings import GP_PRIORS
 
 
-# The optimizer's defaults (docs/benchmarks.md, "Issue 16", says why these).
+# The optimizer's defaults (docs/benchmarks.md, "What the launch runs" and "Tried and rejected", says why these).
 GP_PRIOR_DEFAULT = "dim_scaled"
 GP_NOISE_LOC_DEFAULT = -1.0
 GP_PRIOR_UNTIL_DEFAULT = 40
@@ -55,12 +55,12 @@ FACE_LOCK_RULES = ("auto", "on", "off")
 # Settings a run.yaml may still have, removed from the optimizer: the value it runs,
 # and what became of the others (benchmarks/proposers/ runs the variants kept there).
 REMOVED_SETTINGS = {
-    "acquisition": ("ucb", "LogEI (logei) was measured and not kept: docs/benchmarks.md, tenth and eleventh "
-                           "passes; the benchmarks run it as borfeo:acq_func=LogEI"),
-    "acq_search": ("skopt", "the local search (local) was measured and not kept: docs/benchmarks.md, tenth pass; "
-                            "the benchmarks run it as borfeo:acq_search=local"),
-    "local_starts": (0, "local refinement was measured and not kept: docs/benchmarks.md, second and fourth "
-                        "passes; its code is gone"),
+    "acquisition": ("ucb", "LogEI (logei) was measured and not kept: docs/benchmarks.md, Tried and "
+                           "rejected; the benchmarks run it as borfeo:acq_func=LogEI"),
+    "acq_search": ("skopt", "the local search (local) was measured and not kept: docs/benchmarks.md, Tried and "
+                            "rejected; the benchmarks run it as borfeo:acq_search=local"),
+    "local_starts": (0, "local refinement was measured and not kept: docs/benchmarks.md, Tried and "
+                        "rejected; its code is gone"),
 }
 
 
@@ -72,7 +72,7 @@ class RunConfig:
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
     n_initial: int = _setting(N_INITIAL_DEFAULT, "space-filling trials before the GP guides the search (the "
-                                                 "paper: 10; docs/benchmarks.md, eleventh pass)", kept=True)
+                                                 "paper: 10; docs/benchmarks.md)", kept=True)
     seed: int = _setting(0, "the optimizer's random seed", kept=True)
     space: str = _setting("symmetric", "parameter space of the robot file (symmetric: the paper's)", kept=True)
     antagonists: str = _setting("signed", "antagonist pairs as one signed axis (signed) or the weaker one "
@@ -87,7 +87,7 @@ class RunConfig:
     thompson_every: int = _setting(THOMPSON_EVERY_DEFAULT, "every k-th exploring proposal, "
                                    "from the model's first on, is a Thompson draw of the GP (over random "
                                    "points and copies of the best ones) instead of GP-UCB's maximum; the "
-                                   "exploiting ones stay GP-UCB (docs/benchmarks.md, eleventh pass; 0: GP-UCB "
+                                   "exploiting ones stay GP-UCB (docs/benchmarks.md; 0: GP-UCB "
                                    "throughout, the paper's)", kept=True, before=0)
     gp_restarts: int = _setting(0, "extra starts of the GP kernel fit", kept=True)
     initial_point_generator: str = _setting("lhs", "how the initial points are drawn (skopt's names)", kept=True)
