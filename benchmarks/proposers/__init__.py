@@ -30,7 +30,7 @@ DELETED = {
                             "emotion but sadness at 100 trials"),
     "local_starts": (0, "local refinement from the best points seen: sadness @100 0.873 against 0.912 "
                         "without it"),
-    "gp_kernel": ("matern52", "the MAP GP's kernel is Matern 5/2; an RBF kernel had a 3-seed pilot only"),
+    "gp_kernel": ("matern52", "the MAP GP's kernel is Matern 5/2; an RBF kernel's 3-seed pilot was no different"),
 }
 DELETED_VALUES = {
     ("acq_func", "EI"): "skopt's EI, throughout or in trials 11-30: behind GP-UCB at 100 trials on fear, "
