@@ -16,7 +16,7 @@ the locked box. On the frames where Haar finds the face it also reports how
 much the locked box changes the score of the target emotion (the crop moves
 by the detector's jitter), so the lock's effect on the objective is in view.
 
-    .venv/bin/python benchmarks/face_lock.py /tmp/borfeo_bench16/full.jsonl --methods borfeo
+    .venv/bin/python benchmarks/face_lock.py /tmp/borfeo_bench/full.jsonl --methods borfeo_proto
 """
 
 import argparse
