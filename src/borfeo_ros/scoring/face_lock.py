@@ -4,8 +4,8 @@ Nikola's head axes are fixed during a run, so the face stays where it was at
 neutral. The Haar detector, run on every frame, loses faces with a wide-open
 jaw or shut lids -- exactly the poses an optimizer explores -- and every such
 frame is a trial lost. Locked, the box found on the neutral face is used for
-every frame: no detection, no lost face, the same framing throughout (and a
-third of the per-frame cost, docs/benchmarks.md).
+every frame: no detection, no lost face, the same framing throughout (and about
+a sixth of the per-frame cost: 1.3 ms against 8.5 ms, docs/benchmarks.md).
 
 ``lock_box`` turns the results of a few neutral frames into the box to lock;
 ``FaceBoxLock`` holds it on a backend that takes a fixed ``face_box``
