@@ -55,6 +55,7 @@ catkin_install_python(PROGRAMS
   scripts/rating_study
   scripts/render_prototypes
   scripts/report
+  scripts/self_model
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
 install(DIRECTORY config data launch

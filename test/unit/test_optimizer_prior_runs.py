@@ -65,7 +65,8 @@ def test_loading_keeps_ok_trials_and_hidden_poses_and_refuses_a_wrong_run(tmp_pa
     assert prior.hidden == [p[1]]
     assert prior.record()["runs"][0] == {"dir": d, "used": 2, "outside_space": 1}
     other = make_run(tmp_path, "fear_other", sha="f" * 64)
-    with pytest.raises(ValueError, match="robot.sha256: that run has 'ffffffffffff', this one '%s'" % ROBOT.sha256[:12]):
+    refusal = "robot.sha256: that run has 'ffffffffffff', this one '%s'" % ROBOT.sha256[:12]
+    with pytest.raises(ValueError, match=refusal):
         load_prior_trials([d, other], "fear", ROBOT.sha256, SPACE, SETTINGS)
     with pytest.raises(ValueError, match="not a run directory"):
         load_prior_trials([str(tmp_path)], "fear", ROBOT.sha256, SPACE, SETTINGS)
