@@ -385,3 +385,28 @@ def test_mappings_as_the_console_posts_them():
     g = PreferenceGP(BOUNDS2, **FIXED).fit(SMALL_POSES, answers)
     assert g.raters_ == ["tablet-1", "tablet-2"]
     assert g.prob_better(SMALL_POSES[1], SMALL_POSES[0]) > 0.5
+
+
+def test_candidate_poses_are_repaired_unique_and_new():
+    rng = np.random.default_rng(10)
+    lo = np.array([b[0] for b in SPACE.bounds])
+    hi = np.array([b[1] for b in SPACE.bounds])
+    tried = [SPACE.repaired(list(rng.integers(lo, hi + 1))) for _ in range(5)]
+    cands = P.candidate_poses(SPACE, rng=1, n_random=100, around=[tried[0]], n_local=100, exclude=tried)
+    assert cands.shape[1] == SPACE.n_dims and 150 < len(cands) <= 200
+    assert len({tuple(c) for c in cands}) == len(cands)
+    assert not {tuple(c) for c in cands} & {tuple(t) for t in tried}
+    for c in cands[::10]:
+        assert SPACE.repaired(list(c)) == list(c)
+    assert np.all(cands >= lo) and np.all(cands <= hi)
+    # the local half sits near the centre
+    span = np.maximum(hi - lo, 1)
+    near = np.abs((cands - np.array(tried[0])) / span).max(1) < 0.3
+    assert near.sum() >= 80
+    # and a model picks among them
+    answers = [Comparison(0, k, "trial", "r") for k in range(1, 5)]
+    g = PreferenceGP(SPACE).fit(tried, answers)
+    k = g.next_pose(cands, "ucb", kappa=1.0)
+    assert 0 <= k < len(cands)
+    plain = P.candidate_poses([(0, 10), (0, 10)], rng=2, n_random=30)
+    assert plain.shape[1] == 2 and len(plain) <= 30

@@ -535,6 +535,36 @@ class PreferenceGP:
                     n_comparisons=int(len(self.comparisons_)), fit_seconds=float(self.fit_seconds_))
 
 
+def candidate_poses(space, rng=None, n_random=400, around=(), n_local=400, width=0.05, exclude=()):
+    """Integer poses for :meth:`PreferenceGP.next_pose` to choose among, as an (n, d) array.
+
+    ``n_random`` uniform over the space's box, and ``n_local`` Gaussian steps
+    (sd ``width`` of each dimension's span) about the poses in ``around``
+    (e.g. the incumbent), rounded and clipped to the bounds; with a
+    ParameterSpace, repaired (its antagonist and limit rules), as the loop's
+    optimizer does, so each candidate is a pose the face can take. Duplicates and
+    the poses in ``exclude`` (those already tried) are left out.
+    """
+    rng = np.random.default_rng(rng)
+    b = np.asarray(getattr(space, "bounds", space), dtype=float)
+    lo, hi = b[:, 0].astype(int), b[:, 1].astype(int)
+    rows = [rng.integers(lo, hi + 1, size=(int(n_random), len(b)))]
+    around = [np.asarray(a, dtype=float) for a in around]
+    if around and n_local > 0:
+        centres = np.array(around)[rng.integers(0, len(around), int(n_local))]
+        steps = rng.standard_normal(centres.shape) * width * np.maximum(hi - lo, 1)
+        rows.append(np.clip(np.rint(centres + steps), lo, hi).astype(int))
+    repair = getattr(space, "repaired", None)
+    seen = {tuple(int(v) for v in p) for p in exclude}
+    out = []
+    for p in np.concatenate(rows):
+        p = tuple(int(v) for v in (repair(list(p)) if repair else p))
+        if p not in seen:
+            seen.add(p)
+            out.append(p)
+    return np.array(out, dtype=int).reshape(len(out), len(b))
+
+
 def simulate_answers(utility, pairs, noise=0.3, tie_margin=0.0, raters=("",), rng=None):
     """Answers of simulated raters whose latent judgment is `utility` (one value per pose).
 
@@ -554,4 +584,4 @@ def simulate_answers(utility, pairs, noise=0.3, tie_margin=0.0, raters=("",), rn
     return out
 
 
-__all__ = ["CHOICES", "Comparison", "PreferenceGP", "as_comparison", "simulate_answers"]
+__all__ = ["CHOICES", "Comparison", "PreferenceGP", "as_comparison", "candidate_poses", "simulate_answers"]
