@@ -11,7 +11,8 @@ posterior), a prediction of the seven scores with their uncertainty for a batch 
 poses, and the search for each emotion's predicted best; and it prints per emotion
 the predicted best reachable score with its 90% interval, the best trial the data
 holds, and the simulated face's re-scored mean at the predicted best pose (five
-frames), a check on the model.
+frames), a check on the model; and, fitted on 80% of the largest set, how often the
+other 20% fall inside their 90% intervals.
 
     .venv/bin/python benchmarks/self_model_cost.py [--sizes 100,300,1000] [--repeats 3]
     .venv/bin/python benchmarks/self_model_cost.py --write-runs /tmp/sim_runs   # a simulated runs root too
@@ -147,6 +148,20 @@ def main(argv=None):
         b["rescored"] = float(np.mean(again))
         print("  %-9s %.3f [%.3f, %.3f]   best trial %.3f   re-scored %.3f" % (
             e, b["score"], b["low"], b["high"], b["best_trial"], b["rescored"]))
+    # Held out: fitted on 80% of the trials, how often the other 20% fall in their 90% interval.
+    pick = np.random.default_rng(args.seed + 2).permutation(n)
+    test, train = pick[: n // 5], pick[n // 5:]
+    held = SelfModel(params[train], scores[train], box.space.bounds, seed=args.seed)
+    med, lo, hi = held.predict(params[test])
+    y = np.clip(scores[test], held.warp.eps, 1.0 - held.warp.eps)      # the scale's floor: 0.0004 is 0.001
+    figures["held_out"] = {}
+    print("\nheld out (fitted on %d, %d others): share inside the 90%% interval, error of the median" % (
+        len(train), len(test)))
+    for i, e in enumerate(EMOTIONS):
+        inside = float(np.mean((lo[:, i] <= y[:, i] + 1e-12) & (y[:, i] <= hi[:, i] + 1e-12)))
+        rmse = float(np.sqrt(np.mean((med[:, i] - scores[test, i]) ** 2)))
+        figures["held_out"][e] = {"inside_90": inside, "rmse": rmse}
+        print("  %-9s inside %.2f   rmse %.3f" % (e, inside, rmse))
     if args.json:
         with open(args.json, "w") as f:
             json.dump(figures, f, indent=1)

@@ -34,6 +34,10 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 import yaml
+from scipy.linalg import cho_solve
+from scipy.optimize import minimize
+from sklearn.gaussian_process import GaussianProcessRegressor
+from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
 
 from ..emotions import EMOTIONS
 from .objective_warp import ObjectiveWarp
@@ -123,7 +127,6 @@ def neg_log_marginal_likelihood(theta, d2, z):
         chol = np.linalg.cholesky(k)
     except np.linalg.LinAlgError:
         return 1e25, np.zeros_like(theta)
-    from scipy.linalg import cho_solve
     a = cho_solve((chol, True), z)
     lml = -0.5 * float(np.sum(z * a)) - p * float(np.sum(np.log(np.diag(chol)))) - 0.5 * n * p * math.log(2 * math.pi)
     w = a @ a.T - p * cho_solve((chol, True), np.eye(n))
@@ -139,7 +142,6 @@ def fit_hyperparameters(x, z, seed=0, max_trials=HYPER_TRIALS):
     """The log hyperparameters [amplitude, length scales, noise] that maximize the shared
     likelihood of `z` (standardized, (n, p)) at normalized poses `x` (n, d): L-BFGS-B from
     two starts, on at most `max_trials` of the trials."""
-    from scipy.optimize import minimize
     n, d = x.shape
     if n > max_trials:
         pick = np.sort(np.random.default_rng(seed).choice(n, max_trials, replace=False))
@@ -159,7 +161,6 @@ def fit_hyperparameters(x, z, seed=0, max_trials=HYPER_TRIALS):
 
 def sklearn_kernel(theta):
     """The sklearn kernel of log hyperparameters `theta` (its `.theta` is `theta`)."""
-    from sklearn.gaussian_process.kernels import ConstantKernel, Matern, WhiteKernel
     amp, ls, noise = math.exp(theta[0]), np.exp(np.asarray(theta[1:-1], dtype=float)), math.exp(theta[-1])
     return (ConstantKernel(amp, AMPLITUDE_BOUNDS) * Matern(ls, LENGTH_BOUNDS, nu=2.5)
             + WhiteKernel(noise, NOISE_BOUNDS))
@@ -172,7 +173,6 @@ class SelfModel:
     fit them), ``meta`` what it was fitted on (the YAML)."""
 
     def __init__(self, params, scores, bounds, theta=None, meta=None, seed=0):
-        from sklearn.gaussian_process import GaussianProcessRegressor
         self.params = np.asarray(params, dtype=np.int64)
         self.scores = np.asarray(scores, dtype=float)
         self.bounds = np.asarray(bounds, dtype=np.int64).reshape(-1, 2)
