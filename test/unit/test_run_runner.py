@@ -205,3 +205,16 @@ def test_save_never_and_always_decide_alone(tmp_path):
     assert result.saved == [] and result.why == "~save is never"
     result = run(make_runner(tmp_path, save="always", n_trials=3))     # a random search: nothing earned
     assert result.why == "~save is always" and result.saved[0] == "borfeo_sadness"
+
+
+def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_path, cancelled_run, monkeypatch,
+                                                                        caplog):
+    import borfeo_ros.run.runner as runner_module
+    _, earlier = cancelled_run
+    monkeypatch.setattr(runner_module, "SLOW_PRIOR_TRIALS", 2)
+    runner = make_runner(tmp_path, prior_runs=earlier.run_dir, n_trials=2)
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        run(runner, plan=runner.prepare("fear"))
+    said = caplog.text
+    assert "warm start: 3 trials of 1 earlier runs told to the model first" in said
+    assert "warm start: 3 earlier trials make every model fit slow" in said
