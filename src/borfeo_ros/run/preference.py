@@ -45,7 +45,11 @@ a new one is compared with (the incumbent, or the one maximizing EUBO, the
 expected utility of the better of the two, Astudillo et al. 2023);
 :meth:`PreferenceGP.next_pose` picks the next pose among candidates by UCB on
 the utility, a Thompson draw or EUBO against the incumbent, as the loop's
-optimizer does on scores.
+optimizer does on scores. EUBO is the default for both: on a known utility
+over Nikola's 12 dimensions (benchmarks/preference_acquisition.py, 12 seeds)
+the incumbent after 60 comparisons had a true utility of 0.68 +- 0.07 with
+EUBO/EUBO, 0.50 with Thompson draws, 0.25-0.48 with UCB (kappa 0.5-2), 0.45
+with random poses, and 0.52 for the best of 60 random poses known exactly.
 
 No ROS here; numpy and scipy only.
 """
@@ -504,7 +508,7 @@ class PreferenceGP:
         values = self.eubo(p, self.poses_[among])
         return among[int(np.argmax(values))]
 
-    def next_pose(self, candidates, method="ucb", kappa=2.0, rng=None):
+    def next_pose(self, candidates, method="eubo", kappa=2.0, rng=None):
         """Index of the candidate pose to try next: max of mu + kappa sd ("ucb"), of a joint
         posterior draw ("thompson"), or of EUBO against the incumbent ("eubo")."""
         if method not in NEXT_METHODS:
