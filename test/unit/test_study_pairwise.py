@@ -208,3 +208,55 @@ def test_bad_confusion_matrices_are_refused():
         PW.hit_rates(HAND[["anger", "fear"]])
     with pytest.raises(ValueError, match="no raters"):
         PW.hu_against_chance({})
+
+
+# ---- the balanced design ------------------------------------------------------------------------------
+def test_pair_orders_is_balanced_within_and_across_participants():
+    stimuli = ["f%d" % i for i in range(6)] + ["h%d" % i for i in range(5)]
+    groups = {s: ("fear" if s[0] == "f" else "happiness") for s in stimuli}
+    d = PW.pair_orders(stimuli, 6, seed=3, groups=groups, pairs_per_group=5)
+    assert list(d.columns) == ["participant", "position", "group", "stimulus_a", "stimulus_b"]
+    assert (d.groupby("participant").size() == 10).all()
+    assert (d["stimulus_a"].map(groups) == d["group"]).all() and (d["stimulus_b"].map(groups) == d["group"]).all()
+    for _, p in d.groupby("participant"):
+        assert sorted(p["position"]) == list(range(1, 11))
+        pairs = [frozenset(x) for x in zip(p["stimulus_a"], p["stimulus_b"])]
+        assert len(pairs) == len(set(pairs))                           # no pair twice
+        fear = p[p["group"] == "fear"]
+        counts = pd.concat([fear["stimulus_a"], fear["stimulus_b"]]).value_counts()
+        assert len(counts) == 6 and counts.max() - counts.min() <= 1   # 5 pairs: each of 6 stimuli 1-2 times
+    # 6 participants x 5 = 30 fear pairs = every one of its 15 pairs twice; happiness: 10 pairs, 3 times
+    counts = d.groupby(["group"]).apply(lambda g: pd.Series([frozenset(x) for x in zip(g.stimulus_a, g.stimulus_b)])
+                                        .value_counts().agg(["min", "max"]))
+    assert counts.loc["fear"].tolist() == [2, 2] and counts.loc["happiness"].tolist() == [3, 3]
+    left = d["stimulus_a"].value_counts() / pd.concat([d["stimulus_a"], d["stimulus_b"]]).value_counts()
+    assert left.between(0.3, 0.7).all()
+    # seeded: the same again, and participant 1's pairs do not depend on how many there are
+    pd.testing.assert_frame_equal(d, PW.pair_orders(stimuli, 6, seed=3, groups=groups, pairs_per_group=5))
+    few = PW.pair_orders(stimuli, 2, seed=3, groups=groups, pairs_per_group=5)
+    pd.testing.assert_frame_equal(few, d[d["participant"].isin(few["participant"])].reset_index(drop=True))
+
+
+def test_pair_orders_refusals():
+    with pytest.raises(ValueError, match="group 'x' has 1 stimulus"):
+        PW.pair_orders(["a", "b", "c"], 2, 0, groups={"a": "x", "b": "y", "c": "y"})
+    with pytest.raises(ValueError, match=r"pairs_per_group must be 1..3"):
+        PW.pair_orders(["a", "b", "c"], 2, 0, pairs_per_group=4)
+    with pytest.raises(ValueError, match="no group for c"):
+        PW.pair_orders(["a", "b", "c"], 2, 0, groups={"a": "x", "b": "x"})
+    every = PW.pair_orders(["a", "b", "c"], 1, 0)
+    assert len(every) == 3
+
+
+@pytest.mark.parametrize("k, want", [(11, 11), (7, 7), (9, 13), (5, 4), (10, 41)])
+def test_pair_orders_keeps_each_participant_balanced_where_plain_greedy_did_not(k, want):
+    # (11, 11) and (7, 7) need a cycle through every stimulus: one greedy draw often left a stimulus out
+    stimuli = ["s%02d" % i for i in range(k)]
+    d = PW.pair_orders(stimuli, 4, seed=k + want, pairs_per_group=want)
+    for _, p in d.groupby("participant"):
+        counts = pd.concat([p["stimulus_a"], p["stimulus_b"]]).value_counts().reindex(stimuli, fill_value=0)
+        assert counts.max() - counts.min() <= 1
+        assert len({frozenset(x) for x in zip(p["stimulus_a"], p["stimulus_b"])}) == want
+    asked = pd.Series([frozenset(x) for x in zip(d["stimulus_a"], d["stimulus_b"])]).value_counts()
+    least = asked.min() if len(asked) == k * (k - 1) // 2 else 0      # a pair nobody had counts 0
+    assert asked.max() - least <= 2

@@ -22,6 +22,11 @@
   ``(row total / N) * (column total / N)``, and both arcsine-square-root
   transformed, the scale on which Wagner tests Hu against chance
   (:func:`hu_against_chance`, a paired t-test over raters).
+* :func:`pair_orders` -- a balanced design for a pairwise study: pairs within
+  a group (e.g. the stimuli of one target emotion), chosen so that within a
+  participant each stimulus appears equally often and no pair twice, the
+  pairs spread evenly over participants and each stimulus is shown on either
+  side about as often.
 """
 
 import math
@@ -31,6 +36,8 @@ from typing import List
 import numpy as np
 import pandas as pd
 from scipy import stats
+
+from borfeo_ros.analysis.studies.study_design import participant_ids
 
 TIE = "tie"
 CHOICES = ("a", "b", TIE)
@@ -331,4 +338,96 @@ def hu_against_chance(confusions):
     return pd.DataFrame(out)
 
 
-__all__ = ["BradleyTerry", "bradley_terry", "confusion_counts", "hit_rates", "hu_against_chance"]
+# --------------------------------------------------------------------------
+# A balanced pairwise design
+# --------------------------------------------------------------------------
+
+ATTEMPTS = 30       # greedy draws per participant and group; the most balanced is kept
+
+
+def _greedy_pairs(members, pairs, want, asked, rng):
+    """`want` of `pairs`, each the one whose stimuli were seen least so far (the larger count, then
+    the sum), then the least asked over earlier participants, then a draw; and the spread of the counts."""
+    seen = dict.fromkeys(members, 0)
+    todo = list(pairs)
+    chosen = []
+    for _ in range(want):
+        noise = rng.random(len(todo))
+        k = min(range(len(todo)), key=lambda n: (max(seen[todo[n][0]], seen[todo[n][1]]),
+                                                 seen[todo[n][0]] + seen[todo[n][1]],
+                                                 asked.get(todo[n], 0), noise[n]))
+        a, b = todo.pop(k)
+        seen[a] += 1
+        seen[b] += 1
+        chosen.append((a, b))
+    return chosen, max(seen.values()) - min(seen.values())
+
+
+def pair_orders(stimuli, n_participants, seed, groups=None, pairs_per_group=None):
+    """pairs.csv rows for a pairwise study: participant, position, group, stimulus_a (left), stimulus_b (right).
+
+    ``groups``: stimulus -> group (e.g. its target emotion; pairs are only
+    drawn within a group), default one group. ``pairs_per_group``: how many
+    pairs each participant judges per group (default: every pair of the group
+    once). Participants are served in turn; each of their pairs is the one,
+    among the pairs they have not had, whose stimuli they have seen least
+    (the larger count, then the sum), then the one asked least over the
+    participants before them, then a draw with their own seed; of ATTEMPTS
+    such greedy draws the most balanced is kept. So within a participant no
+    pair comes twice and each stimulus of a group appears equally often to
+    one (in every design of 2..12 stimuli tried), and the pairs spread over
+    participants (asked counts differ by one, at most two). The side of a pair
+    is the one its left stimulus has had less often (the participant's own
+    draw on a tie), and the order is their own seeded permutation (seed, 2, i),
+    as presentation_orders does. Participant i's pairs depend on the
+    participants before them, not on how many come after.
+    """
+    stimuli = sorted(stimuli)
+    if len(set(stimuli)) != len(stimuli):
+        raise ValueError("stimuli must be unique")
+    groups = {s: "" for s in stimuli} if groups is None else dict(groups)
+    missing = [s for s in stimuli if s not in groups]
+    if missing:
+        raise ValueError("no group for %s" % ", ".join(map(str, missing)))
+    by_group = {}
+    for s in stimuli:
+        by_group.setdefault(groups[s], []).append(s)
+    plan = []
+    for g, members in sorted(by_group.items(), key=lambda kv: str(kv[0])):
+        if len(members) < 2:
+            raise ValueError("group %r has %d stimulus; a pair needs two" % (g, len(members)))
+        pairs = [(a, b) for k, a in enumerate(members) for b in members[k + 1:]]
+        want = len(pairs) if pairs_per_group is None else int(pairs_per_group)
+        if not 1 <= want <= len(pairs):
+            raise ValueError("pairs_per_group must be 1..%d for group %r (its pairs), got %r"
+                             % (len(pairs), g, pairs_per_group))
+        plan.append((g, pairs, want))
+    asked = {}          # pair -> how many participants had it
+    left = {}           # stimulus -> how often it was on the left
+    rows = []
+    for i, pid in enumerate(participant_ids(n_participants)):
+        rng = np.random.default_rng(np.random.SeedSequence([int(seed), 2, i]))
+        mine = []
+        for g, pairs, want in plan:
+            floor = sum(sorted(asked.get(p, 0) for p in pairs)[:want])   # the least-asked pairs' total
+            best = None
+            for _ in range(ATTEMPTS):
+                chosen, spread = _greedy_pairs(by_group[g], pairs, want, asked, rng)
+                cost = (spread, sum(asked.get(p, 0) for p in chosen))
+                if best is None or cost < best[0]:
+                    best = (cost, chosen)
+                if cost <= (1, floor):
+                    break
+            for a, b in best[1]:
+                asked[(a, b)] = asked.get((a, b), 0) + 1
+                la, lb = left.get(a, 0), left.get(b, 0)
+                if lb < la or (lb == la and rng.random() < 0.5):
+                    a, b = b, a
+                left[a] = left.get(a, 0) + 1
+                mine.append((g, a, b))
+        perm = rng.permutation(len(mine))
+        rows.extend((pid, pos + 1) + mine[j] for pos, j in enumerate(perm))
+    return pd.DataFrame(rows, columns=["participant", "position", "group", "stimulus_a", "stimulus_b"])
+
+
+__all__ = ["BradleyTerry", "bradley_terry", "confusion_counts", "hit_rates", "hu_against_chance", "pair_orders"]
