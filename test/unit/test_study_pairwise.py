@@ -260,3 +260,23 @@ def test_pair_orders_keeps_each_participant_balanced_where_plain_greedy_did_not(
     asked = pd.Series([frozenset(x) for x in zip(d["stimulus_a"], d["stimulus_b"])]).value_counts()
     least = asked.min() if len(asked) == k * (k - 1) // 2 else 0      # a pair nobody had counts 0
     assert asked.max() - least <= 2
+
+
+def test_against_likert():
+    df, truth, names = simulated(n_stimuli=10, per_pair=8, seed=5)
+    fit = PW.bradley_terry(df)
+    likert = pd.Series(4 + truth, index=names)
+    likert["not_compared"] = 7.0
+    table, summary = PW.against_likert(fit, likert)
+    assert list(table.columns) == ["stimulus", "score", "likert"] and len(table) == 10
+    assert summary["n"] == 10 and summary["spearman"] > 0.8 and summary["pearson_p"] < 0.01
+    assert summary["spearman_ci_low"] < summary["spearman"] < summary["spearman_ci_high"] <= 1
+    # Fisher z by hand
+    r = summary["pearson"]
+    half = 1.959964 / math.sqrt(7)
+    assert summary["pearson_ci_low"] == pytest.approx(math.tanh(math.atanh(r) - half), rel=1e-5)
+    # the same order exactly: rho 1
+    exact = pd.Series({n: fit.score(n) * 2 + 1 for n in names})
+    assert PW.against_likert(fit, exact)[1]["spearman"] == pytest.approx(1.0)
+    few = PW.against_likert(fit, likert[names[:3]])[1]
+    assert few["n"] == 3 and math.isnan(few["spearman_ci_low"])

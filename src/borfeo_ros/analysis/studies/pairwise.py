@@ -12,6 +12,7 @@
   Intervals from the observed Fisher information (Wald) or by bootstrap over
   comparisons or over participants (a participant's answers hang together,
   so resampling participants is the honest choice once there are a dozen).
+  :func:`against_likert` sets them beside the same stimuli's mean ratings.
 * :func:`hit_rates` -- per emotion, from a confusion matrix of *counts*
   (rows: the emotion a stimulus was made to show, columns: the answer), the
   raw hit rate and Wagner's unbiased hit rate (Wagner 1993, J. Nonverbal
@@ -245,6 +246,33 @@ def bradley_terry(comparisons, stimuli=None, ridge=0.1, interval="fisher", level
     return BradleyTerry(pd.DataFrame(rows), cov, float(ridge), interval, float(level), len(df), ll, it, notes)
 
 
+def against_likert(fit, likert, level=0.95):
+    """How the Bradley-Terry scores agree with the same stimuli's Likert results.
+
+    ``likert``: stimulus -> its mean rating (a Series or mapping), e.g. the
+    target-emotion rating averaged over participants. Returns (table, summary):
+    the table has stimulus, score, likert for the stimuli in both; the summary
+    n, Spearman's rho and Pearson's r, each with its p and a Fisher-z interval
+    at ``level`` (NaN with fewer than 4 stimuli).
+    """
+    likert = pd.Series(likert, dtype=float)
+    t = fit.scores[["stimulus", "score"]].merge(likert.rename("likert").rename_axis("stimulus").reset_index(),
+                                                on="stimulus", how="inner").dropna()
+    n = len(t)
+    out = dict(n=n)
+    for name, func in (("spearman", stats.spearmanr), ("pearson", stats.pearsonr)):
+        r = p = lo = hi = float("nan")
+        if n >= 3 and t["score"].nunique() > 1 and t["likert"].nunique() > 1:
+            res = func(t["score"], t["likert"])
+            r, p = float(res[0]), float(res[1])
+            if n >= 4:
+                z = math.atanh(max(min(r, 1 - 1e-12), -1 + 1e-12))
+                half = stats.norm.ppf(0.5 + level / 2) / math.sqrt(n - 3)
+                lo, hi = math.tanh(z - half), math.tanh(z + half)
+        out.update({name: r, name + "_p": p, name + "_ci_low": lo, name + "_ci_high": hi})
+    return t, out
+
+
 # --------------------------------------------------------------------------
 # Wagner's unbiased hit rate
 # --------------------------------------------------------------------------
@@ -430,4 +458,5 @@ def pair_orders(stimuli, n_participants, seed, groups=None, pairs_per_group=None
     return pd.DataFrame(rows, columns=["participant", "position", "group", "stimulus_a", "stimulus_b"])
 
 
-__all__ = ["BradleyTerry", "bradley_terry", "confusion_counts", "hit_rates", "hu_against_chance", "pair_orders"]
+__all__ = ["BradleyTerry", "against_likert", "bradley_terry", "confusion_counts", "hit_rates", "hu_against_chance",
+           "pair_orders"]
