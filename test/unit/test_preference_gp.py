@@ -62,8 +62,10 @@ def small():
 
 
 # ---- against brute force ---------------------------------------------------------------------
-def test_laplace_map_equals_the_numerically_optimized_log_posterior(small):
-    objective, _ = brute_log_posterior(SMALL_POSES, SMALL_ANSWERS, BOUNDS2, **FIXED)
+@pytest.mark.parametrize("kernel", ["matern52", "rbf"])
+def test_laplace_map_equals_the_numerically_optimized_log_posterior(kernel):
+    small = PreferenceGP(BOUNDS2, kernel=kernel, **FIXED).fit(SMALL_POSES, SMALL_ANSWERS)
+    objective, _ = brute_log_posterior(SMALL_POSES, SMALL_ANSWERS, BOUNDS2, kernel=kernel, **FIXED)
     res = minimize(lambda f: -objective(f), np.zeros(4), method="Nelder-Mead",
                    options={"xatol": 1e-9, "fatol": 1e-13, "maxiter": 20000, "maxfev": 40000})
     assert res.success
@@ -303,6 +305,8 @@ def test_incumbent_partner_and_next_pose():
 
 
 def test_before_any_answer_the_model_is_the_prior():
+    empty = PreferenceGP(BOUNDS2).fit([], [])
+    np.testing.assert_allclose(np.array(empty.predict(SMALL_POSES)), [[0.0] * 4, [1.0] * 4])
     g = PreferenceGP(BOUNDS2).fit(SMALL_POSES, [])
     mean, sd = g.predict(SMALL_POSES)
     np.testing.assert_allclose(mean, 0.0)
