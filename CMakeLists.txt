@@ -71,9 +71,9 @@ if(CATKIN_ENABLE_TESTING)
   # Every launch file must parse and name existing packages and nodes.
   roslaunch_add_file_check(launch)
 
-  # The ROS-free core, with pytest (catkin 0.8 has no pytest macro).
+  # The ROS-free core, with pytest (catkin 0.8 has no pytest macro), two tests at a time.
   catkin_run_tests_target("pytest" "core" "pytest-core.xml"
-    COMMAND "${PYTHON_EXECUTABLE} -m pytest ${PROJECT_SOURCE_DIR}/test/unit -p no:cacheprovider --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-core.xml"
+    COMMAND "${PYTHON_EXECUTABLE} -m pytest ${PROJECT_SOURCE_DIR}/test/unit -n 2 -p no:cacheprovider --junitxml=${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-core.xml"
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
 
   # The wiring, against a real roscore.

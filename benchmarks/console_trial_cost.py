@@ -26,7 +26,6 @@ import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import common  # noqa: E402
-
 from borfeo_ros.emotions import EMOTIONS  # noqa: E402
 from borfeo_ros.run.trial_record import append_trial  # noqa: E402
 from borfeo_web.rundir import TrialFeed  # noqa: E402

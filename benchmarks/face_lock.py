@@ -42,11 +42,12 @@ def mediapipe_detector():
 
 
 def main(argv=None):
+    import cv2
+
     import sample_efficiency as se
     from borfeo_ros.run.objective import objective_value
     from borfeo_ros.scoring import face_detect, make_backend
     from borfeo_ros.scoring.face_lock import lock_box
-    import cv2
 
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("jsonl", help="a sample_efficiency.py <out>.jsonl")

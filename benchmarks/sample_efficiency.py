@@ -248,7 +248,7 @@ def run_bayesopt(trace, n_trials, kwargs):
                                random_state=trace.rep, verbose=0)
     init_points = int(kwargs.get("init_points", 10))
     queue = opt.random_sample(init_points)
-    for t in range(n_trials):
+    for _t in range(n_trials):
         if queue:
             x, phase = queue.pop(0), "initial"
         else:

@@ -68,7 +68,7 @@ def backend_options(args):
     options = {"num_threads": args.threads}
     if args.pyfeat_random_weights:
         sys.path.insert(0, os.path.join(HERE, "..", "test", "pyfeat"))
-        from random_weights import write_random_cache   # test helper: py-feat venv only
+        from random_weights import write_random_cache  # test helper: py-feat venv only
         cache = tempfile.mkdtemp(prefix="pyfeat-random-")
         atexit.register(shutil.rmtree, cache, True)     # ~660 MB of weights
         write_random_cache(cache)

@@ -76,7 +76,7 @@ def installed_mb(modules):
     site = os.path.dirname(os.path.dirname(importlib.util.find_spec("numpy").origin))
     total = 0
     for name in os.listdir(site):
-        if any(name == m or name.startswith(m + "-") or name.startswith(m + ".") for m in modules):
+        if any(name == m or name.startswith((m + "-", m + ".")) for m in modules):
             path = os.path.join(site, name)
             for root, _, files in os.walk(path):
                 total += sum(os.path.getsize(os.path.join(root, f)) for f in files

@@ -39,13 +39,13 @@ EMOTIONS_RUN = ("sadness", "fear", "happiness")
 
 
 def make_runs(root, n_trials):
-    from borfeo_ros.run.optimizer import ExpressionOptimizer
     from borfeo_ros.run.loop import OptimizationRun, RunSettings
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
     from borfeo_ros.run.results import best_record
-    from borfeo_ros.scoring import make_backend
-    from borfeo_ros.simface.rig import InProcessRig
-    from borfeo_ros.simface import FaceRenderer
     from borfeo_ros.run.trial_log import RunLog
+    from borfeo_ros.scoring import make_backend
+    from borfeo_ros.simface import FaceRenderer
+    from borfeo_ros.simface.rig import InProcessRig
     robot, space = common.robot_and_space()
     lib = common.expression_library(robot)
     backend = make_backend("minixception", num_threads=1)
@@ -64,8 +64,9 @@ def make_runs(root, n_trials):
 
 
 def screenshots(url, store, out):
-    from web_browser import new_browser, wait_for
     from selenium.webdriver.common.by import By
+
+    from web_browser import new_browser, wait_for
     d = new_browser()
     shots = {}
     try:

@@ -38,9 +38,9 @@ import time
 import yaml
 from aiohttp import web
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN
 from borfeo_ros.analysis.studies.stimuli import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
+from borfeo_ros.emotions import EMOTIONS
 
 from .access import DEFAULT_HOST, resolve_access
 from .server import ServerError, WebServer

@@ -30,8 +30,8 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN, RatingsFileError, load_manifest
+from borfeo_ros.emotions import EMOTIONS
 
 RATINGS_HEADER = ["participant", "stimulus", "condition", "target", "rated", "rating"]
 ATTENTION_HEADER = ["participant", "check", "rated", "expected", "rating", "stimulus"]

@@ -16,8 +16,16 @@ from sensor_msgs.msg import Image
 from borfeo.msg import ActuatorState
 from borfeo.srv import FaceLease, LockFaceBox, ScoreImage, ScoreImageRequest, SetExpression
 from borfeo_ros.robot.bridge_core import EMERGENCY, describe_off
-from borfeo_ros.run.ports import (Arrival, FaceTaken, RobotFault, RobotShutdown, RobotUnavailable, Score,
-                                  ScorerUnavailable, TrialInvalid)
+from borfeo_ros.run.ports import (
+    Arrival,
+    FaceTaken,
+    RobotFault,
+    RobotShutdown,
+    RobotUnavailable,
+    Score,
+    ScorerUnavailable,
+    TrialInvalid,
+)
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 

@@ -22,8 +22,7 @@ import time
 
 from borfeo_ros.analysis.reports.commissioning_report import write_report
 from borfeo_ros.robot import nikola_protocol as proto
-from borfeo_ros.robot.commissioning import (CommissioningAborted, commission, save_commissioning,
-                                            summary_lines)
+from borfeo_ros.robot.commissioning import CommissioningAborted, commission, save_commissioning, summary_lines
 from borfeo_ros.robot.robot_file import RobotFileError, default_robot_file, load_robot, package_dir
 
 HOLDER = "commission"
@@ -170,6 +169,7 @@ class BridgePort:
 def run_on_face(robot, axes, command, log):
     import rosgraph
     import rospy
+
     from borfeo_wiring.clients import BridgeClient
     client = BridgeClient(move_timeout=robot.controller.max_move_duration + 5.0)
     client.wait_connected(timeout=10.0)
@@ -199,6 +199,7 @@ def main(argv=None, prog=""):
         if ros:
             import rosgraph
             import rospy
+
             from borfeo_wiring.params import resolve, runs_root
             if not rosgraph.is_master_online():
                 print("commission: failed: no ROS master at %s: is robot_bridge running (roslaunch borfeo "

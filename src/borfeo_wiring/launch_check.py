@@ -143,6 +143,7 @@ def face_holder(namespace, timeout=1.5):
     socket.setdefaulttimeout(None)          # a subscription's sockets keep their own pace
     try:
         import rospy
+
         from borfeo.msg import ActuatorState
         rospy.init_node("borfeo_launch_check", anonymous=True, disable_signals=True, disable_rosout=True)
         try:

@@ -21,9 +21,9 @@ from sensor_msgs.msg import Image
 from borfeo.msg import EmotionScores
 from borfeo.srv import LockFaceBox, LockFaceBoxResponse, ScoreImage, ScoreImageResponse
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.scoring import BackendUnavailable, ImageDecodeError, average_results, decode_image, make_backend
 from borfeo_ros.scoring.face_lock import FaceBoxLock, FaceLockError
+from borfeo_ros.scoring.frame_buffer import FrameBuffer
 
 LOCK_FRAMES = 5       # neutral frames a lock takes its box from
 

@@ -170,7 +170,7 @@ class VirtualCamera:
     """Renders the simulated face from the current (lagged) pose."""
 
     def __init__(self, sim, p):
-        from borfeo_ros.simface import FaceRenderer   # heavy: only when the camera is on
+        from borfeo_ros.simface import FaceRenderer  # heavy: only when the camera is on
         face_file = p("~face_file", "")
         self.renderer = FaceRenderer(
             sim.robot, resolve(face_file) if face_file else None,

@@ -37,7 +37,8 @@ from borfeo_web.rundir import TrialFeed
 from borfeo_web.server import ServerError, WebServer
 from borfeo_web.state import ACTIVE, ConsoleState
 from borfeo_wiring.params import runs_root
-from borfeo_wiring.run_state import CANCEL, TOPIC as RUN_STATE
+from borfeo_wiring.run_state import CANCEL
+from borfeo_wiring.run_state import TOPIC as RUN_STATE
 from borfeo_wiring.web_ratings import REQUEST, SUBMIT, snapshot_from_msg
 
 ACTION = "borfeo/optimize"

@@ -107,7 +107,7 @@ def test_the_noetic_set_lists_every_dependency_of_the_main_set():
 
 def test_every_noetic_requirement_is_pinned_to_one_version():
     for path in (NOETIC, NOETIC_NODEPS):
-        for name, req in pins(path).items():
+        for _name, req in pins(path).items():
             specs = list(req.specifier)
             assert len(specs) == 1 and specs[0].operator == "==", "%s: %s is not pinned with ==" % (path, req)
 

@@ -93,8 +93,8 @@ def no_network(monkeypatch):
 @pytest.fixture
 def spies(monkeypatch):
     """Count real Detectorv1 constructions and record every hf_hub_download (nothing is replaced)."""
-    import huggingface_hub
     import feat.detector as feat_detector
+    import huggingface_hub
 
     record = {"builds": 0, "downloads": []}
     real_init = feat_detector.Detectorv1.__init__

@@ -14,7 +14,6 @@ import rospy
 import rostest
 from rosgraph_msgs.msg import Log
 from std_msgs.msg import String, UInt8MultiArray, UInt32
-
 from std_srvs.srv import Trigger
 
 from borfeo.msg import ActuatorCommand, ActuatorState
@@ -122,7 +121,7 @@ class BridgeWiring(unittest.TestCase):
         # 300 cannot even be put in a message: uint8 serialization refuses it.
         over = list(ROBOT.neutral)
         over[3] = 300
-        with self.assertRaises(Exception):
+        with self.assertRaises(Exception):  # noqa: B017 (struct.error or genpy's wrapper of it)
             # What publish would do first (a failed publish leaves rospy's topic buffer broken).
             ActuatorCommand(values=over, source="test").serialize(io.BytesIO())
 

@@ -193,7 +193,7 @@ class OptimizeRuns(unittest.TestCase):
         # test_2's cancelled run, test_4's and test_5's 2-trial runs: none beat test_1's sadness.
         self.assertIn("borfeo_sadness", before)
         self.assertIn("sadness_", before["borfeo_sadness"]["run_dir"])
-        for name, entry in before.items():
+        for _name, entry in before.items():
             self.assertNotIn("fear_", entry["run_dir"], "a cancelled run changed the library")
         # An earlier run that found an excellent face (its score raised by hand): a 2-trial run,
         # which re-films it as a seed and whose model never guides a trial, must not replace it,

@@ -32,8 +32,18 @@ import sys
 
 import pytest
 
-from code_imports import (CORE, REPO, SRC, WEB, WIRING, all_modules, cycles, import_graph, package_modules,
-                          static_imports)
+from code_imports import (
+    CORE,
+    REPO,
+    SRC,
+    WEB,
+    WIRING,
+    all_modules,
+    cycles,
+    import_graph,
+    package_modules,
+    static_imports,
+)
 from code_imports import within as _within
 
 ANALYSIS = CORE + ".analysis"
@@ -96,8 +106,9 @@ print(json.dumps({"seen": seen, "failed": failed, "rospy": "rospy" in sys.module
 def _ros_importable():
     """rospy and the workspace's messages, which the wiring's modules import (source tools/env.sh)."""
     try:
-        import borfeo.msg  # noqa: F401
         import rospy  # noqa: F401
+
+        import borfeo.msg  # noqa: F401
     except ImportError:
         return False
     return True

@@ -4,8 +4,8 @@ from types import SimpleNamespace
 import pytest
 
 from borfeo_ros import health
-from borfeo_ros.robot.feedback import RateMeter
 from borfeo_ros.health import ERROR, OK, WARN
+from borfeo_ros.robot.feedback import RateMeter
 
 T = health.load_thresholds()
 

@@ -34,8 +34,9 @@ def _run(tmp_path, clear=""):
 
 
 def _alive(pid):
-    # a killed child of an exited script may linger a moment as a zombie
-    for _ in range(50):
+    # a killed child of an exited script may linger a moment as a zombie (seconds on a
+    # loaded machine: the tests run two at a time)
+    for _ in range(200):
         try:
             with open("/proc/%d/stat" % pid) as f:
                 if f.read().split()[2] == "Z":

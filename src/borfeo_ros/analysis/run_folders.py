@@ -11,8 +11,14 @@ from typing import List
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
-                                     read_trials_file, select_dissimilar)
+from borfeo_ros.run.trial_record import (  # noqa: F401
+    DEFAULT_MIN_DISTANCE,
+    TrialFileError,
+    finite_number,
+    is_ok,
+    read_trials_file,
+    select_dissimilar,
+)
 
 
 class RunFolderError(ValueError):
@@ -21,6 +27,7 @@ class RunFolderError(ValueError):
 
 @dataclass
 class Run:
+    """One run directory as read: run.yaml, its emotion, its trials, and notes on what was odd."""
     path: str
     name: str
     meta: dict

@@ -30,8 +30,15 @@ from dataclasses import dataclass, field
 from typing import List, Optional
 
 from .feedback import FeedbackMonitor
-from .following import (COMMISSIONED_SHARE, UNCOMMISSIONED_DEAD_TIME, UNCOMMISSIONED_SHARE, UNCOMMISSIONED_TAU,
-                        UNCOMMISSIONED_WEAK_SHARE, AxisLag, FollowingCheck)
+from .following import (
+    COMMISSIONED_SHARE,
+    UNCOMMISSIONED_DEAD_TIME,
+    UNCOMMISSIONED_SHARE,
+    UNCOMMISSIONED_TAU,
+    UNCOMMISSIONED_WEAK_SHARE,
+    AxisLag,
+    FollowingCheck,
+)
 from .lease import FaceLease
 from .motion import MotionPlayer, safe_start
 from .safety import describe, validate

@@ -208,7 +208,7 @@ class ParameterSpace:
                 total = sum(c * room for _, c, room in weights)
                 if total < excess:
                     raise ValueError("cannot meet %s within the space's bounds" % limit.describe())
-                for i, c, room in weights:
+                for i, _c, room in weights:
                     cut = min(room, int(math.ceil(excess * room / float(total))))
                     params[i] -= cut if params[i] > 0 else -cut
             if not broken:

@@ -19,7 +19,6 @@ from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, objective
 from .objective_warp import WARPS
 from .optimizer_settings import GP_PRIORS
 
-
 # The optimizer's defaults (docs/benchmarks.md, "What the launch runs" and "Tried and rejected", says why these).
 GP_PRIOR_DEFAULT = "dim_scaled"
 GP_NOISE_LOC_DEFAULT = -1.0
@@ -377,7 +376,7 @@ def parameter_table():
 PARAMETERS_DOC_HEADER = """# optimizer_node parameters
 
 Generated from `src/borfeo_ros/run/config.py` (`RunConfig`, the one definition of a run's
-settings); `test/unit/test_run_config.py` fails when this file and the code drift apart.
+settings); `test/unit/run/test_run_config.py` fails when this file and the code drift apart.
 Regenerate with `.venv/bin/python -m borfeo_ros.run.config > docs/parameters.md`.
 
 A setting *kept on resume* is part of what a run is: `resume:=DIR` continues with the value

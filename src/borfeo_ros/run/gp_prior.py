@@ -28,7 +28,7 @@ import math
 import numpy as np
 from scipy.optimize import fmin_l_bfgs_b, minimize
 from skopt.learning import GaussianProcessRegressor
-from skopt.learning.gaussian_process.kernels import ConstantKernel, Matern, RBF, WhiteKernel
+from skopt.learning.gaussian_process.kernels import RBF, ConstantKernel, Matern, WhiteKernel
 
 SQRT2 = math.sqrt(2.0)
 SQRT3 = math.sqrt(3.0)

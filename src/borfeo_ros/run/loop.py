@@ -36,8 +36,19 @@ from .camera_check import camera_saw_move
 from .config import RunConfig
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
 from .objective import RATED_OBJECTIVES, objective_value
-from .ports import (Arrival, FaceTaken, Robot, RobotFault, RobotShutdown, RobotUnavailable, RunCancelled, Score,
-                    Scorer, ScorerUnavailable, TrialInvalid)
+from .ports import (
+    Arrival,
+    FaceTaken,
+    Robot,
+    RobotFault,
+    RobotShutdown,
+    RobotUnavailable,
+    RunCancelled,
+    Score,
+    Scorer,
+    ScorerUnavailable,
+    TrialInvalid,
+)
 from .trial_log import utc_now
 from .trial_record import new_trial
 

@@ -57,6 +57,7 @@ No ROS here; numpy and scipy only.
 import math
 import time
 from dataclasses import dataclass
+
 import numpy as np
 from scipy.linalg import cho_solve, cholesky, solve_triangular
 from scipy.special import log_ndtr, ndtr
@@ -306,7 +307,7 @@ class PreferenceGP:
 
         value = psi(v)
         iterations = 0
-        for iterations in range(1, self.max_newton + 1):
+        for iterations in range(1, self.max_newton + 1):  # noqa: B007 (reported after the loop)
             logp, g, w = _ordinal_terms(M @ v, lo, hi, s)
             grad = M.T @ g - v
             A = np.eye(n) + (M.T * w) @ M if m else np.eye(n)

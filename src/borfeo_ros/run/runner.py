@@ -58,7 +58,7 @@ def outcome_of(error: BaseException) -> str:
     return "refused" if isinstance(error, RunConfigError) else "failed"
 
 
-@dataclass
+@dataclass(frozen=True)
 class ScorerIdentity:
     """The scorer a run is scored by, as it says (None: it has not said)."""
     backend: Optional[str] = None

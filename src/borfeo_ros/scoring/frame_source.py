@@ -152,7 +152,6 @@ class ImageFolderSource:
 
     def close(self):
         """Nothing to release."""
-        pass
 
 
 def make_source(spec, loop=True, **camera_settings):

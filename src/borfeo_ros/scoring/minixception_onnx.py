@@ -20,8 +20,13 @@ import numpy as np
 import onnx
 from onnx import TensorProto, helper, numpy_helper
 
-from borfeo_ros.scoring.minixception_weights import (INPUT_SIZE, MODULES, default_weights_path, folded_layers,
-                                                     tf_same_pads)
+from borfeo_ros.scoring.minixception_weights import (
+    INPUT_SIZE,
+    MODULES,
+    default_weights_path,
+    folded_layers,
+    tf_same_pads,
+)
 
 OPSET = 13
 IR_VERSION = 8  # what OpenCV 4.x's importer knows; onnx >= 1.17 would write a newer one

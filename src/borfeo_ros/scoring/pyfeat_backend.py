@@ -262,8 +262,8 @@ class PyFeatBackend(Backend):
                     hf_constants.HF_HUB_OFFLINE = True  # in case it was imported before the env var was set
                 except Exception:  # pragma: no cover - depends on huggingface_hub version
                     pass
-            import feat.utils.io as feat_io
             import feat.detector as feat_detector
+            import feat.utils.io as feat_io
             from feat import Detectorv1
 
             patched = []

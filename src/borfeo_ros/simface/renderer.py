@@ -15,8 +15,8 @@ from . import eyelids, mouth, topology
 from .actuation import ActuationModel, check_values
 from .alignment import ModelToImage
 from .base_face import BaseFace
-from .constraints import OpeningConstraints
 from .config import load_face_config, resolve_path
+from .constraints import OpeningConstraints
 from .mesh_model import AUMeshModel, load_tessellation, resolve_model_path
 from .warp import PiecewiseAffineWarp, outer_triangles
 

@@ -116,6 +116,7 @@ time + 3 tau: %.2f s.</p>
 
 
 def write_report(path, c, robot=None):
+    """The commissioning's HTML page (static map, step responses) written to `path`; returns it."""
     text = report_html(c, robot)
     write_shared_file(path, lambda f: f.write(text))
     return path

@@ -27,19 +27,44 @@ import sys
 from dataclasses import dataclass
 from typing import Dict, List
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
-from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
+from borfeo_ros.analysis.reports.report_figures import (
+    FAILED_STYLE,
+    PHASE_STYLE,
+    aggregate_best_so_far,
+    data_uri,
+    figure_png,
+    plot_aggregate,
+    plot_convergence,
+    plot_scores,
+    score_entries,
+)
+from borfeo_ros.analysis.reports.report_html import CSS, GALLERY_WIDTH, emotion_page, index_page, run_page
+from borfeo_ros.analysis.reports.report_model import (
+    DEFAULT_PD_DIMS,
+    DEFAULT_PD_POINTS,
+    DEFAULT_PD_SAMPLES,
+    dimension_effects,
+    model_description,
+    plot_partial_dependence,
+    rebuild_optimizer,
+    resolve_robot_file,
+)
+
 # The pieces, by concern (report_run, _figures, _model, _html); their names stay report.<name>.
-from borfeo_ros.analysis.reports.report_run import (ReportError, RunData, best_so_far, best_trial, confirmed_best,
-                                                    read_run, run_times, summary, top_trials)
-from borfeo_ros.analysis.reports.report_figures import (FAILED_STYLE, PHASE_STYLE, aggregate_best_so_far, data_uri,
-                                                        figure_png, plot_aggregate, plot_convergence, plot_scores,
-                                                        score_entries)
-from borfeo_ros.analysis.reports.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
-                                                      dimension_effects, model_description, plot_partial_dependence,
-                                                      rebuild_optimizer, resolve_robot_file)
-from borfeo_ros.analysis.reports.report_html import (CSS, GALLERY_WIDTH, emotion_page, index_page, run_page)
+from borfeo_ros.analysis.reports.report_run import (
+    ReportError,
+    RunData,
+    best_so_far,
+    best_trial,
+    confirmed_best,
+    read_run,
+    run_times,
+    summary,
+    top_trials,
+)
+from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K
 
 __all__ = ["CSS", "DEFAULT_MIN_DISTANCE", "DEFAULT_PD_DIMS", "DEFAULT_PD_POINTS", "DEFAULT_PD_SAMPLES",
            "DEFAULT_TOP_K", "FAILED_STYLE", "GALLERY_WIDTH", "PHASE_STYLE", "ReportError", "ReportResult", "RunData",
@@ -56,6 +81,7 @@ __all__ = ["CSS", "DEFAULT_MIN_DISTANCE", "DEFAULT_PD_DIMS", "DEFAULT_PD_POINTS"
 
 @dataclass
 class ReportResult:
+    """What a report wrote: the index, a page per run and per emotion, notes and errors."""
     out_dir: str
     index: str
     run_pages: Dict[str, str]         # run dir -> page path
@@ -66,6 +92,7 @@ class ReportResult:
 
 
 def default_out_dir(run_dirs):
+    """Where a report goes: <run>/report for one run, else report/ beside the runs' common parent."""
     if len(run_dirs) == 1:
         return os.path.join(run_dirs[0], "report")
     parent = os.path.commonpath([os.path.abspath(os.path.dirname(os.path.normpath(p))) for p in run_dirs])
@@ -176,6 +203,7 @@ def write_report(paths, out_dir=None, robot_file=None, k=DEFAULT_TOP_K, min_dist
 
 
 def build_parser():
+    """`rosrun borfeo report`'s command line."""
     p = argparse.ArgumentParser(
         prog="report",
         description="Self-contained HTML report of borfeo optimizer runs: convergence, the best expressions "

@@ -8,12 +8,17 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.palette import EMOTION_COLORS
-from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial)
-from borfeo_ros.analysis.reports.report_run import (acquisition_name, best_so_far, confirmed_best, counted,
-                                                    observed_best, top_trials)
-
+from borfeo_ros.analysis.reports.report_run import (
+    acquisition_name,
+    best_so_far,
+    confirmed_best,
+    counted,
+    observed_best,
+    top_trials,
+)
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial
 
 PHASE_STYLE = {                # colour, marker, label
     "seed": ("#ff7f0e", "*", "seed"),
@@ -31,6 +36,7 @@ CONFIRMED_COLOR = "#006d2c"
 # --------------------------------------------------------------------------
 
 def figure_png(fig, dpi=100):
+    """A matplotlib figure as PNG bytes."""
     FigureCanvasAgg(fig)
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=dpi)
@@ -38,6 +44,7 @@ def figure_png(fig, dpi=100):
 
 
 def data_uri(png, mime="image/png"):
+    """An image inlined as a data: URI (the pages are self-contained)."""
     return "data:%s;base64,%s" % (mime, base64.b64encode(png).decode("ascii"))
 
 
@@ -120,7 +127,7 @@ def plot_aggregate(runs, emotion):
     fig = Figure(figsize=(7.5, 3.6))
     ax = fig.add_subplot(111)
     x, m = aggregate_best_so_far(runs)
-    for r, row in zip(runs, m):
+    for _r, row in zip(runs, m):
         ax.plot(x, row, color="#9ecae1", lw=0.8, zorder=1)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)     # all-nan columns

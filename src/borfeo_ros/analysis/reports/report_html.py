@@ -8,18 +8,33 @@ import time
 
 import numpy as np
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok)
-from borfeo_ros.analysis.reports.report_figures import (aggregate_best_so_far, data_uri, figure_png, plot_aggregate,
-                                                        plot_convergence, plot_ratings, plot_scores, rated_trials,
-                                                        score_entries)
 from borfeo_ros.analysis.reports.report_faces import ALIGNED, CROP_SIZE, FaceCropper, jpeg
-from borfeo_ros.analysis.reports.report_model import (DEFAULT_PD_DIMS, DEFAULT_PD_POINTS, DEFAULT_PD_SAMPLES,
-                                                      MIN_RELATIVE_EFFECT, dimension_effects, dimension_label,
-                                                      drawn_dimensions, model_description, plot_partial_dependence,
-                                                      rebuild_optimizer)
+from borfeo_ros.analysis.reports.report_figures import (
+    aggregate_best_so_far,
+    data_uri,
+    figure_png,
+    plot_aggregate,
+    plot_convergence,
+    plot_ratings,
+    plot_scores,
+    rated_trials,
+    score_entries,
+)
+from borfeo_ros.analysis.reports.report_model import (
+    DEFAULT_PD_DIMS,
+    DEFAULT_PD_POINTS,
+    DEFAULT_PD_SAMPLES,
+    MIN_RELATIVE_EFFECT,
+    dimension_effects,
+    dimension_label,
+    drawn_dimensions,
+    model_description,
+    plot_partial_dependence,
+    rebuild_optimizer,
+)
 from borfeo_ros.analysis.reports.report_run import confirmed_best, counted, summary
-
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok
 
 GALLERY_WIDTH = CROP_SIZE      # px, the side of a gallery face crop
 

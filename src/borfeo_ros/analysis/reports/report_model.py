@@ -7,9 +7,8 @@ import warnings
 import numpy as np
 from matplotlib.figure import Figure
 
-from borfeo_ros.run.trial_record import (finite_number, is_ok)
 from borfeo_ros.analysis.reports.report_run import ReportError
-
+from borfeo_ros.run.trial_record import finite_number, is_ok
 
 # Partial dependence: each of the pair panels has n_points^2 grid points,
 # each averaging the GP over n_samples points.
@@ -65,10 +64,10 @@ def rebuild_optimizer(run, robot_file=None):
     acquisition is optimized by sampling (its next point is not needed).
     Raises ReportError with a readable reason when it cannot be rebuilt.
     """
-    from borfeo_ros.run.config import REMOVED_SETTINGS, RunConfig, RunConfigError
-    from borfeo_ros.run.optimizer import ExpressionOptimizer
     from borfeo_ros.robot.robot_file import RobotFileError, load_robot
     from borfeo_ros.robot.space import ParameterSpace
+    from borfeo_ros.run.config import REMOVED_SETTINGS, RunConfig, RunConfigError
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
 
     notes = []
     path, note = resolve_robot_file(run.meta, run.path, robot_file)

@@ -10,8 +10,14 @@ import numpy as np
 import yaml
 
 from borfeo_ros.analysis.run_folders import RunFolderError, load_run
-from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, finite_number, is_ok, prototype_trial,
-                                     select_dissimilar)
+from borfeo_ros.run.trial_record import (
+    DEFAULT_MIN_DISTANCE,
+    DEFAULT_TOP_K,
+    finite_number,
+    is_ok,
+    prototype_trial,
+    select_dissimilar,
+)
 
 
 class ReportError(ValueError):

@@ -30,12 +30,12 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.human_model import EmotionModel, HumanModel, HumanModelError, model_to_dict
 from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest, load_ratings
 from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
 from borfeo_ros.analysis.studies.stimuli import file_sha256
 from borfeo_ros.analysis.studies.tables import to_markdown
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.human_model import EmotionModel, HumanModel, HumanModelError, model_to_dict
 
 ALPHAS = tuple(float(a) for a in np.logspace(-3, 3, 13))
 DEFAULT_FOLDS = 5
@@ -192,6 +192,7 @@ def run(export_dir, out_path, ratings_path=None, folds=DEFAULT_FOLDS, seed=0, sc
 
 
 def build_parser():
+    """`rosrun borfeo fit_human_model`'s command line."""
     p = argparse.ArgumentParser(prog="fit_human_model", description=__doc__.split("\n\n")[0])
     p.add_argument("export", help="the study's export folder (manifest.csv with score_* columns, export.yaml)")
     p.add_argument("--ratings", help="ratings CSV (default <export>/responses/ratings.csv)")

@@ -25,9 +25,9 @@ import shutil
 
 import pandas as pd
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN, RatingsFileError, load_manifest
 from borfeo_ros.analysis.studies.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL
+from borfeo_ros.emotions import EMOTIONS
 
 TRIAL_TAG = "borfeo_face"
 
@@ -85,7 +85,7 @@ def write_jspsych(export_dir, out_dir):
     """Write timeline.js, index.html and stimuli/ for jsPsych into ``out_dir``; returns the written paths."""
     definition = study_definition(export_dir)
     os.makedirs(os.path.join(out_dir, "stimuli"), exist_ok=True)
-    for stim, rel in definition["images"].items():
+    for _stim, rel in definition["images"].items():
         src = os.path.join(export_dir, "stimuli", os.path.basename(rel))
         shutil.copyfile(src, os.path.join(out_dir, rel))
     paths = [os.path.join(out_dir, "timeline.js"), os.path.join(out_dir, "index.html")]

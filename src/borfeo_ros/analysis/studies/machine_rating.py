@@ -33,11 +33,11 @@ import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS, seven_scores
 from borfeo_ros.analysis.reports.report import ReportError, best_trial, read_run, resolve_robot_file
-from borfeo_ros.run.trial_record import prototype_trial
 from borfeo_ros.analysis.run_folders import RunFolderError, discover_runs
+from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS, seven_scores
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import prototype_trial
 
 CONDITIONS = ("prototype", "borfeo")
 IMAGE_SOURCES = ("render", "run")
@@ -68,6 +68,7 @@ class Item:
 
 @dataclass
 class MachineRatingResult:
+    """A machine rating: the scores per image, the summary per emotion, and the files written."""
     table: pd.DataFrame             # one row per scored image (COLUMNS)
     summary: pd.DataFrame           # emotion x column (prototype, prototype_open, borfeo, ...)
     csv: Optional[str] = None
@@ -274,6 +275,7 @@ def plot_rating(table, path, scorer_label="machine", title=None):
 
 
 def markdown_table(summary, scorer_label=""):
+    """The summary as a Markdown table, one row per emotion."""
     cols = [c for c in summary.columns if c != "n_borfeo"]
     head = ["emotion"] + [c.replace("_", " ") for c in cols] + ["BORFEO runs"]
     lines = []
@@ -337,6 +339,7 @@ def machine_rating(runs=(), out_dir=None, render=None, score=None, library=None,
 # --------------------------------------------------------------------------
 
 def default_renderer(robot, seed=0):
+    """A pose -> image function: the simulated face."""
     from borfeo_ros.simface import FaceRenderer
     face = FaceRenderer(robot)
     return lambda values: face.render(values, seed=seed)
@@ -357,6 +360,7 @@ def _runs_scorer(runs):
 
 
 def build_parser():
+    """`rosrun borfeo machine_rating`'s command line."""
     p = argparse.ArgumentParser(
         prog="machine_rating",
         description="Score the human-coded prototypes and the runs' best expressions with one scorer and "

@@ -133,7 +133,7 @@ def _bt_newton(n, i, j, y, ridge, max_iter=100, tol=1e-10):
 
     ll, g, H = terms(s)
     it = 0
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iter + 1):  # noqa: B007 (the count is reported after the loop)
         step = np.linalg.solve(H + one, g)
         step -= step.mean()
         obj = ll - 0.5 * ridge * s @ s

@@ -33,18 +33,50 @@ from typing import Dict, List, Optional
 import numpy as np
 import pandas as pd
 
+from borfeo_ros.analysis.studies import study_stats
+
 # The reading and the statistics live in their own modules; their public names stay reachable here
 # (``ratings.load_ratings``, ``ratings.two_way_rm_anova``, ...), as before the split.
 from borfeo_ros.analysis.studies.ratings_io import (  # noqa: F401
-    AGREEMENT_TOL, CONDITIONS, INCOMPLETE_POLICIES, MANIFEST_REQUIRED, MAX_LISTED_PROBLEMS, MEASURE_TITLES,
-    MEASURES, PADJUST_METHODS, RATING_MAX, RATING_MIN, RATINGS_COLUMNS, AnalysisError, RatingsFileError,
-    load_manifest, load_ratings, validate_ratings)
+    AGREEMENT_TOL,
+    CONDITIONS,
+    INCOMPLETE_POLICIES,
+    MANIFEST_REQUIRED,
+    MAX_LISTED_PROBLEMS,
+    MEASURE_TITLES,
+    MEASURES,
+    PADJUST_METHODS,
+    RATING_MAX,
+    RATING_MIN,
+    RATINGS_COLUMNS,
+    AnalysisError,
+    RatingsFileError,
+    load_manifest,
+    load_ratings,
+    validate_ratings,
+)
 from borfeo_ros.analysis.studies.ratings_stats import (  # noqa: F401
-    ANOVA_COLUMNS, FEW_PARTICIPANTS, MIN_ERROR_DF, SOURCES, AnovaResult, TooFewParticipants, _emotions_in,
-    cell_summary, machine_human_correlation, measure_cells, normalized_cells, pingouin_rm_anova, simple_effects,
-    small_sample_warning, statsmodels_rm_anova, stimulus_means, stimulus_scores, target_cells, two_way_rm_anova)
+    ANOVA_COLUMNS,
+    FEW_PARTICIPANTS,
+    MIN_ERROR_DF,
+    SOURCES,
+    AnovaResult,
+    TooFewParticipants,
+    _emotions_in,
+    cell_summary,
+    machine_human_correlation,
+    measure_cells,
+    normalized_cells,
+    pingouin_rm_anova,
+    simple_effects,
+    small_sample_warning,
+    statsmodels_rm_anova,
+    stimulus_means,
+    stimulus_scores,
+    target_cells,
+    two_way_rm_anova,
+)
 from borfeo_ros.analysis.studies.tables import to_markdown  # noqa: F401
-from borfeo_ros.analysis.studies import study_stats
 
 # --------------------------------------------------------------------------
 # The whole study
@@ -384,6 +416,7 @@ def run_analysis(ratings_path, out_dir, manifest_path=None, on_incomplete="error
 
 
 def build_parser():
+    """`rosrun borfeo analyze_ratings`'s command line."""
     p = argparse.ArgumentParser(
         prog="analyze_ratings",
         description="Analyse a prototype-vs-borfeo rating study: RM-ANOVA condition x emotion on target and "

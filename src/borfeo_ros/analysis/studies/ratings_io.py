@@ -338,7 +338,7 @@ def _validate(header, header_line, records, src, manifest, on_incomplete):
 
     # Each stimulus has one condition and one target throughout the file.
     first = {}
-    for line, part, stim, cond, target, rated, rating in rows:
+    for line, _participant, stim, cond, target, _rated, _value in rows:
         if stim not in first:
             first[stim] = (line, cond, target)
             continue
@@ -379,7 +379,7 @@ def _validate(header, header_line, records, src, manifest, on_incomplete):
     # Completeness per participant: each stimulus x rated emotion exactly once.
     by_part: Dict[str, dict] = {}
     bad: Dict[str, List[tuple]] = {}
-    for line, part, stim, cond, target, rated, rating in rows:
+    for line, part, stim, _cond, _target, rated, _value in rows:
         cells = by_part.setdefault(part, {})
         k = (stim, rated)
         if k in cells:

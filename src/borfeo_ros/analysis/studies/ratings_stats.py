@@ -12,9 +12,15 @@ from typing import Dict
 import numpy as np
 import pandas as pd
 
+from borfeo_ros.analysis.studies.ratings_io import (
+    AGREEMENT_TOL,
+    CONDITIONS,
+    MEASURES,
+    PADJUST_METHODS,
+    AnalysisError,
+    load_manifest,
+)
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.analysis.studies.ratings_io import (AGREEMENT_TOL, CONDITIONS, MEASURES, PADJUST_METHODS, AnalysisError,
-                                                    load_manifest)
 
 MIN_ERROR_DF = 2         # a test over participants with fewer error degrees of freedom is refused
 FEW_PARTICIPANTS = 10    # below this many, p-values are reported with a warning in words
@@ -94,6 +100,7 @@ def normalized_cells(ratings):
 
 
 def measure_cells(ratings, measure):
+    """Per participant x condition x emotion, the mean of `measure` (target or normalized ratings)."""
     if measure == "target":
         return target_cells(ratings)
     if measure == "normalized":
@@ -168,6 +175,7 @@ class AnovaResult:
     untested: Dict[str, str] = field(default_factory=dict)
 
     def row(self, source):
+        """The table's row for one source (a factor, their interaction, or the error)."""
         return self.table.set_index("Source").loc[source]
 
 

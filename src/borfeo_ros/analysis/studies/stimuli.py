@@ -39,18 +39,31 @@ import numpy as np
 import pandas as pd
 import yaml
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
-from borfeo_ros.analysis.face_crop import CROP_MODES, DEFAULT_SIZE as DEFAULT_CROP_SIZE, FaceCropError, align_face
-from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
+from borfeo_ros.analysis.face_crop import CROP_MODES, FaceCropError, align_face
+from borfeo_ros.analysis.face_crop import DEFAULT_SIZE as DEFAULT_CROP_SIZE
+
 # Reading runs, the study design and the prototype photos have their own modules;
 # their names stay reachable as stimuli.<name>.
 from borfeo_ros.analysis.run_folders import Run, RunFolderError, discover_runs, load_run  # noqa: F401
-from borfeo_ros.analysis.studies.study_design import DEFAULT_PARTICIPANTS, participant_ids  # noqa: F401
-from borfeo_ros.analysis.studies.study_design import presentation_orders, questionnaire  # noqa: F401
-from borfeo_ros.analysis.studies.study_design import QUESTION_ADJECTIVES, SCALE_MAX_LABEL, SCALE_MIN_LABEL  # noqa: F401
-from borfeo_ros.analysis.studies.prototype_photos import IMAGE_EXTS, find_prototypes, score_prototypes  # noqa: F401
-from borfeo_ros.analysis.studies.prototype_photos import _normalize_prototypes, _read_image  # noqa: F401
+from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401  # noqa: F401
+    IMAGE_EXTS,
+    _normalize_prototypes,
+    _read_image,
+    find_prototypes,
+    score_prototypes,
+)
+from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
+from borfeo_ros.analysis.studies.study_design import (  # noqa: F401  # noqa: F401  # noqa: F401
+    DEFAULT_PARTICIPANTS,
+    QUESTION_ADJECTIVES,
+    SCALE_MAX_LABEL,
+    SCALE_MIN_LABEL,
+    participant_ids,
+    presentation_orders,
+    questionnaire,
+)
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, finite_number, is_ok, select_dissimilar  # noqa: F401
 
 # An unusable run, prototype or output folder; the message names file, line and key.
 StimulusExportError = RunFolderError
@@ -83,6 +96,7 @@ OUTPUT_FILES = ("manifest.csv", "orders.csv", "questionnaire.csv", "export.yaml"
 
 @dataclass
 class ExportResult:
+    """What an export wrote: the folder, the manifest (the key), the orders, the questionnaire."""
     out_dir: str
     manifest: pd.DataFrame
     orders: pd.DataFrame
@@ -328,6 +342,7 @@ def _write_face_crop(s, dst, size, landmarks):
 
 
 def build_parser():
+    """`rosrun borfeo export_stimuli`'s command line."""
     p = argparse.ArgumentParser(
         prog="export_stimuli",
         description="Export a rating-study stimulus set: the k best mutually dissimilar expressions per emotion "

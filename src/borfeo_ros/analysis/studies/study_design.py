@@ -7,11 +7,16 @@ Shared by the stimulus export, the browser questionnaire and the jsPsych export.
 import numpy as np
 import pandas as pd
 
-from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (DEFAULT_MIN_DISTANCE, TrialFileError, finite_number, is_ok,  # noqa: F401
-                                     read_trials_file, select_dissimilar)
 from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN
-
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.trial_record import (  # noqa: F401
+    DEFAULT_MIN_DISTANCE,
+    TrialFileError,
+    finite_number,
+    is_ok,
+    read_trials_file,
+    select_dissimilar,
+)
 
 DEFAULT_PARTICIPANTS = 40
 
@@ -27,6 +32,7 @@ SCALE_MAX_LABEL = "very much"
 
 
 def participant_ids(n):
+    """P01, P02, ...: n participant codes of equal width."""
     width = max(2, len(str(n)))
     return ["P%0*d" % (width, i + 1) for i in range(n)]
 

@@ -27,10 +27,15 @@ from typing import Dict, List
 import numpy as np
 import pandas as pd
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.studies.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN, RatingsFileError
-from borfeo_ros.analysis.studies.ratings_stats import (TooFewParticipants, _emotions_in, _wide, stimulus_scores,
-                                                       too_few_participants)
+from borfeo_ros.analysis.studies.ratings_stats import (
+    TooFewParticipants,
+    _emotions_in,
+    _wide,
+    stimulus_scores,
+    too_few_participants,
+)
+from borfeo_ros.emotions import EMOTIONS
 
 ATTENTION_COLUMNS = ("participant", "check", "rated", "expected", "rating")
 ICC_NAMES = {"ICC1": "ICC(1,1)", "ICC2": "ICC(A,1)", "ICC3": "ICC(C,1)",

@@ -24,12 +24,13 @@ from typing import Dict, Optional, Sequence
 import numpy as np
 import pandas as pd
 
-from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.analysis.studies.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN
+from borfeo_ros.emotions import EMOTIONS
 
 
 @dataclass
 class SyntheticStudy:
+    """A simulated rating study: its ratings, its manifest, and the parameters it was drawn with."""
     ratings: pd.DataFrame   # participant, stimulus, condition, target, rated, rating
     manifest: pd.DataFrame  # stimulus, condition, target, machine_score, expected_target
     params: dict
@@ -51,7 +52,7 @@ def simulate_study(n_participants=40, photos_per_cell=3, emotions: Sequence[str]
     stimuli = []
     for e in emotions:
         for c in CONDITIONS:
-            for k in range(photos_per_cell):
+            for _k in range(photos_per_cell):
                 mu = target_base + emotion_effects.get(e, 0.0)
                 if c == "borfeo":
                     mu += condition_effect + interaction_effects.get(e, 0.0)

@@ -4,6 +4,7 @@ import math
 
 import numpy as np
 
+
 def _fmt(v, digits=4):
     if isinstance(v, (bool, np.bool_)):
         return "yes" if v else "no"

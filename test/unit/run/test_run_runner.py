@@ -1,0 +1,220 @@
+"""run.runner without ROS: what a run refuses before anything moves, when it changes the
+expression library, and how it ends (outcome.yaml, the exit status, the events)."""
+
+import os
+
+import pytest
+import yaml
+
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.run.config import RunConfig, RunConfigError
+from borfeo_ros.run.ports import RobotUnavailable, ScorerUnavailable
+from borfeo_ros.run.runner import EXIT, OUTCOME, SETUP_ERRORS, RunEvents, Runner, ScorerIdentity, outcome_of
+from borfeo_ros.run.trial_log import RUN, read_trials
+from helpers import NIKOLA
+from rigs import AnalyticFace, InstantRobot
+
+ROBOT = load_robot(NIKOLA)
+SPACE = ParameterSpace(ROBOT, "symmetric")
+PEAK = [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20]
+SCORER = ScorerIdentity("analytic", "1")
+# Short and quick: a prototype seed, 3 initial trials, 2 confirm trials; the model proposes the rest.
+FAST = dict(settle=0.0, robot_retry_wait=0.0, n_initial=3, confirm_top=2, n_trials=10)
+
+
+def library_at(root):
+    return ExpressionLibrary(ROBOT, ROBOT.expression_file, os.path.join(root, "expressions.yaml"))
+
+
+def make_runner(root, allow_resume_outside=False, **settings):
+    return Runner(RunConfig(**dict(FAST, **settings)), ROBOT, str(root), library_at,
+                  allow_resume_outside=allow_resume_outside)
+
+
+class Recorder(RunEvents):
+    def __init__(self):
+        self.said = []
+
+    def running(self, run_dir, trials_done=0):
+        self.said.append(("running", trials_done))
+
+    def writing_report(self, trials_done, record):
+        self.said.append(("writing_report", trials_done))
+
+    def ended(self, outcome, message, report="", record=None):
+        self.said.append(("ended", outcome, report))
+
+
+def run(runner, plan=None, robot=None, **kw):
+    """The runner's run of `plan` (default: a new sadness run) on the analytic face."""
+    robot = robot or InstantRobot(ROBOT.neutral)
+    plan = plan or runner.prepare("sadness")
+    return runner.run(plan, robot, AnalyticFace(ROBOT, SPACE, PEAK)(robot), scorer=SCORER, **kw)
+
+
+def stop_after(n):
+    """should_stop and on_trial for a run asked to stop after its n-th trial."""
+    seen = []
+    return (lambda: len(seen) >= n), (lambda record, state: seen.append(record["index"]))
+
+
+def outcome_file(result):
+    with open(os.path.join(result.run_dir, OUTCOME)) as f:
+        return yaml.safe_load(f)
+
+
+@pytest.fixture
+def cancelled_run(tmp_path_factory):
+    """A 6-trial sadness run cancelled after its 3rd trial (resume material; resume_runner's)."""
+    root = tmp_path_factory.mktemp("runs")
+    should_stop, on_trial = stop_after(3)
+    return root, run(resume_runner(root), should_stop=should_stop, on_trial=on_trial)
+
+
+def resume_runner(root, **settings):
+    """A runner whose settings are cancelled_run's (a resume refuses another value of a kept one)."""
+    return make_runner(root, **dict(dict(n_trials=6), **settings))
+
+
+# ---- refused before anything moves ------------------------------------------------------------
+def test_a_runs_root_that_cannot_be_written_is_refused_when_the_runner_is_made(tmp_path):
+    (tmp_path / "file").write_text("")
+    with pytest.raises(RunConfigError, match="runs_root .*file/runs: .*a folder this user can write"):
+        make_runner(tmp_path / "file" / "runs")
+    with pytest.raises(RunConfigError, match="n_trials must be at least 1"):
+        make_runner(tmp_path, n_trials=0)
+
+
+@pytest.mark.parametrize("asked, problem", [
+    (dict(), "no emotion given"),
+    (dict(emotion="sadness", extend_to=20), "extend_to lengthens a resumed run"),
+    (dict(emotion="joy"), "emotion 'joy' is not one of"),
+])
+def test_a_new_run_is_refused_with_its_reason(tmp_path, asked, problem):
+    with pytest.raises(RunConfigError, match=problem):
+        make_runner(tmp_path).prepare(**asked)
+    assert os.listdir(str(tmp_path)) == []          # nothing written
+
+
+def test_objective_human_model_is_refused_without_a_usable_model_file(tmp_path):
+    with pytest.raises(RunConfigError, match="objective human_model needs ~human_model:=FILE"):
+        make_runner(tmp_path, objective="human_model").prepare("sadness")
+    with pytest.raises(RunConfigError, match="~human_model: .*none.json"):
+        make_runner(tmp_path, objective="human_model", human_model=str(tmp_path / "none.json")).prepare("sadness")
+
+
+def test_prior_runs_take_another_emotions_run_and_refuse_one_of_another_scorer(tmp_path, cancelled_run):
+    _, earlier = cancelled_run
+    plan = make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=SCORER)
+    assert len(plan.prior) == 3 and plan.prior.runs == [{"dir": earlier.run_dir, "used": 3, "emotion": "sadness"}]
+    with pytest.raises(RunConfigError, match="~prior_runs: .*scorer.version: that run has '1', this one '2'"):
+        make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=ScorerIdentity("analytic", "2"))
+
+
+def test_a_resume_is_refused_outside_the_runs_root_unless_allowed(tmp_path, cancelled_run):
+    root, earlier = cancelled_run
+    with pytest.raises(RunConfigError, match="is not under the runs root .*allow_resume_outside_runs_root"):
+        resume_runner(tmp_path).prepare(resume_dir=earlier.run_dir)
+    assert resume_runner(tmp_path, allow_resume_outside=True).prepare(resume_dir=earlier.run_dir).run_dir == \
+        os.path.realpath(earlier.run_dir)
+    with pytest.raises(RunConfigError, match="is not a borfeo run \\(no run.yaml\\)"):
+        resume_runner(root).prepare(resume_dir=str(root))
+
+
+def test_a_resume_that_would_change_the_run_is_refused_naming_the_setting(cancelled_run):
+    root, earlier = cancelled_run
+    with pytest.raises(RunConfigError, match="emotion: the run has 'sadness', this launch asks 'fear'"):
+        resume_runner(root).prepare("fear", resume_dir=earlier.run_dir)
+    with pytest.raises(RunConfigError, match=r"would change the run: seed: the run has 0, this launch asks 7 \("):
+        resume_runner(root, seed=7).prepare(resume_dir=earlier.run_dir)
+    with pytest.raises(RunConfigError, match="extend_to 4 is shorter than the run's 6 trials"):
+        resume_runner(root).prepare(resume_dir=earlier.run_dir, extend_to=4)
+
+
+# ---- how a run ends ------------------------------------------------------------------------------
+def test_a_finished_run_is_done_exit_0_and_says_so_in_outcome_yaml(tmp_path):
+    events = Recorder()
+    result = run(make_runner(tmp_path), events=events,
+                 report=lambda run_dir: os.path.join(run_dir, "report", "index.html"))
+    assert result.outcome == "done" and result.exit_status == EXIT["done"] == 0 and result.success
+    assert result.trials_done == 10 and result.message == "10 trials; best %.3f" % result.best["objective"]
+    out = outcome_file(result)
+    assert out["outcome"] == "done" and out["exit_status"] == 0 and out["trials_done"] == 10
+    assert out["best"] == {"objective": result.best["objective"], "trial": result.best["index"]}
+    assert out["report"] == os.path.join(result.run_dir, "report", "index.html")
+    assert events.said == [("running", 0), ("writing_report", 10), ("ended", "done", out["report"])]
+    for name in ("best.yaml", "summary.md", RUN):
+        assert os.path.isfile(os.path.join(result.run_dir, name))
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    assert stored["scorer"] == {"backend": "analytic", "version": "1"} and stored["robot"]["sha256"] == ROBOT.sha256
+
+
+def test_a_run_whose_robot_stops_answering_failed_exit_1_with_the_reason(tmp_path):
+    runner = make_runner(tmp_path, robot_retries=0)
+    result = run(runner, robot=InstantRobot(ROBOT.neutral, fail_after=4))
+    assert result.outcome == "failed" and result.exit_status == 1 and not result.success
+    assert result.message == "stopped after 5 trials: controller stopped answering"
+    out = outcome_file(result)
+    assert out["exit_status"] == 1 and out["trials_done"] == 5
+    assert out["library"]["why"] == "the run did not finish (failed): only a finished run changes the library"
+
+
+def test_a_cancelled_run_exit_3_leaves_the_library_and_resumes_to_its_end(cancelled_run):
+    root, earlier = cancelled_run
+    assert earlier.outcome == "cancelled" and earlier.exit_status == 3
+    assert earlier.message == "cancelled after 3 trials" and earlier.saved == []
+    assert "the run did not finish (cancelled)" in outcome_file(earlier)["library"]["why"]
+    assert library_at(str(root)).entry("borfeo_sadness") is None
+    runner = resume_runner(root)
+    events = Recorder()
+    resumed = run(runner, runner.prepare(resume_dir=earlier.run_dir, extend_to=8), events=events)
+    assert resumed.run_dir == os.path.realpath(earlier.run_dir) and resumed.outcome == "done"
+    assert events.said[0] == ("running", 3)
+    trials, _ = read_trials(resumed.run_dir)
+    assert [t["index"] for t in trials] == list(range(8))
+    with open(os.path.join(resumed.run_dir, RUN)) as f:
+        assert yaml.safe_load(f)["n_trials"] == 8          # extend_to is the run's new plan
+
+
+def test_a_setup_error_is_refused_for_a_setting_and_failed_for_a_robot_or_scorer():
+    assert outcome_of(RunConfigError("x")) == "refused" and EXIT["refused"] == 2
+    assert outcome_of(RobotUnavailable("x")) == outcome_of(ScorerUnavailable("x")) == "failed"
+    assert RunConfigError in SETUP_ERRORS and ScorerUnavailable in SETUP_ERRORS
+
+
+# ---- the library ---------------------------------------------------------------------------------
+def test_the_library_takes_an_earned_best_and_keeps_a_saved_one_no_worse(tmp_path):
+    first = run(make_runner(tmp_path))
+    assert first.why == "no borfeo_sadness saved yet" and first.saved[0] == "borfeo_sadness"
+    saved = library_at(str(tmp_path)).entry("borfeo_sadness")
+    assert saved["run_dir"] == first.run_dir and saved["scorer"] == SCORER.label
+    assert outcome_file(first)["library"] == {"saved": first.saved, "why": first.why}
+    # The same run again (not seeded with the saved best) finds the same best: no better, so kept.
+    again = run(make_runner(tmp_path, seed_with_best=False))
+    assert again.best["objective"] == first.best["objective"] and again.saved == []
+    assert again.why.startswith("the saved borfeo_sadness (%.3f, %s) is at least as good"
+                                % (first.best["objective"], first.run_dir))
+    assert library_at(str(tmp_path)).entry("borfeo_sadness")["run_dir"] == first.run_dir
+
+
+def test_save_never_and_always_decide_alone(tmp_path):
+    result = run(make_runner(tmp_path, save="never"))
+    assert result.saved == [] and result.why == "~save is never"
+    result = run(make_runner(tmp_path, save="always", n_trials=3))     # a random search: nothing earned
+    assert result.why == "~save is always" and result.saved[0] == "borfeo_sadness"
+
+
+def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_path, cancelled_run, monkeypatch,
+                                                                        caplog):
+    import borfeo_ros.run.runner as runner_module
+    _, earlier = cancelled_run
+    monkeypatch.setattr(runner_module, "SLOW_PRIOR_TRIALS", 2)
+    runner = make_runner(tmp_path, prior_runs=earlier.run_dir, n_trials=2)
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        run(runner, plan=runner.prepare("fear"))
+    said = caplog.text
+    assert "warm start: 3 trials of 1 earlier runs told to the model first" in said
+    assert "warm start: 3 earlier trials make every model fit slow" in said
