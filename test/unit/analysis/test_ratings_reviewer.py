@@ -49,6 +49,26 @@ def test_recognition_names_no_confusion_when_every_answer_is_the_target():
     assert rec.loc["borfeo", "most_confused"] == "surprise"
 
 
+def test_recognition_reports_hu_beside_the_raw_rate_and_it_does_not_reward_one_answer_for_everything():
+    """A rater who sees fear in every face has a raw fear rate of 1, but Hu = 1/2 with two balanced targets."""
+    rows = []
+    for p in ("P1", "P2", "P3"):
+        for s, t in (("s1", "fear"), ("s2", "sadness"), ("s3", "fear"), ("s4", "sadness")):
+            rows += rows_for(p, s, "borfeo", t, [1, 1, 7, 1, 1, 1, 1])                      # always fear
+            rows += rows_for(p, "p" + s, "prototype", t,
+                             [1, 1, 7, 1, 1, 1, 1] if t == "fear" else [1, 1, 1, 1, 7, 1, 1])   # always right
+    rec = T.recognition(pd.DataFrame(rows)).set_index(["condition", "target"])
+    b = rec.loc[("borfeo", "fear")]
+    assert b["rate"] == 1.0 and b["hu"] == pytest.approx(0.5)          # 12 hits^2 / (12 x 24)
+    assert rec.loc[("borfeo", "sadness"), "rate"] == 0.0 and rec.loc[("borfeo", "sadness"), "hu"] == 0.0
+    assert b["hu_chance"] == pytest.approx(0.5 * 1.0)                   # half the stimuli x all answers
+    pr = rec.loc[("prototype", "fear")]
+    assert pr["rate"] == 1.0 and pr["hu"] == 1.0 and pr["hu_chance"] == pytest.approx(0.25)
+    assert np.isnan(pr["hu_p"])                                        # every rater alike: no spread to test
+    for col in ("hu", "hu_chance", "hu_t", "hu_p"):
+        assert col in rec.columns
+
+
 # --- mixed model ---------------------------------------------------------------------------------
 
 def closed_form_crossed(d):

@@ -361,7 +361,10 @@ def _mixed_markdown(mx, cmp, alpha, beside=""):
 def _reviewer_markdown(a, figs):
     out = ["", "## Recognition", "",
            "The emotion a rater saw is the one they rated highest (a tie shares the vote). Recognition rate per "
-           "target (most_confused: the other emotion seen most, \"none\" where no answer named another):", "",
+           "target (most_confused: the other emotion seen most, \"none\" where no answer named another), and "
+           "Wagner's unbiased hit rate hu = hits^2 / (stimuli of the target x answers naming it), which does not "
+           "reward answering one emotion for everything; hu_chance is what random answers with the same answer "
+           "shares get, hu_t and hu_p test arcsin(sqrt(hu)) against it over raters:", "",
            to_markdown(a.recognition), "Confusion matrices (rows: target, columns: emotion seen; "
            "each row sums to 1):", ""]
     for c, m in a.confusion.items():

@@ -2,7 +2,8 @@
 
 * :func:`recognition` -- the emotion a rater *saw* in a face is the one they
   rated highest (a tie shares the vote equally); per target (and condition)
-  the recognition rate and the confusion matrix target x seen emotion.
+  the recognition rate, Wagner's unbiased hit rate Hu beside it, and the
+  confusion matrix target x seen emotion.
 * :func:`mixed_model` -- a linear mixed model with participants *and*
   stimuli as crossed random intercepts (statsmodels ``MixedLM``, REML,
   condition x emotion fixed effects in sum coding), so the condition effect
@@ -27,6 +28,7 @@ from typing import Dict, List
 import numpy as np
 import pandas as pd
 
+from borfeo_ros.analysis.studies.pairwise import confusion_counts, hit_rates, hu_against_chance
 from borfeo_ros.analysis.studies.ratings_io import CONDITIONS, RATING_MAX, RATING_MIN, RatingsFileError
 from borfeo_ros.analysis.studies.ratings_stats import (
     TooFewParticipants,
@@ -77,23 +79,41 @@ def confusion_matrix(ratings, condition=None):
 
 
 def recognition(ratings):
-    """Recognition rate per condition x target: the share of votes for the target emotion.
+    """Recognition rate per condition x target: the share of votes for the target emotion, and Wagner's Hu.
 
     Columns: condition, target, n_votes (participant x stimulus pairs),
-    rate, and ``most_confused`` (the other emotion seen most) with its share;
-    ``most_confused`` is "none" (share 0) where no vote went to another emotion.
+    rate (the raw hit rate), ``most_confused`` (the other emotion seen most)
+    with its share; ``most_confused`` is "none" (share 0) where no vote went
+    to another emotion. Then Wagner's unbiased hit rate ``hu`` (hits^2 /
+    (votes for stimuli of the target x votes naming the target), over the
+    condition's stimuli; :func:`pairwise.hit_rates`), ``hu_chance`` (the Hu
+    a rater answering at random with the same answer shares would get), and
+    ``hu_t``, ``hu_p``: a paired t-test over raters of arcsin(sqrt(Hu)) against
+    arcsin(sqrt(chance)) (Wagner 1993). The raw rate rewards a rater who
+    answers one emotion for everything; Hu does not (it is then 1/k of the raw
+    rate with k balanced targets).
     """
+    votes = seen_emotions(ratings)
     rows = []
     for cond in CONDITIONS:
         m = confusion_matrix(ratings, cond)
         sub = ratings[ratings["condition"] == cond]
         n = sub.groupby("target")[["participant", "stimulus"]].apply(lambda g: len(g.drop_duplicates()))
+        v = votes[votes["condition"] == cond]
+        hu = hit_rates(confusion_counts(v, categories=EMOTIONS)).set_index("category") if len(v) else None
+        test = (hu_against_chance({p: confusion_counts(g, categories=EMOTIONS) for p, g in v.groupby("participant")})
+                .set_index("category") if len(v) else None)
         for t in m.index:
             others = m.loc[t].drop(t)
             # idxmax of all zeros would name the first emotion (anger) as if it were confused.
             confused = str(others.idxmax()) if others.max() > 0 else NO_CONFUSION
+            nan = float("nan")
             rows.append(dict(condition=cond, target=t, n_votes=int(n.get(t, 0)), rate=float(m.loc[t, t]),
-                             most_confused=confused, confused_share=float(others.max())))
+                             most_confused=confused, confused_share=float(others.max()),
+                             hu=float(hu.loc[t, "hu"]) if hu is not None else nan,
+                             hu_chance=float(hu.loc[t, "chance"]) if hu is not None else nan,
+                             hu_t=float(test.loc[t, "t"]) if test is not None else nan,
+                             hu_p=float(test.loc[t, "p"]) if test is not None else nan))
     return pd.DataFrame(rows)
 
 
