@@ -11,14 +11,7 @@ from typing import List
 import yaml
 
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (  # noqa: F401
-    DEFAULT_MIN_DISTANCE,
-    TrialFileError,
-    finite_number,
-    is_ok,
-    read_trials_file,
-    select_dissimilar,
-)
+from borfeo_ros.run.trial_record import TrialFileError, is_ok, read_trials_file
 
 
 class RunFolderError(ValueError):

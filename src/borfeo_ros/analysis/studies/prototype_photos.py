@@ -7,14 +7,6 @@ from typing import Dict, Mapping
 from borfeo_ros.analysis.run_folders import RunFolderError as StimulusExportError
 from borfeo_ros.analysis.studies.scores import seven_scores
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (  # noqa: F401
-    DEFAULT_MIN_DISTANCE,
-    TrialFileError,
-    finite_number,
-    is_ok,
-    read_trials_file,
-    select_dissimilar,
-)
 
 IMAGE_EXTS = (".png", ".jpg", ".jpeg")
 

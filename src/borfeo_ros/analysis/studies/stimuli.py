@@ -45,7 +45,7 @@ from borfeo_ros.analysis.face_crop import DEFAULT_SIZE as DEFAULT_CROP_SIZE
 # Reading runs, the study design and the prototype photos have their own modules;
 # their names stay reachable as stimuli.<name>.
 from borfeo_ros.analysis.run_folders import Run, RunFolderError, discover_runs, load_run  # noqa: F401
-from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401  # noqa: F401
+from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401
     IMAGE_EXTS,
     _normalize_prototypes,
     _read_image,
@@ -53,7 +53,7 @@ from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401  # noqa
     score_prototypes,
 )
 from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
-from borfeo_ros.analysis.studies.study_design import (  # noqa: F401  # noqa: F401  # noqa: F401
+from borfeo_ros.analysis.studies.study_design import (  # noqa: F401
     DEFAULT_PARTICIPANTS,
     QUESTION_ADJECTIVES,
     SCALE_MAX_LABEL,

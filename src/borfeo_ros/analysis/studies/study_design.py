@@ -9,14 +9,6 @@ import pandas as pd
 
 from borfeo_ros.analysis.studies.ratings_io import RATING_MAX, RATING_MIN
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.trial_record import (  # noqa: F401
-    DEFAULT_MIN_DISTANCE,
-    TrialFileError,
-    finite_number,
-    is_ok,
-    read_trials_file,
-    select_dissimilar,
-)
 
 DEFAULT_PARTICIPANTS = 40
 
