@@ -20,6 +20,17 @@ JSON API (every refusal is a 4xx with ``{"error": reason}``):
 progress = {participant, done, total, finished, next: {kind, stimulus, image,
 check, rated, expected} or null}.
 
+``--mode pairwise`` (issue 33) serves the export's ``pairs.csv`` instead
+(written from the manifest when the export has none): each page shows two
+faces of one target emotion side by side, "which looks more <emotion>?",
+left / right / about the same (:mod:`borfeo_web.pair_store`, answers in
+``comparisons.csv``). The API is the same but for the answer and the next page:
+
+    POST /api/answer  {participant, position, stimulus_a, stimulus_b, choice: left|right|tie} -> progress
+
+with next = {kind: "pair", position, target, question, stimulus_a, stimulus_b,
+image_a, image_b}; a pair answered before or not the next one is refused (409).
+
 A new participant is made only when asked for (``new: true``, the page's
 "New participant" after a confirmation); the page keeps the code in the
 browser's localStorage under the study's ``study_id``, so a reload continues
@@ -43,6 +54,7 @@ from borfeo_ros.analysis.studies.stimuli import QUESTION_ADJECTIVES, SCALE_MAX_L
 from borfeo_ros.emotions import EMOTIONS
 
 from .access import DEFAULT_HOST, resolve_access
+from .pair_store import PairStore
 from .server import ServerError, WebServer
 from .study_store import DEFAULT_ATTENTION_EVERY, Refused, StudyError, StudyStore
 
@@ -59,12 +71,25 @@ DEFAULT_TEXT = {
                      "go by your first impression. Some pages ask you to choose a given value on one scale: "
                      "please do exactly that."),
 }
+DEFAULT_PAIR_TEXT = {
+    "title": "Which face looks more ...?",
+    "consent": ("You are invited to take part in a study on facial expressions of a robot. You will see two "
+                "photos of the robot's face side by side and choose which one shows an emotion more. It takes "
+                "about {minutes} minutes. Your answers are stored under a code, not your name. You may stop at "
+                "any time; with your code you can continue later."),
+    "instructions": ("Each page shows two faces and asks which looks more sad, or afraid, or ... Tap the face "
+                     "(or press the left or right arrow key), or \u201cabout the same\u201d (the space bar or "
+                     "the down arrow) when you cannot tell them apart. There are no right or wrong answers: go by "
+                     "your first impression."),
+}
 SECONDS_PER_FACE = 20
+SECONDS_PER_PAIR = 6
 
 
 def study_texts(store):
     """Title, consent and instructions: ``<export>/study.yaml`` (keys title, consent, instructions) or defaults."""
-    texts = dict(DEFAULT_TEXT)
+    pairwise = getattr(store, "mode", "likert") == "pairwise"
+    texts = dict(DEFAULT_PAIR_TEXT if pairwise else DEFAULT_TEXT)
     path = os.path.join(store.export_dir, "study.yaml")
     if os.path.isfile(path):
         with open(path) as f:
@@ -77,7 +102,8 @@ def study_texts(store):
                                                                   ", ".join(texts)))
         texts.update({k: str(v) for k, v in given.items()})
     n = max(len(v) for v in store.orders.values())
-    fmt = dict(minutes=max(1, round(n * SECONDS_PER_FACE / 60.0)), min=RATING_MIN, max=RATING_MAX,
+    per = SECONDS_PER_PAIR if pairwise else SECONDS_PER_FACE
+    fmt = dict(minutes=max(1, round(n * per / 60.0)), min=RATING_MIN, max=RATING_MAX,
                min_label=SCALE_MIN_LABEL, max_label=SCALE_MAX_LABEL)
     return {k: v.format(**fmt) for k, v in texts.items()}
 
@@ -91,7 +117,11 @@ def study_id(store):
 def _progress_json(p):
     item = p.pop("item")
     nxt = None
-    if item is not None:
+    if item is not None and item.kind == "pair":
+        nxt = dict(kind="pair", position=item.position, target=item.target, question=QUESTION_ADJECTIVES[item.target],
+                   stimulus_a=item.stimulus_a, stimulus_b=item.stimulus_b,
+                   image_a="/stimulus/%s" % item.stimulus_a, image_b="/stimulus/%s" % item.stimulus_b)
+    elif item is not None:
         nxt = dict(kind=item.kind, stimulus=item.stimulus, image="/stimulus/%s" % item.stimulus, check=item.check,
                    rated=item.rated, expected=item.expected,
                    rated_question=QUESTION_ADJECTIVES.get(item.rated) if item.rated else None)
@@ -119,7 +149,7 @@ def make_app(store: StudyStore) -> web.Application:
     info = dict(texts, emotions=list(EMOTIONS), adjectives=[QUESTION_ADJECTIVES[e] for e in EMOTIONS],
                 scale_min=RATING_MIN, scale_max=RATING_MAX, min_label=SCALE_MIN_LABEL, max_label=SCALE_MAX_LABEL,
                 faces=max(len(v) for v in store.orders.values()), attention_every=store.attention_every,
-                study_id=study_id(store))
+                study_id=study_id(store), mode=getattr(store, "mode", "likert"))
 
     async def index(request):
         return web.FileResponse(os.path.join(STATIC, "index.html"), headers={"Cache-Control": "no-store"})
@@ -144,6 +174,13 @@ def make_app(store: StudyStore) -> web.Application:
     async def api_answer(request):
         try:
             body = await _body(request)
+            if info["mode"] == "pairwise":
+                for k in ("participant", "position", "stimulus_a", "stimulus_b", "choice"):
+                    if k not in body:
+                        raise Refused(400, "missing %r in the answer" % k)
+                p = store.answer(str(body["participant"]), body["position"], str(body["stimulus_a"]),
+                                 str(body["stimulus_b"]), body["choice"])
+                return web.json_response(_progress_json(p))
             for k in ("participant", "stimulus", "ratings"):
                 if k not in body:
                     raise Refused(400, "missing %r in the answer" % k)
@@ -192,6 +229,12 @@ def build_parser():
     p.add_argument("--attention-every", type=int, default=DEFAULT_ATTENTION_EVERY,
                    help="an attention check after every N faces (default %d; 0: none)" % DEFAULT_ATTENTION_EVERY)
     p.add_argument("--seed", type=int, default=0, help="seed of the attention checks' scales and values")
+    p.add_argument("--mode", choices=("likert", "pairwise"), default="likert",
+                   help="likert: seven 1..7 scales per face (default); pairwise: two faces of one emotion side by "
+                        "side, which looks more <emotion>? (the export's pairs.csv, written if it has none)")
+    p.add_argument("--pairs-per-emotion", type=int, default=None,
+                   help="pairwise, when pairs.csv is written here: pairs per emotion and participant "
+                        "(default every pair of the emotion's stimuli)")
     p.add_argument("--jspsych", metavar="DIR", help="instead of serving: write the study as a jsPsych 7 timeline "
                                                     "(timeline.js, index.html, stimuli/) into DIR")
     p.add_argument("--from-jspsych", metavar="JSON", nargs="+",
@@ -232,17 +275,31 @@ def main(argv=None):
     if args.jspsych or args.from_jspsych:
         return _offline(args)
     try:
-        store = StudyStore(args.export, args.responses, attention_every=args.attention_every, seed=args.seed)
+        if args.mode == "pairwise":
+            from borfeo_ros.analysis.studies.pair_study import write_pair_design
+            from borfeo_ros.analysis.studies.ratings_io import RatingsFileError
+            try:
+                write_pair_design(args.export, pairs_per_group=args.pairs_per_emotion)
+            except (RatingsFileError, OSError) as e:
+                raise StudyError(str(e)) from None
+            store = PairStore(args.export, args.responses)
+        else:
+            store = StudyStore(args.export, args.responses, attention_every=args.attention_every, seed=args.seed)
         access = resolve_access(args.host, args.port, args.token)
         server = WebServer(make_app(store), access).start()
     except (StudyError, ValueError, ServerError) as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
     n = len(store.orders)
-    print("rating study of %s: %d participants, %d faces each; answers in %s"
-          % (store.export_dir, n, max(len(v) for v in store.orders.values()), store.dir))
-    print("analyse with: analyze_ratings %s -m %s -o <folder> [--on-incomplete drop]"
-          % (store.ratings_path, os.path.join(store.export_dir, "manifest.csv")))
+    unit = "pairs" if args.mode == "pairwise" else "faces"
+    print("rating study of %s: %d participants, %d %s each; answers in %s"
+          % (store.export_dir, n, max(len(v) for v in store.orders.values()), unit, store.dir))
+    if args.mode == "pairwise":
+        print("analyse with: analyze_ratings %s --mode pairwise -m %s -o <folder> [--likert <ratings.csv>]"
+              % (store.ratings_path, os.path.join(store.export_dir, "manifest.csv")))
+    else:
+        print("analyse with: analyze_ratings %s -m %s -o <folder> [--on-incomplete drop]"
+              % (store.ratings_path, os.path.join(store.export_dir, "manifest.csv")))
     print("open %s" % server.url, flush=True)
     try:
         while server.running:
