@@ -154,3 +154,16 @@ def test_rating_study_mode_pairwise_writes_the_design_when_the_export_has_none(e
     assert study_main([export, "--mode", "pairwise", "--pairs-per-emotion", "2"]) == 2
     assert "stop" in capsys.readouterr().err
     assert PS.read_pairs(os.path.join(export, PS.PAIRS_FILE)).groupby("participant").size().eq(4).all()
+
+
+def test_export_stimuli_mode_pairwise_writes_pairs_csv(tmp_path, capsys):
+    runs = [make_run(tmp_path / "runs", e, seed=j) for j, e in enumerate(["sadness", "fear"])]
+    out = str(tmp_path / "cli")
+    assert X.main([str(tmp_path / "runs"), "-o", out, "-p", make_prototypes(tmp_path, ["sadness", "fear"]),
+                   "-k", "1", "--participants", "3", "--crop", "frame", "--score", "none", "--mode", "pairwise"]) == 0
+    assert "6 pairs for each of 3 participants" in capsys.readouterr().out    # 3 stimuli per emotion: 3 pairs each
+    pairs = PS.read_pairs(os.path.join(out, PS.PAIRS_FILE))
+    assert pairs.groupby("participant").size().eq(6).all() and len(runs) == 2
+    # --overwrite replaces the design with the export; a Likert export has none
+    assert X.main([str(tmp_path / "runs"), "-o", out, "-k", "1", "--crop", "frame", "--overwrite"]) == 0
+    assert not os.path.exists(os.path.join(out, PS.PAIRS_FILE))

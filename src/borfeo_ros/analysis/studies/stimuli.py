@@ -13,7 +13,9 @@ the condition from the name or the order of names), and writes
 * ``questionnaire.csv``: one row per stimulus x rated emotion, with the 1..7
   scale, for a survey tool to import;
 * ``export.yaml``: parameters, runs and every note (skipped lines, trials
-  without images, emotions with fewer than k stimuli).
+  without images, emotions with fewer than k stimuli);
+* with ``--mode pairwise`` also ``pairs.csv``: each participant's pairs of
+  stimuli of one emotion (:func:`pair_study.write_pair_design`).
 
 Run directory (written by the optimizer)::
 
@@ -45,6 +47,7 @@ from borfeo_ros.analysis.face_crop import DEFAULT_SIZE as DEFAULT_CROP_SIZE
 # Reading runs, the study design and the prototype photos have their own modules;
 # their names stay reachable as stimuli.<name>.
 from borfeo_ros.analysis.run_folders import Run, RunFolderError, discover_runs, load_run  # noqa: F401
+from borfeo_ros.analysis.studies.pair_study import PAIRS_FILE, write_pair_design
 from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401
     IMAGE_EXTS,
     _normalize_prototypes,
@@ -52,6 +55,7 @@ from borfeo_ros.analysis.studies.prototype_photos import (  # noqa: F401
     find_prototypes,
     score_prototypes,
 )
+from borfeo_ros.analysis.studies.ratings_io import RatingsFileError
 from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
 from borfeo_ros.analysis.studies.study_design import (  # noqa: F401
     DEFAULT_PARTICIPANTS,
@@ -70,7 +74,7 @@ StimulusExportError = RunFolderError
 
 DEFAULT_K = 3
 DEFAULT_PHASES = ("initial", "model")
-OUTPUT_FILES = ("manifest.csv", "orders.csv", "questionnaire.csv", "export.yaml")
+OUTPUT_FILES = ("manifest.csv", "orders.csv", "questionnaire.csv", "export.yaml", PAIRS_FILE)
 
 
 # --------------------------------------------------------------------------
@@ -372,6 +376,11 @@ def build_parser():
                    help="face: square face crops, eyes at a fixed place (default); frame: the whole camera frames")
     p.add_argument("--crop-size", type=int, default=DEFAULT_CROP_SIZE,
                    help="side of the face crops in pixels (default %d)" % DEFAULT_CROP_SIZE)
+    p.add_argument("--mode", choices=("likert", "pairwise"), default="likert",
+                   help="pairwise: also write pairs.csv, each participant's pairs of stimuli of one emotion for "
+                        "rating_study --mode pairwise (a balanced design, pairwise.pair_orders)")
+    p.add_argument("--pairs-per-emotion", type=int, default=None,
+                   help="pairwise: pairs per emotion and participant (default every pair once)")
     p.add_argument("--score", default=None,
                    help="scoring backend for the prototypes' machine scores (default: the runs' scorer, else "
                         "minixception); 'none' to read DIR/scores.csv instead")
@@ -412,7 +421,10 @@ def main(argv=None):
                              allow_mixed_robots=args.allow_mixed_robots, min_trials=args.min_trials,
                              min_score=args.min_score, crop=args.crop, crop_size=args.crop_size, score=score,
                              scorer_label=label)
-    except StimulusExportError as e:
+        if args.mode == "pairwise":
+            pairs = write_pair_design(res.out_dir, n_participants=args.participants, seed=args.seed,
+                                      pairs_per_group=args.pairs_per_emotion, overwrite=True)
+    except (StimulusExportError, RatingsFileError) as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
     for n in res.notes:
@@ -420,4 +432,8 @@ def main(argv=None):
     counts = res.manifest.groupby(["condition"]).size().to_dict()
     print("%d stimuli (%s) -> %s" % (len(res.manifest), ", ".join("%d %s" % (v, c) for c, v in counts.items()),
                                      res.out_dir))
+    if args.mode == "pairwise":
+        print("%d pairs for each of %d participants -> %s" % (
+            pairs.groupby("participant").size().max(), pairs["participant"].nunique(),
+            os.path.join(res.out_dir, PAIRS_FILE)))
     return 0
