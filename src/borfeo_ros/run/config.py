@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from typing import Optional
 
 from ..emotions import EMOTIONS
+from .babble import MODE_BABBLE, MODES, TARGETS
 from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, objective_range
 from .objective_warp import WARPS
 from .optimizer_settings import GP_PRIORS
@@ -67,6 +68,10 @@ REMOVED_SETTINGS = {
 class RunConfig:
     """A run's settings: each field's type, default, doc line and whether a resume keeps it."""
 
+    mode: str = _setting("optimize", "optimize (a run for one emotion) | babble (no emotion: the six prototypes, "
+                                     "then a seeded Sobol sequence over the space; every trial keeps its seven "
+                                     "scores for prior_runs and self_model, nothing is saved to the expression "
+                                     "library; docs/self_model.md)", kept=True, before="optimize")
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
@@ -148,6 +153,16 @@ class RunConfig:
     def validate(self):
         """Raise RunConfigError for a bad value; return warnings (strings)."""
         problems, warnings = [], []
+        if self.mode not in MODES:
+            problems.append("mode must be one of %s, got %r" % (", ".join(MODES), self.mode))
+        elif self.babble:
+            if self.emotion:
+                problems.append("mode babble has no target emotion, got emotion %r (leave it out)" % self.emotion)
+            if self.prior_runs:
+                problems.append("mode babble tells no model: prior_runs %r is for an emotion run" % self.prior_runs)
+            if self.objective in RATED_OBJECTIVES + MODEL_OBJECTIVES:
+                problems.append("mode babble logs the scorer's seven scores; objective %r is for an emotion run"
+                                % self.objective)
         if self.emotion:
             if self.emotion.lower() not in EMOTIONS:
                 problems.append("emotion %r is not one of %s" % (self.emotion, ", ".join(EMOTIONS)))
@@ -187,9 +202,16 @@ class RunConfig:
         return warnings + self.budget_warnings(self.planned_seeds)
 
     @property
+    def babble(self):
+        """A babble run (mode babble): no emotion, no model, nothing saved."""
+        return self.mode == MODE_BABBLE
+
+    @property
     def planned_seeds(self):
         """The seed trials known from the settings: the prototype (a saved earlier best,
-        the other seed, is known only when the run opens its library)."""
+        the other seed, is known only when the run opens its library); a babble run's six prototypes."""
+        if self.babble:
+            return len(TARGETS) if self.seed_with_prototype else 0
         return int(self.seed_with_prototype and self.emotion not in ("", "neutral"))
 
     def model_trials(self, n_seeds):
@@ -199,6 +221,8 @@ class RunConfig:
     def budget_warnings(self, n_seeds):
         """What a budget this short gives up, with `n_seeds` seed trials first."""
         warnings = []
+        if self.babble:
+            return warnings                # no model to give anything up
         if self.confirm_top and not self.confirm_trials and self.n_initial < self.n_trials:
             warnings.append("confirm_top %d: no confirm phase, %d trials leave none for the model after the %d "
                             "initial ones" % (self.confirm_top, self.n_trials, self.n_initial))
@@ -237,6 +261,8 @@ class RunConfig:
     def confirm_trials(self):
         """The confirm phase's length: confirm_top, or 0 when the budget would
         leave no model-guided trial before it (a short test run)."""
+        if self.babble:
+            return 0
         k = max(0, self.confirm_top)
         return k if self.n_trials - k > self.n_initial else 0
 
@@ -383,7 +409,7 @@ A setting *kept on resume* is part of what a run is: `resume:=DIR` continues wit
 in the run's `run.yaml`, and a value given anew that differs from it (and from the default)
 is an error naming both; `extend_to:=N` lengthens a run. The others may change between
 sessions of one run. Every setting is also a field of a goal's run where the goal has it
-(`emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`).
+(`mode`, `emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`).
 
 A *removed setting* selected an optimizer that was measured and not kept. Given the value
 the optimizer runs (as every earlier run.yaml has it) it is accepted and ignored; another

@@ -32,6 +32,7 @@ from typing import Any, Callable, List, Optional, Tuple
 import numpy as np
 
 from ..emotions import EMOTIONS
+from .babble import MODE_BABBLE, babble_objective, strongest_emotion
 from .camera_check import camera_saw_move
 from .config import RunConfig
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
@@ -87,6 +88,8 @@ class RunSettings:
     # model's posterior mean (phase "confirm", confirm.py); 0: none. A run's is
     # RunConfig.confirm_trials, its confirm_top less what the budget cannot afford.
     confirm_top: int = 0
+    # babble: no target; a trial's objective is babble.babble_objective (the highest of six scores).
+    mode: str = _run_config_default("mode")
 
     def __post_init__(self):
         if self.on_robot_fault not in ("abort", "pause"):
@@ -280,8 +283,13 @@ class OptimizationRun:
         ok = score is not None and score.face_found and not unscored
         face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
-        objective = objective_value(scores, self.settings.emotion, self.settings.objective,
-                                    self.settings.objective_model) if ok else None
+        if not ok:
+            objective = None
+        elif self.settings.mode == MODE_BABBLE:
+            objective = babble_objective(scores)
+        else:
+            objective = objective_value(scores, self.settings.emotion, self.settings.objective,
+                                        self.settings.objective_model)
         record = new_trial(
             index, phase, self.settings.emotion, params, values, scores, objective, measured=measured,
             arrival=arrival, failure=error, failure_cause="robot" if robot_error is not None else
@@ -345,7 +353,11 @@ class OptimizationRun:
                              "check that the camera frames the whole face" % len(streak))
 
     def _log_progress(self, t):
-        if t["status"] == "ok":
+        if t["status"] == "ok" and self.settings.mode == MODE_BABBLE:
+            self.logger.info("trial %3d %-7s strongest %s=%.3f  highest=%.3f (trial %d)", t["index"], t["phase"],
+                             strongest_emotion(t["scores"]), t["objective"], self.state.best_objective,
+                             self.state.best_index)
+        elif t["status"] == "ok":
             self.logger.info("trial %3d %-7s %s=%.3f  best=%.3f (trial %d)", t["index"], t["phase"],
                              self.settings.emotion, t["objective"], self.state.best_objective,
                              self.state.best_index)

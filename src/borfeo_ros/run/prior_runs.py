@@ -218,7 +218,9 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
             elif t.get("failure_cause") == "pose":
                 out.hidden.append(x)
         note = {"dir": d, "used": used}
-        if cfg.get("emotion") and cfg.get("emotion") != emotion:
+        if cfg.get("mode") == "babble":
+            note["mode"] = "babble"           # a babble run (no emotion): every trial is for any emotion
+        elif cfg.get("emotion") and cfg.get("emotion") != emotion:
             note["emotion"] = cfg.get("emotion")
         if bad:
             note["outside_space"] = bad

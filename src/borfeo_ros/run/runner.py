@@ -32,6 +32,7 @@ from .. import __version__
 from ..files import folder_problem, write_shared_file
 from ..robot.expressions import ExpressionError
 from ..robot.space import ParameterSpace
+from . import babble
 from .config import RunConfig, RunConfigError
 from .human_model import HumanModelError, load_human_model, run_record
 from .loop import OptimizationRun, RunAborted, RunSettings
@@ -95,6 +96,7 @@ class RunResult:
     best: Optional[dict] = None        # best.yaml's record (results.best_record), None: no trial succeeded
     best_trial: Optional[dict] = None  # the best observed ok trial's record
     saved: List[str] = field(default_factory=list)   # the library names the run saved
+    reached: dict = field(default_factory=dict)      # a babble run: babble.reached_record
     why: str = ""              # why the library changed or did not
     report: str = ""           # the report's index.html, '' when not written
 
@@ -105,8 +107,8 @@ class RunResult:
 
     @property
     def success(self) -> bool:
-        """The run finished its budget with a best."""
-        return self.outcome == "done" and self.best is not None
+        """The run finished its budget with a best (a babble run: with an ok trial)."""
+        return self.outcome == "done" and (self.best is not None or bool(self.reached))
 
 
 class RunEvents:
@@ -142,7 +144,10 @@ def prior_settings(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()) ->
 
 
 def seeds_for(cfg: RunConfig, library) -> list:
-    """[(label, values)] the run evaluates first: the emotion's prototype and the saved earlier best."""
+    """[(label, values)] the run evaluates first: the emotion's prototype and the saved earlier best
+    (a babble run: the six prototypes)."""
+    if cfg.babble:
+        return babble.prototype_seeds(library) if cfg.seed_with_prototype else []
     seeds = []
     if cfg.seed_with_prototype and cfg.emotion != "neutral":
         seeds.append(("prototype", library.get("prototype_" + cfg.emotion)))
@@ -158,6 +163,8 @@ def write_outcome(result: RunResult) -> None:
             "trials_done": result.trials_done,
             "best": None if record is None else {"objective": record["objective"], "trial": record["index"]},
             "library": {"saved": result.saved, "why": result.why}, "report": result.report,
+            **({"reached": {e: {"score": r["score"], "trial": r["trial"]} for e, r in result.reached.items()}}
+               if result.reached else {}),
             "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     write_shared_file(os.path.join(result.run_dir, OUTCOME), lambda f: yaml.safe_dump(data, f, sort_keys=False))
 
@@ -183,18 +190,20 @@ class Runner:
 
     # ---- before anything moves -------------------------------------------------
     def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0,
-                scorer: ScorerIdentity = ScorerIdentity()) -> Plan:
+                scorer: ScorerIdentity = ScorerIdentity(), mode="") -> Plan:
         """Check the settings, the resume directory, the earlier runs and the model file
-        (made for `scorer`); RunConfigError says what is refused. Nothing moves, nothing is written."""
-        asked = self.base.with_changes(emotion=emotion or None, n_trials=n_trials or None,
+        (made for `scorer`); RunConfigError says what is refused. Nothing moves, nothing is written.
+        `mode` '' is the node's own (~mode), a goal's may name optimize or babble."""
+        asked = self.base.with_changes(mode=mode or None, emotion=emotion or None, n_trials=n_trials or None,
                                        n_initial=n_initial or None, seed=seed)
         if resume_dir:
             run_dir = self.resume_dir(resume_dir)
             stored = read_run_config(run_dir)
             cfg = self.base.resumed(RunConfig.from_stored(stored), asked, extend_to)
         else:
-            if not asked.emotion:
-                raise RunConfigError("no emotion given (emotion:=sadness, or a goal's emotion)")
+            if not asked.emotion and not asked.babble:
+                raise RunConfigError("no emotion given (emotion:=sadness, or a goal's emotion; mode:=babble "
+                                     "needs none)")
             if extend_to:
                 raise RunConfigError("extend_to lengthens a resumed run; a new run takes n_trials")
             run_dir, stored, cfg = "", None, asked
@@ -269,7 +278,10 @@ class Runner:
         for w in cfg.budget_warnings(len(seeds)):
             if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
                 self.logger.warning("optimizer: %s", w)
-        optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
+        if cfg.babble:
+            optimizer = babble.BabbleProposer(space, seed=cfg.seed)
+        else:
+            optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
         if plan.prior is not None and len(plan.prior):
             optimizer.warm_start(plan.prior.xs, plan.prior.ys, plan.prior.hidden)
             self.logger.info("warm start: %d trials of %d earlier runs told to the model first",
@@ -289,8 +301,13 @@ class Runner:
             loop.restore(earlier)
             self.logger.info("resume: %d earlier trials told to the optimizer in one fit; %d to go",
                              len(earlier), max(0, cfg.n_trials - len(earlier)))
-        self.logger.info("optimizing %s: %d trials (%d initial) in the %s space (%d dims), run %s",
-                         cfg.emotion, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
+        if cfg.babble:
+            self.logger.info("babbling: %d trials (%d prototypes, then a Sobol sequence of seed %d) in the %s "
+                             "space (%d dims), run %s", cfg.n_trials, len(seeds), cfg.seed, space.name,
+                             space.n_dims, log.run_dir)
+        else:
+            self.logger.info("optimizing %s: %d trials (%d initial) in the %s space (%d dims), run %s",
+                             cfg.emotion, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
         started = time.monotonic()
         outcome, message = "done", ""
         try:
@@ -328,10 +345,13 @@ class Runner:
             stored["prior_trials"] = plan.prior.record()
         if plan.model is not None:
             stored["human_model_record"] = run_record(plan.model)
-        return RunLog.open_new(self.runs_root, plan.cfg.emotion, stored), []
+        return RunLog.open_new(self.runs_root, babble.MODE_BABBLE if plan.cfg.babble else plan.cfg.emotion,
+                               stored), []
 
     def _finish(self, loop, log, library, cfg, elapsed, outcome, message, events, scorer, report):
         """best.yaml, the library decision, summary.md, the report and outcome.yaml."""
+        if cfg.babble:
+            return self._finish_babble(loop, log, elapsed, outcome, message, events, scorer, report)
         trials = loop.state.trials
         chosen = loop.confirmed_best() if cfg.confirm_trials else None
         record = best_record(trials, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
@@ -357,5 +377,26 @@ class Runner:
         result.report = report(log.run_dir)
         write_outcome(result)
         events.ended(outcome, result.message, result.report, record)
+        self.logger.info("run %s: %s (%s)", outcome, result.message, log.run_dir)
+        return result
+
+    def _finish_babble(self, loop, log, elapsed, outcome, message, events, scorer, report):
+        """A babble run's end: no best.yaml and no library (no target); reached.yaml (per emotion
+        the highest score and its trial), summary.md, the report and outcome.yaml."""
+        trials = loop.state.trials
+        result = RunResult(outcome, message, log.run_dir, len(trials), best_trial=loop.state.best,
+                           why="a babble run has no target: nothing is saved to the expression library")
+        result.reached = babble.reached_record(trials)
+        write_shared_file(os.path.join(log.run_dir, "reached.yaml"),
+                          lambda f: yaml.safe_dump(result.reached, f, sort_keys=False))
+        log.write_text("summary.md", babble.summary_text(trials, result.reached, elapsed, scorer.label,
+                                                           self.robot.controller.feedback))
+        ok = sum(1 for t in trials if t.get("status") == "ok")
+        result.message = message or "%d trials (%d ok); highest: %s" % (len(trials), ok, ", ".join(
+            "%s %.3f" % (e, r["score"]) for e, r in result.reached.items() if e in babble.TARGETS) or "none")
+        events.writing_report(len(trials), None)
+        result.report = report(log.run_dir)
+        write_outcome(result)
+        events.ended(outcome, result.message, result.report, None)
         self.logger.info("run %s: %s (%s)", outcome, result.message, log.run_dir)
         return result

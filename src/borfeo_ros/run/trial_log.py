@@ -57,7 +57,9 @@ def read_run_config(run_dir):
         raise RunConfigError("%s: not readable YAML: %s" % (path, e)) from None
     if not isinstance(data, dict):
         raise RunConfigError("%s: expected a mapping of settings, got %s" % (path, type(data).__name__))
-    missing = [k for k in ("emotion", "robot") if not data.get(k)]
+    # A babble run (mode babble) has no emotion.
+    missing = [k for k in ("emotion", "robot") if not data.get(k)
+               and not (k == "emotion" and data.get("mode") == "babble")]
     if missing:
         raise RunConfigError("%s: not a borfeo run (no %s)" % (path, ", ".join(missing)))
     return data

@@ -1,0 +1,176 @@
+"""Babbling: a run with no target, the face's poses laid over its space for a self-model.
+
+A babble run (``mode:=babble``) films the six prototypes of the expression
+library and then a scrambled Sobol sequence over the optimized space, through
+the same loop as any run (bridge, lease, arrival checks, camera check, trial
+log, resume). Nothing is optimized and nothing is saved to the expression
+library: the point is the trials' seven scores, from which prior_runs and
+the self-model recompute any emotion's objective later.
+
+`BabbleProposer` has the optimizer's ask/tell interface, so the loop runs it
+as it runs `ExpressionOptimizer`. Its sequence depends only on the space and
+the seed: `ask` returns the first point of the sequence that was neither
+told nor marked failed or hidden, so a resumed run (whose earlier trials the
+loop tells first) continues where it stopped, and a point the space's repair
+maps onto an earlier one is skipped rather than filmed twice.
+
+What a babble trial logs as its objective is `babble_objective`: the highest
+of the six emotions' scores (neutral left out). A trial needs a number to be
+ok (trial_record.is_ok), and the console's and the log's "best so far" then
+say the strongest expression the face has shown; no later run reads it
+(prior_runs recomputes each emotion's objective from the scores).
+"""
+
+from typing import List, Sequence, Tuple
+
+import numpy as np
+from scipy.stats import qmc
+
+from ..emotions import EMOTIONS
+
+MODE_OPTIMIZE, MODE_BABBLE = "optimize", "babble"
+MODES = (MODE_OPTIMIZE, MODE_BABBLE)
+# The six emotions a face can be asked for (neutral is where it rests).
+TARGETS = tuple(e for e in EMOTIONS if e != "neutral")
+PHASE = "initial"            # a babble trial's phase after the seeds: space-filling, as an optimizer's initial
+_FIRST_BLOCK = 6             # 2**6 points drawn first; the sequence doubles when used up
+
+
+def babble_objective(scores: Sequence[float]) -> float:
+    """A babble trial's logged objective: the highest of the six emotions' scores (EMOTIONS order)."""
+    scores = np.asarray(scores, dtype=float)
+    if scores.shape != (len(EMOTIONS),):
+        raise ValueError("expected %d scores, got shape %s" % (len(EMOTIONS), scores.shape))
+    return float(max(scores[EMOTIONS.index(e)] for e in TARGETS))
+
+
+def strongest_emotion(scores) -> str:
+    """The emotion of the six whose score is highest ({emotion: score} or EMOTIONS order)."""
+    if isinstance(scores, dict):
+        scores = [scores.get(e, 0.0) for e in EMOTIONS]
+    return max(TARGETS, key=lambda e: float(scores[EMOTIONS.index(e)]))
+
+
+def prototype_seeds(library) -> List[Tuple[str, list]]:
+    """[(label, values)] a babble run films first: the six prototypes of the expression library,
+    labelled as an emotion run labels its own ("prototype_<emotion>")."""
+    return [("prototype_" + e, library.get("prototype_" + e)) for e in TARGETS]
+
+
+def reached(trials) -> dict:
+    """{emotion: the ok trial with its highest score} over `trials`, for each of the seven (absent: no ok trial)."""
+    out = {}
+    for t in trials:
+        if t.get("status") != "ok" or not isinstance(t.get("scores"), dict):
+            continue
+        for e in EMOTIONS:
+            v = t["scores"].get(e)
+            if isinstance(v, (int, float)) and (e not in out or v > out[e]["scores"][e]):
+                out[e] = t
+    return out
+
+
+class BabbleProposer:
+    """A seeded scrambled Sobol sequence over `space`'s integer bounds, with the optimizer's interface.
+
+    `ask()` -> (point, phase); `tell`, `tell_many`, `warm_start`, `mark_failed`
+    and `mark_face_hidden` only record the point as done (nothing is modelled);
+    `posterior_mean` is None (a babble run has no confirm phase)."""
+
+    def __init__(self, space, seed=0):
+        self.space = space
+        self.seed = int(seed)
+        self._lo = np.array([lo for lo, _ in space.bounds], dtype=float)
+        self._span = np.array([hi - lo + 1 for lo, hi in space.bounds], dtype=float)
+        self._points = np.empty((0, space.n_dims))
+        self._cursor = 0            # sequence points before this one are done
+        self._done = set()          # points told, failed or hidden (repaired integers)
+        self._draw(_FIRST_BLOCK)
+
+    def _draw(self, m):
+        """The first 2**m points of the sequence (a fresh engine of the same seed: the same prefix)."""
+        engine = qmc.Sobol(d=self.space.n_dims, scramble=True, seed=self.seed)
+        self._points = engine.random_base2(m)
+
+    def point(self, k) -> List[int]:
+        """The k-th point of the sequence, as integers within the bounds, repaired by the space."""
+        while k >= len(self._points):
+            self._draw(int(np.log2(len(self._points))) + 1)
+        raw = np.minimum(np.floor(self._lo + self._points[k] * self._span), self._lo + self._span - 1)
+        return [int(v) for v in self.space.repaired([int(v) for v in raw])]
+
+    @property
+    def n_told(self):
+        """Points recorded so far (told, failed or hidden)."""
+        return len(self._done)
+
+    def ask(self):
+        """The first point of the sequence not yet done, and its phase."""
+        while True:
+            p = self.point(self._cursor)
+            if tuple(p) not in self._done:
+                return p, PHASE
+            self._cursor += 1
+
+    def _record(self, x):
+        self._done.add(tuple(int(v) for v in x))
+
+    def tell(self, x, objective):
+        """A point was filmed."""
+        self._record(x)
+
+    def tell_many(self, xs, objectives):
+        """Points were filmed (a resume tells the earlier trials here)."""
+        for x in xs:
+            self._record(x)
+
+    def warm_start(self, xs, objectives, hidden=()):
+        """Earlier runs' trials: a babble run films its own sequence whatever they were."""
+
+    def mark_failed(self, x):
+        """A point that failed is not asked again (as the optimizer does)."""
+        self._record(x)
+
+    def mark_face_hidden(self, x):
+        """A point that hid the face: done too."""
+        self._record(x)
+
+    def posterior_mean(self, points):
+        """No model: None."""
+        return None
+
+
+def reached_record(trials) -> dict:
+    """reached.yaml's and outcome.yaml's mapping: per emotion the highest score a babble run's
+    trials reached and where ({score, trial, phase[, seed], values, image}); absent: no ok trial."""
+    out = {}
+    for e, t in reached(trials).items():
+        entry = {"score": float(t["scores"][e]), "trial": int(t["index"]), "phase": t.get("phase")}
+        if t.get("seed"):
+            entry["seed"] = t["seed"]
+        entry.update(values=[int(v) for v in t.get("values") or []], image=t.get("image"))
+        out[e] = entry
+    return out
+
+
+def summary_text(trials, reached_by, elapsed, scorer, feedback=True) -> str:
+    """A babble run's summary.md: trials and failures, how arrival was checked, the scorer and
+    per emotion the highest score reached and its trial."""
+    ok = sum(1 for t in trials if t.get("status") == "ok")
+    lines = ["# Babble run summary", "",
+             "- trials: %d (%d failed)" % (len(trials), len(trials) - ok),
+             "- arrival: " + ("measured (controller feedback)" if feedback
+                              else "OPEN LOOP: poses were sent, not verified"),
+             "- scorer: %s" % scorer,
+             "- time: %.1f s (%.2f s per trial)" % (elapsed, elapsed / max(1, len(trials))),
+             "- no target: nothing was saved to the expression library; the trials' seven scores are for "
+             "prior_runs and self_model", "",
+             "| emotion | highest score | trial | phase |", "|---|---:|---:|---|"]
+    for e in EMOTIONS:
+        r = reached_by.get(e)
+        if r is None:
+            lines.append("| %s | - | - | - |" % e)
+        else:
+            lines.append("| %s | %.3f | %d | %s%s |" % (e, r["score"], r["trial"], r["phase"],
+                                                      " (%s)" % r["seed"] if r.get("seed") else ""))
+    return "\n".join(lines) + "\n"

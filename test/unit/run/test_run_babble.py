@@ -1,0 +1,185 @@
+"""Babbling (mode babble, issue 32): the proposer's sequence and its resume, a babble run through the
+runner on the stand-in robot, and an emotion run's warm start from a babble run's trials."""
+
+import os
+
+import pytest
+import yaml
+
+from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.robot.expressions import ExpressionLibrary
+from borfeo_ros.robot.robot_file import load_robot
+from borfeo_ros.robot.space import ParameterSpace
+from borfeo_ros.run.babble import TARGETS, BabbleProposer, babble_objective, reached, strongest_emotion
+from borfeo_ros.run.config import RunConfig, RunConfigError
+from borfeo_ros.run.objective import objective_value
+from borfeo_ros.run.prior_runs import logged_scores
+from borfeo_ros.run.runner import OUTCOME, Runner, ScorerIdentity
+from borfeo_ros.run.trial_log import RUN, read_trials
+from helpers import NIKOLA
+from rigs import AnalyticFace, InstantRobot
+
+ROBOT = load_robot(NIKOLA)
+SPACE = ParameterSpace(ROBOT, "symmetric")
+PEAK = [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20]
+SCORER = ScorerIdentity("analytic", "1")
+FAST = dict(settle=0.0, robot_retry_wait=0.0)
+
+
+def library_at(root):
+    return ExpressionLibrary(ROBOT, ROBOT.expression_file, os.path.join(root, "expressions.yaml"))
+
+
+def make_runner(root, **settings):
+    return Runner(RunConfig(**dict(FAST, **settings)), ROBOT, str(root), library_at)
+
+
+def run(runner, plan, should_stop=lambda: False, on_trial=lambda r, s: None):
+    robot = InstantRobot(ROBOT.neutral, robot=ROBOT)
+    return runner.run(plan, robot, AnalyticFace(ROBOT, SPACE, PEAK)(robot), should_stop=should_stop,
+                      on_trial=on_trial, scorer=SCORER)
+
+
+def asked(proposer, n):
+    """The next n points asked, each told as filmed (as the loop does)."""
+    out = []
+    for _ in range(n):
+        p, phase = proposer.ask()
+        assert phase == "initial"
+        proposer.tell(p, 0.5)
+        out.append(p)
+    return out
+
+
+# ---- the proposer -------------------------------------------------------------------
+def test_the_sequence_is_the_seeds_and_stays_in_the_space():
+    points = asked(BabbleProposer(SPACE, seed=3), 80)
+    assert points == asked(BabbleProposer(SPACE, seed=3), 80)           # seeded: the same sequence
+    assert points != asked(BabbleProposer(SPACE, seed=4), 80)
+    assert len({tuple(p) for p in points}) == 80                        # no pose twice
+    for p in points:
+        assert p == SPACE.repaired(p)
+        assert all(lo <= v <= hi for v, (lo, hi) in zip(p, SPACE.bounds))
+    # past the first block of 64 the sequence goes on (the engine's prefix is the same)
+    assert points[:64] == asked(BabbleProposer(SPACE, seed=3), 64)
+
+
+def test_it_fills_the_space_better_than_random_points():
+    import numpy as np
+    points = np.array(asked(BabbleProposer(SPACE, seed=0), 64), dtype=float)
+    lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
+    span = np.array([b[1] - b[0] for b in SPACE.bounds], dtype=float)
+    u = (points - lo) / span
+    # every dimension's range is covered: each quarter of every axis holds points
+    for d in range(SPACE.n_dims):
+        assert len(set(np.minimum(3, (u[:, d] * 4).astype(int)))) == 4
+
+
+def test_a_resume_continues_the_sequence():
+    whole = asked(BabbleProposer(SPACE, seed=1), 30)
+    resumed = BabbleProposer(SPACE, seed=1)
+    # the loop's restore: ok trials told in one fit, failed and face-hiding ones marked
+    resumed.tell_many(whole[:15], [0.1] * 15)
+    resumed.mark_failed(whole[15])
+    resumed.mark_face_hidden(whole[16])
+    assert asked(resumed, 13) == whole[17:]
+
+
+def test_the_logged_objective_is_the_highest_of_the_six_emotions():
+    scores = [0.1, 0.0, 0.3, 0.05, 0.05, 0.0, 0.5]          # neutral's 0.5 is not a target
+    assert babble_objective(scores) == pytest.approx(0.3)
+    assert strongest_emotion(dict(zip(EMOTIONS, scores))) == "fear"
+    with pytest.raises(ValueError):
+        babble_objective([0.1] * 6)
+
+
+def test_settings_of_a_babble_run():
+    cfg = RunConfig(mode="babble", n_trials=20)
+    assert cfg.validate() == []                      # no budget warnings: nothing is modelled
+    assert cfg.planned_seeds == len(TARGETS) and cfg.confirm_trials == 0
+    for bad, says in ((dict(emotion="fear"), "no target emotion"), (dict(prior_runs="auto"), "tells no model"),
+                      (dict(objective="human"), "is for an emotion run")):
+        with pytest.raises(RunConfigError, match=says):
+            RunConfig(mode="babble", **bad).validate()
+    with pytest.raises(RunConfigError, match="mode must be one of optimize, babble"):
+        RunConfig(mode="dream").validate()
+    # a run.yaml from before the setting was an emotion run
+    assert RunConfig.from_stored({"emotion": "fear"}).mode == "optimize"
+
+
+# ---- a babble run through the runner ------------------------------------------------------------
+def test_a_babble_run_films_the_prototypes_then_the_sequence_and_saves_nothing(tmp_path):
+    runner = make_runner(tmp_path, mode="babble", n_trials=10, seed=2)
+    with pytest.raises(RunConfigError, match="no emotion given"):
+        make_runner(tmp_path, n_trials=10).prepare()          # an emotion run still needs its emotion
+    result = run(runner, runner.prepare())
+    assert result.outcome == "done" and result.success and result.best is None
+    assert os.path.basename(result.run_dir).startswith("babble_")
+    trials, _ = read_trials(result.run_dir)
+    assert len(trials) == 10 and all(t["status"] == "ok" for t in trials)
+    assert [t.get("seed") for t in trials[:6]] == ["prototype_" + e for e in TARGETS]
+    library = library_at(str(tmp_path))
+    # as an emotion run films its prototype: the pose as the space represents it
+    assert [t["values"] for t in trials[:6]] == [SPACE.to_values(SPACE.from_values(library.get("prototype_" + e)))
+                                                 for e in TARGETS]
+    proposer = BabbleProposer(SPACE, seed=2)
+    assert [t["params"] for t in trials[6:]] == asked(proposer, 4)
+    for t in trials:
+        assert t["emotion"] == "" and len(t["scores"]) == 7
+        assert t["objective"] == pytest.approx(babble_objective(logged_scores(t)))
+    # no target: no best.yaml, nothing in the library; what each emotion reached, and where
+    assert not os.path.exists(os.path.join(result.run_dir, "best.yaml"))
+    assert not any(n.startswith("borfeo_") for n in library_at(str(tmp_path)).names())
+    with open(os.path.join(result.run_dir, "reached.yaml")) as f:
+        reached_file = yaml.safe_load(f)
+    assert set(reached_file) == set(EMOTIONS)
+    best_sad = reached(trials)["sadness"]
+    assert reached_file["sadness"]["trial"] == best_sad["index"]
+    assert reached_file["sadness"]["score"] == pytest.approx(best_sad["scores"]["sadness"])
+    with open(os.path.join(result.run_dir, OUTCOME)) as f:
+        outcome = yaml.safe_load(f)
+    assert outcome["outcome"] == "done" and outcome["best"] is None
+    assert outcome["reached"]["sadness"]["trial"] == best_sad["index"]
+    assert "nothing is saved" in outcome["library"]["why"]
+    with open(os.path.join(result.run_dir, "summary.md")) as f:
+        summary = f.read()
+    assert "Babble run" in summary and "| sadness |" in summary
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        assert yaml.safe_load(f)["mode"] == "babble"
+
+
+def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
+    whole_root, part_root = tmp_path / "whole", tmp_path / "part"
+    whole_root.mkdir()
+    part_root.mkdir()
+    whole = run(make_runner(whole_root, mode="babble", n_trials=12), make_runner(
+        whole_root, mode="babble", n_trials=12).prepare())
+    runner = make_runner(part_root, mode="babble", n_trials=12)
+    seen = []
+    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 8,
+                  on_trial=lambda r, s: seen.append(r["index"]))
+    assert stopped.outcome == "cancelled"
+    # a resume launch: the node's settings as given (no mode), the run's own kept
+    resumed = make_runner(part_root, n_trials=12)
+    result = run(resumed, resumed.prepare(resume_dir=stopped.run_dir))
+    assert result.outcome == "done" and result.run_dir == stopped.run_dir
+    got, _ = read_trials(result.run_dir)
+    want, _ = read_trials(whole.run_dir)
+    assert [t["params"] for t in got] == [t["params"] for t in want]
+
+
+# ---- a later emotion run's warm start --------------------------------------------------------------
+def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
+    babbled = run(make_runner(tmp_path, mode="babble", n_trials=9), make_runner(
+        tmp_path, mode="babble", n_trials=9).prepare())
+    runner = make_runner(tmp_path, n_trials=9, n_initial=2, confirm_top=0, prior_runs="auto")
+    plan = runner.prepare("fear", scorer=SCORER)
+    assert len(plan.prior) == 9
+    babble_trials, _ = read_trials(babbled.run_dir)
+    # each trial valued for fear from its logged scores, as a fear run would have logged it
+    assert plan.prior.ys == [pytest.approx(objective_value(logged_scores(t), "fear")) for t in babble_trials]
+    result = run(runner, plan)
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        told = yaml.safe_load(f)["prior_trials"]
+    assert told["trials"] == 9
+    assert told["runs"] == [{"dir": babbled.run_dir, "used": 9, "mode": "babble"}]
