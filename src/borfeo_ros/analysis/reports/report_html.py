@@ -32,8 +32,9 @@ from borfeo_ros.analysis.reports.report_model import (
     plot_partial_dependence,
     rebuild_optimizer,
 )
-from borfeo_ros.analysis.reports.report_run import confirmed_best, counted, summary
+from borfeo_ros.analysis.reports.report_run import confirmed_best, counted, is_babble, summary
 from borfeo_ros.emotions import EMOTIONS
+from borfeo_ros.run.babble import reached
 from borfeo_ros.run.trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok
 
 GALLERY_WIDTH = CROP_SIZE      # px, the side of a gallery face crop
@@ -196,6 +197,8 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
              n_points=DEFAULT_PD_POINTS, n_samples=DEFAULT_PD_SAMPLES, with_model=True, links=(),
              pd_dims=DEFAULT_PD_DIMS, landmarks=None):
     """The HTML of one run's report page (``landmarks``: the gallery's face-mesh stand-in, see FaceCropper)."""
+    if is_babble(run):
+        return babble_page(run, links, landmarks)
     s = summary(run)
     body = ["<h1>borfeo run %s</h1>" % _e(run.name)]
     if links:
@@ -288,6 +291,58 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     if run.notes:
         body.append("<h2>Notes</h2><ul>%s</ul>" % "".join("<li class=\"note\">%s</li>" % _e(n) for n in run.notes))
     return _page("borfeo run %s" % run.name, "\n".join(body))
+
+
+def babble_page(run, links=(), landmarks=None):
+    """A babble run's page: which emotions the face reached and where (per emotion the highest
+    score, its trial and pose, and that trial's face), and the run's summary; no model, no best."""
+    s = summary(run)
+    body = ["<h1>borfeo babble run %s</h1>" % _e(run.name)]
+    if links:
+        body.append("<p>%s</p>" % " | ".join("<a href=\"%s\">%s</a>" % (_e(h), _e(t)) for h, t in links))
+    body.append("<p>%s</p>" % _e(os.path.abspath(run.path)))
+    phases = ", ".join("%s %d" % (p, n) for p, n in sorted(s["phases"].items()))
+    planned = " of %s planned" % s["n_trials_planned"] if s["n_trials_planned"] else ""
+    scorer = " ".join(str(x) for x in (s["scorer"], s["scorer_version"]) if x) or "\u2013"
+    body.append("<h2>Summary</h2>")
+    body.append(_table([
+        ("mode", "babble: no target emotion, nothing saved to the expression library"),
+        ("outcome", _outcome_text(s)),
+        ("trials", "%d%s (%s)" % (s["trials"], planned, phases)),
+        ("failed", s["failed"]),
+        ("total time", "%s wall clock (first to last trial); %s in trials"
+         % (_duration(s["wall_time"]), _duration(s["busy_time"]))),
+        ("scorer", scorer),
+        ("robot", "%s%s" % (s["robot"] or "\u2013", " (sha256 %s\u2026)" % str(s["robot_sha256"])[:12]
+                            if s["robot_sha256"] else "")),
+        ("space", "%s, antagonists %s" % (s["space"] or "\u2013", s["antagonists"] or "\u2013")),
+        ("poses", "the six prototypes, then a scrambled Sobol sequence of seed %s" % s["seed"]),
+    ]))
+    best = reached(run.trials)
+    body.append("<h2>What the face reached</h2>")
+    rows = []
+    for e in EMOTIONS:
+        t = best.get(e)
+        if t is None:
+            rows.append([e, "\u2013", "\u2013", "\u2013", "no ok trial"])
+            continue
+        where = t.get("phase", "?") + (" (%s)" % t["seed"] if t.get("seed") else "")
+        rows.append([e, (_e(_fmt(float(t["scores"][e]))), "num"), (str(t["index"]), "num"), where,
+                     " ".join(str(int(v)) for v in t.get("values") or [])])
+    body.append(_table(rows, header=["emotion", "highest score", "trial", "phase", "pose (actuator values)"]))
+    body.append("<p>Per emotion, the trial that scored it highest. A low highest score says this face, "
+                "camera and scorer did not reach the emotion in this run's poses; an emotion run "
+                "(<code>prior_runs:=auto</code>) starts from all of them, and <code>rosrun borfeo "
+                "self_model</code> predicts how high each can go.</p>")
+    entries = [("%s %s" % (e, _fmt(float(best[e]["scores"][e]))), best[e]) for e in EMOTIONS
+               if e != "neutral" and e in best]
+    if entries:
+        body.append("<p>The face that scored each emotion highest, cropped alike; click one for its full "
+                    "camera frame (the caption's objective is the highest of the six scores).</p>")
+        body.append(_gallery(run, entries, FaceCropper(run.meta, GALLERY_WIDTH, landmarks=landmarks)))
+    if run.notes:
+        body.append("<h2>Notes</h2><ul>%s</ul>" % "".join("<li class=\"note\">%s</li>" % _e(n) for n in run.notes))
+    return _page("borfeo babble run %s" % run.name, "\n".join(body))
 
 
 def _effects_table(effects, space, shown):

@@ -13,11 +13,15 @@ from borfeo_ros.analysis.run_folders import RunFolderError, load_run
 from borfeo_ros.run.trial_record import (
     DEFAULT_MIN_DISTANCE,
     DEFAULT_TOP_K,
+    TrialFileError,
     finite_number,
     is_ok,
     prototype_trial,
+    read_trials_file,
     select_dissimilar,
 )
+
+BABBLE = "babble"      # a babble run's RunData.emotion: it has none (run.yaml mode babble)
 
 
 class ReportError(ValueError):
@@ -57,8 +61,29 @@ def _optional_mapping(path, notes):
     return data
 
 
+def is_babble(run):
+    """A babble run (run.yaml mode babble): no emotion, no best.yaml; its report shows what each emotion reached."""
+    return run.meta.get("mode") == BABBLE
+
+
+def _read_babble(run_dir, meta):
+    """A babble run's folder as RunData (load_run wants an emotion; a babble run has none)."""
+    run_dir = os.path.normpath(run_dir)
+    try:
+        trials, problem = read_trials_file(os.path.join(run_dir, "trials.jsonl"), line_numbers=True)
+    except TrialFileError as e:
+        raise ReportError(str(e)) from None
+    notes = [problem] if problem else []
+    outcome = _optional_mapping(os.path.join(run_dir, "outcome.yaml"), notes)
+    return RunData(path=run_dir, name=os.path.basename(run_dir), emotion=BABBLE, meta=meta,
+                   trials=sorted(trials, key=lambda t: int(t["index"])), best=None, notes=notes, outcome=outcome)
+
+
 def read_run(run_dir):
     """A run folder as :class:`RunData` (a half-written last trial line is dropped and noted)."""
+    meta = _optional_mapping(os.path.join(run_dir, "run.yaml"), [])
+    if meta is not None and meta.get("mode") == BABBLE:
+        return _read_babble(run_dir, meta)
     try:
         run = load_run(run_dir)
     except RunFolderError as e:
