@@ -34,7 +34,7 @@ import pandas as pd
 import yaml
 
 from borfeo_ros.analysis.studies.pairwise import CHOICES, against_likert, bradley_terry, pair_orders
-from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest
+from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest, load_ratings
 from borfeo_ros.analysis.studies.study_design import DEFAULT_PARTICIPANTS
 from borfeo_ros.analysis.studies.tables import to_markdown
 
@@ -237,5 +237,25 @@ def write_pairwise_report(result, out_dir, plots=True):
     return paths
 
 
+def run_pairwise(comparisons_path, out_dir, manifest_path, likert_path=None, on_incomplete="error",
+                 interval="fisher", plots=True, seed=0):
+    """``analyze_ratings --mode pairwise``: load, fit, write; returns the :func:`analyze_pairwise` result.
+
+    ``likert_path``: a Likert ratings file of the same stimuli (loaded with
+    ``on_incomplete`` as the Likert analysis does), for the comparison.
+    """
+    if not manifest_path:
+        raise RatingsFileError("a pairwise study needs the manifest (-m manifest.csv): it names each stimulus's "
+                               "condition and target")
+    manifest = load_manifest(manifest_path)
+    comparisons = load_comparisons(comparisons_path, manifest=manifest)
+    likert = None
+    if likert_path:
+        likert = likert_means(load_ratings(likert_path, manifest=manifest, on_incomplete=on_incomplete))
+    result = analyze_pairwise(comparisons, manifest, likert=likert, interval=interval, seed=seed)
+    result["paths"] = write_pairwise_report(result, out_dir, plots=plots)
+    return result
+
+
 __all__ = ["COMPARISONS_HEADER", "PAIRS_FILE", "PAIRS_HEADER", "analyze_pairwise", "likert_means",
-           "load_comparisons", "read_pairs", "write_pair_design", "write_pairwise_report"]
+           "load_comparisons", "read_pairs", "run_pairwise", "write_pair_design", "write_pairwise_report"]

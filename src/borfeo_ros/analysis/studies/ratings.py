@@ -445,13 +445,46 @@ def build_parser():
                    help="leave out participants who failed more than --max-failed-checks attention checks")
     p.add_argument("--max-failed-checks", type=int, default=0, help="failed checks allowed (default 0)")
     p.add_argument("--no-mixed", action="store_true", help="skip the mixed model (faster)")
+    p.add_argument("--mode", choices=("likert", "pairwise"), default="likert",
+                   help="pairwise: RATINGS is a pairwise study's comparisons.csv; Bradley-Terry scores per "
+                        "stimulus (needs -m)")
+    p.add_argument("--likert", metavar="CSV", help="pairwise: a Likert ratings file of the same stimuli, to set "
+                                                   "the Bradley-Terry scores beside their mean target ratings")
+    p.add_argument("--interval", choices=("fisher", "bootstrap"), default="fisher",
+                   help="pairwise: Wald intervals from the Fisher information (default) or a bootstrap over "
+                        "participants")
     return p
+
+
+def _main_pairwise(args):
+    from borfeo_ros.analysis.studies import pair_study
+    if not args.ratings or not args.out:
+        build_parser().error("COMPARISONS and --out are required")
+    try:
+        r = pair_study.run_pairwise(args.ratings, args.out, args.manifest, likert_path=args.likert,
+                                    on_incomplete=args.on_incomplete, interval=args.interval,
+                                    plots=not args.no_plots, seed=args.seed)
+    except (RatingsFileError, OSError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 2
+    except (AnalysisError, ValueError) as e:
+        print("error: %s" % e, file=sys.stderr)
+        return 1
+    print("%d comparisons by %d participants; Bradley-Terry scores of %d stimuli"
+          % (r["n_comparisons"], r["n_participants"], len(r["scores"])))
+    if r["agreement"] is not None:
+        for a in r["agreement"].itertuples():
+            print("%s: Spearman rho with the Likert means %.2f (n = %d)" % (a.target, a.spearman, a.n))
+    print("report: %s" % os.path.join(args.out, "summary.md"))
+    return 0
 
 
 def main(argv=None):
     """``analyze_ratings`` command line; returns the exit status (2: bad input file)."""
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=logging.INFO, format="%(levelname)s: %(message)s")
+    if args.mode == "pairwise":
+        return _main_pairwise(args)
     if args.demo:
         from borfeo_ros.analysis.studies import synthetic
         ratings_path, manifest_path = synthetic.write_demo(args.demo, seed=args.seed)
