@@ -1,6 +1,8 @@
 <launch>
   <!-- The whole job: roslaunch borfeo optimize.launch emotion:=sadness
+       (or mode:=babble n_trials:=200: no emotion, trials for every emotion's later runs).
        The launch ends when the run ends. -->
+  <arg name="mode" default="optimize" doc="optimize: a run for emotion (or goals); babble: no emotion, the six prototypes then a seeded Sobol sequence over the space, every trial's seven scores kept for prior_runs:=auto and rosrun borfeo self_model, nothing saved to the expression library (docs/self_model.md)"/>
   <arg name="emotion" default="none" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; none: wait for actionlib goals on /borfeo/optimize"/>
   <arg name="n_trials" default="100" doc="trials per run, the initial ones included (100, as in the paper)"/>
   <arg name="n_initial" default="7" doc="space-filling (Latin hypercube) trials before the GP guides the search, after the prototype (the paper: 10; docs/benchmarks.md)"/>
@@ -88,7 +90,7 @@
     <node pkg="topic_tools" type="throttle" name="record_camera_throttle"
           args="messages camera/image_raw $(arg record_camera_rate) borfeo/record/image_raw"/>
     <node pkg="borfeo" type="run_recorder" name="run_recorder" output="screen">
-      <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>
+      <param name="emotion" value="$(eval 'babble' if arg('mode') == 'babble' else '' if arg('emotion') in ('none', '') else arg('emotion'))"/>
       <param name="resume" value="$(eval '' if arg('resume') in ('none', '') else arg('resume'))"/>
       <rosparam param="topics">[/borfeo/record/image_raw, /camera/camera_info, /borfeo/command, /borfeo/actuator_state,
         /borfeo/scores, /borfeo/trials, /rc/command, /rc/return, /borfeo/optimize/goal, /borfeo/optimize/result, /rosout]</rosparam>
@@ -96,6 +98,7 @@
   </group>
 
   <node pkg="borfeo" type="optimizer_node" name="optimizer_node" output="screen" required="true">
+    <param name="mode" value="$(arg mode)"/>
     <param name="emotion" value="$(eval '' if arg('emotion') in ('none', '') else arg('emotion'))"/>
     <param name="n_trials" value="$(arg n_trials)"/>
     <param name="n_initial" value="$(arg n_initial)"/>

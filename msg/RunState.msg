@@ -8,6 +8,7 @@ std_msgs/Header header
 string state
 # goal (an actionlib goal on borfeo/optimize) | launch (the node's own ~emotion or ~resume)
 string source
+# The run's emotion; babble for a babble run (mode babble: no emotion, its trials' emotion is empty).
 string emotion
 uint32 n_trials
 uint32 trials_done

@@ -105,9 +105,11 @@ class OptimizerNode:
         self.status = RunStatus()     # borfeo/run_state and borfeo/cancel_run
         self.server = None
 
-    def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0):
-        """The runner's checks of a run (RunConfigError: refused); nothing moves, nothing is written."""
-        return self.runner.prepare(emotion, n_trials, n_initial, seed, resume_dir, extend_to, scorer_identity())
+    def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0, mode=""):
+        """The runner's checks of a run (RunConfigError: refused); nothing moves, nothing is written.
+        `mode` '' is the node's ~mode (a goal's empty mode: an emotion run)."""
+        return self.runner.prepare(emotion, n_trials, n_initial, seed, resume_dir, extend_to, scorer_identity(),
+                                   mode=mode)
 
     # ---- before the first trial ------------------------------------------------
     def check_setup(self, cfg):
@@ -138,7 +140,9 @@ class OptimizerNode:
     def execute(self, plan, should_stop, feedback=lambda msg: None, source="goal"):
         """Take the face, check the set-up, run, finish: the runner's RunResult."""
         cfg = plan.cfg
-        cancel = self.status.begin(cfg.emotion, cfg.n_trials, source)
+        # borfeo/run_state names a babble run's kind where an emotion run names its emotion (a babble
+        # run's trials on borfeo/trials have none).
+        cancel = self.status.begin("babble" if cfg.babble else cfg.emotion, cfg.n_trials, source)
         for w in plan.warnings:
             rospy.logwarn("optimizer: %s", w)
 
@@ -150,7 +154,7 @@ class OptimizerNode:
 
         try:
             self.check_setup(cfg)
-            self.bridge.take_face("%s (%s run)" % (rospy.get_name(), cfg.emotion))
+            self.bridge.take_face("%s (%s run)" % (rospy.get_name(), "babble" if cfg.babble else cfg.emotion))
             try:
                 face_box = self.preflight(cfg)
                 self.scorer.n_frames = cfg.n_frames          # a resumed run's own
@@ -205,8 +209,9 @@ class OptimizerNode:
         try:
             if not goal.resume_dir and goal.n_trials < 1:
                 raise RunConfigError("a goal needs n_trials >= 1 (0 is only for a resume: as planned)")
+            # A goal's mode: babble, else an emotion run (a goal of before the field has none).
             plan = self.prepare(goal.emotion, goal.n_trials, goal.n_initial, goal.seed if goal.seed >= 0 else None,
-                                goal.resume_dir, goal.extend_to)
+                                goal.resume_dir, goal.extend_to, mode=getattr(goal, "mode", "") or "optimize")
         except RunConfigError as e:
             gh.set_rejected(OptimizeResult(success=False, message=str(e)), str(e))
             return
@@ -298,7 +303,7 @@ def main():
     except RunConfigError as e:
         refuse(e)
     emotion, resume = node.runner.base.emotion, nonempty(rospy.get_param("~resume", ""))
-    if not (emotion or resume):
+    if not (emotion or resume or node.runner.base.babble):     # mode:=babble is a one-run launch too
         node.serve()
         rospy.spin()
         return

@@ -36,7 +36,7 @@ from . import babble
 from .config import RunConfig, RunConfigError
 from .human_model import HumanModelError, load_human_model, run_record
 from .loop import OptimizationRun, RunAborted, RunSettings
-from .objective import MODEL_OBJECTIVES, RATED_OBJECTIVES
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES
 from .optimizer import ExpressionOptimizer
 from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInvalid
 from .prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
@@ -196,6 +196,11 @@ class Runner:
         `mode` '' is the node's own (~mode), a goal's may name optimize or babble."""
         asked = self.base.with_changes(mode=mode or None, emotion=emotion or None, n_trials=n_trials or None,
                                        n_initial=n_initial or None, seed=seed)
+        if asked.babble and not self.base.babble:
+            # A babble goal to a node that serves emotion runs: the node's warm start is for those.
+            asked.prior_runs = ""
+            if asked.objective not in OBJECTIVES:
+                asked.objective = "target"
         if resume_dir:
             run_dir = self.resume_dir(resume_dir)
             stored = read_run_config(run_dir)

@@ -183,3 +183,23 @@ def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
         told = yaml.safe_load(f)["prior_trials"]
     assert told["trials"] == 9
     assert told["runs"] == [{"dir": babbled.run_dir, "used": 9, "mode": "babble"}]
+
+
+def test_self_model_finds_a_babble_run(tmp_path):
+    from borfeo_ros.run.self_model import collect, run_dirs_under
+    babbled = run(make_runner(tmp_path, mode="babble", n_trials=8), make_runner(
+        tmp_path, mode="babble", n_trials=8).prepare())
+    got = collect(run_dirs_under(str(tmp_path)), ROBOT.sha256, SPACE,
+                  {"space": "symmetric", "antagonists": "signed", "face_lock": "auto"})
+    assert [r["dir"] for r in got.runs] == [babbled.run_dir] and got.runs[0]["used"] == 8
+
+
+def test_a_node_that_warm_starts_its_emotion_runs_takes_a_babble_goal(tmp_path):
+    runner = make_runner(tmp_path, n_trials=9, prior_runs="auto")
+    plan = runner.prepare(mode="babble")
+    assert plan.cfg.babble and plan.cfg.prior_runs == "" and len(plan.prior) == 0
+    assert runner.prepare("fear", mode="optimize").cfg.prior_runs == "auto"
+    with pytest.raises(RunConfigError, match="no target emotion"):
+        runner.prepare("fear", mode="babble")
+    with pytest.raises(RunConfigError, match="tells no model"):       # a babble launch that asks for one
+        make_runner(tmp_path, mode="babble", prior_runs="auto").prepare()

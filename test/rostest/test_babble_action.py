@@ -1,0 +1,87 @@
+#!/usr/bin/env python3
+"""A babble goal on the simulated robot, then an emotion goal that warm starts from its trials (issue 32)."""
+
+import json
+import os
+import shutil
+import unittest
+
+import actionlib
+import rospy
+import rostest
+import yaml
+from actionlib_msgs.msg import GoalStatus
+
+from borfeo.msg import OptimizeAction, OptimizeGoal, RunState, Trial
+from rostest_utils import Latest
+
+PROTOTYPES = ["prototype_" + e for e in ("anger", "disgust", "fear", "happiness", "sadness", "surprise")]
+
+
+def trials_of(run_dir):
+    with open(os.path.join(run_dir, "trials.jsonl")) as f:
+        return [json.loads(line) for line in f]
+
+
+def yaml_of(run_dir, name):
+    with open(os.path.join(run_dir, name)) as f:
+        return yaml.safe_load(f)
+
+
+class BabbleThenWarmStart(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_babble_action")
+        cls.root = rospy.get_param("~runs_root")
+        shutil.rmtree(cls.root, ignore_errors=True)
+        cls.client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
+        assert cls.client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
+        cls.trials = Latest("/borfeo/trials", Trial)
+        cls.states = Latest("/borfeo/run_state", RunState)
+
+    def run_goal(self, timeout=60, **goal):
+        self.client.send_goal(OptimizeGoal(**goal))
+        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)),
+                        "the goal %s did not end (state %d)" % (goal, self.client.get_state()))
+        return self.client.get_state(), self.client.get_result()
+
+    def test_babble_then_an_emotion_run_from_it(self):
+        state, result = self.run_goal(emotion="fear", mode="babble", n_trials=7)
+        self.assertEqual(state, GoalStatus.REJECTED)
+        self.assertIn("no target emotion", result.message)
+
+        state, result = self.run_goal(mode="babble", n_trials=7, seed=1)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
+        babble_dir = result.run_dir
+        self.assertTrue(os.path.basename(babble_dir).startswith("babble_"), babble_dir)
+        trials = trials_of(babble_dir)
+        self.assertEqual([t.get("seed") for t in trials[:6]], PROTOTYPES)
+        self.assertEqual(trials[6]["phase"], "initial")
+        ok = [t for t in trials if t["status"] == "ok"]
+        self.assertGreaterEqual(len(ok), 5, [t.get("failure") for t in trials])
+        for t in ok:
+            self.assertEqual(t["emotion"], "")
+            self.assertEqual(len(t["scores"]), 7)
+            self.assertAlmostEqual(t["objective"], max(v for e, v in t["scores"].items() if e != "neutral"))
+        self.assertEqual(yaml_of(babble_dir, "run.yaml")["mode"], "babble")
+        self.assertFalse(os.path.exists(os.path.join(babble_dir, "best.yaml")))
+        reached = yaml_of(babble_dir, "reached.yaml")
+        self.assertEqual(set(reached), {"anger", "disgust", "fear", "happiness", "sadness", "surprise", "neutral"})
+        outcome = yaml_of(babble_dir, "outcome.yaml")
+        self.assertEqual(outcome["outcome"], "done")
+        self.assertEqual(outcome["reached"]["fear"]["trial"], reached["fear"]["trial"])
+        page = open(os.path.join(babble_dir, "report", os.path.basename(babble_dir) + ".html")).read()
+        self.assertIn("What the face reached", page)
+        # the console's topics: the trials have no emotion, the run state names the run's kind
+        self.assertTrue(any(m.run_dir == babble_dir and m.emotion == "" for _, m in self.trials.history))
+        self.assertTrue(any(m.emotion == "babble" and m.state == "done" for _, m in self.states.history))
+
+        state, result = self.run_goal(emotion="fear", n_trials=2, n_initial=1, seed=1)
+        self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
+        told = yaml_of(result.run_dir, "run.yaml")["prior_trials"]
+        self.assertEqual(told["runs"], [{"dir": babble_dir, "used": len(ok), "mode": "babble"}])
+        self.assertEqual(told["trials"], len(ok))
+
+
+if __name__ == "__main__":
+    rostest.rosrun("borfeo", "babble_then_warm_start", BabbleThenWarmStart)
