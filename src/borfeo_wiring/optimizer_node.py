@@ -65,6 +65,11 @@ def optimize_result(run):
         result.best_values = bytes(run.best["values"])
         result.best_objective = run.best["objective"]
         result.best_scores = scores_msg(run.best_trial)
+    elif run.reached and run.best_trial is not None:
+        # A babble run has no best: its trial of the highest of the six scores (its logged objective).
+        result.best_values = bytes(run.best_trial["values"])
+        result.best_objective = run.best_trial["objective"]
+        result.best_scores = scores_msg(run.best_trial)
     return result
 
 

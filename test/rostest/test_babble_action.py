@@ -53,6 +53,7 @@ class BabbleThenWarmStart(unittest.TestCase):
         state, result = self.run_goal(mode="babble", n_trials=7, seed=1)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
         babble_dir = result.run_dir
+        self.assertGreater(result.best_objective, 0.0)       # its trial of the highest of the six scores
         self.assertTrue(os.path.basename(babble_dir).startswith("babble_"), babble_dir)
         trials = trials_of(babble_dir)
         self.assertEqual([t.get("seed") for t in trials[:6]], PROTOTYPES)
