@@ -35,7 +35,7 @@ import yaml
 
 from borfeo_ros.analysis.studies.pairwise import CHOICES, against_likert, bradley_terry, pair_orders
 from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest, load_ratings
-from borfeo_ros.analysis.studies.study_design import DEFAULT_PARTICIPANTS
+from borfeo_ros.analysis.studies.study_design import DEFAULT_PARTICIPANTS, QUESTION_ADJECTIVES
 from borfeo_ros.analysis.studies.tables import to_markdown
 
 PAIRS_FILE = "pairs.csv"
@@ -191,9 +191,12 @@ def _plot(scores, path):
         ax.set_yticks(list(y))
         ax.set_yticklabels(["%s (%s)" % (s, c) for s, c in zip(g["stimulus"], g["condition"])], fontsize=8)
         ax.axvline(0, color="k", lw=0.5)
-        ax.set_title("which looks more %s?" % t, fontsize=10)
+        ax.set_title("which looks more %s?" % QUESTION_ADJECTIVES.get(t, t), fontsize=10)
         ax.set_xlabel("Bradley-Terry score (logit)")
-    fig.tight_layout()
+    from matplotlib.lines import Line2D
+    fig.legend([Line2D([], [], marker="o", ls="", color=c) for c in ("tab:orange", "tab:blue")],
+               ["borfeo", "prototype"], loc="lower right", fontsize=8, ncol=2)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
