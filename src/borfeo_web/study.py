@@ -72,7 +72,7 @@ DEFAULT_TEXT = {
                      "please do exactly that."),
 }
 DEFAULT_PAIR_TEXT = {
-    "title": "Which face looks more ...?",
+    "title": "Comparing faces of a robot",
     "consent": ("You are invited to take part in a study on facial expressions of a robot. You will see two "
                 "photos of the robot's face side by side and choose which one shows an emotion more. It takes "
                 "about {minutes} minutes. Your answers are stored under a code, not your name. You may stop at "

@@ -2,6 +2,8 @@
 // 1..7 scales, attention checks; every answer is sent (and stored) before the next face is shown.
 // The participant code is kept in localStorage, so a reload continues the same person; a new participant
 // is made only when asked for ("New participant", confirmed).
+// In a pairwise study (info.mode "pairwise") each page shows two faces side by side instead: "which looks more
+// <emotion>?", answered by a tap on a face or a button, or the arrow keys and the space bar (about the same).
 "use strict";
 
 const state = { info: null, participant: null, next: null, sending: false };
@@ -10,12 +12,14 @@ function $(id) { return document.getElementById(id); }
 
 function show(id) {
   for (const s of document.querySelectorAll("main > section")) s.hidden = s.id !== id;
+  document.querySelector("main").classList.toggle("pairing", id === "pair-page");
 }
 
 function showError(msg) {
   const e = $("error");
   e.textContent = msg || "";
   e.hidden = !msg;
+  document.querySelector("main").classList.toggle("has-error", !!msg);   // the faces shrink to keep the buttons on screen
 }
 
 async function api(method, path, body) {
@@ -57,7 +61,7 @@ async function describeKeptCode(code) {
     const p = await api("GET", "/api/progress?participant=" + encodeURIComponent(code));
     note.textContent = p.finished
       ? "Participant " + code + " has finished the study. For the next person, choose New participant."
-      : "This browser keeps the code " + code + " (" + p.done + " of " + p.total + " faces rated): Start " +
+      : "This browser keeps the code " + code + " (" + p.done + " of " + p.total + " " + unitDone() + "): Start " +
         "continues with it. Someone else? Choose New participant.";
   } catch (e) {
     if (e.status !== 404) { note.textContent = "This browser keeps the code " + code + "."; return; }
@@ -66,6 +70,10 @@ async function describeKeptCode(code) {
     note.textContent = FIRST_TIME;
   }
 }
+
+function pairwise() { return state.info && state.info.mode === "pairwise"; }
+
+function unitDone() { return pairwise() ? "pairs answered" : "faces rated"; }
 
 function updateConsentButtons() {
   const agreed = $("consent-agree").checked;
@@ -127,6 +135,7 @@ function render(progress) {
   state.next = progress.next;
   if (!progress.next) { show("done-page"); return; }
   const n = progress.next;
+  if (n.kind === "pair") { renderPair(progress); return; }
   for (const input of document.querySelectorAll("#scales input")) input.checked = false;
   for (const row of document.querySelectorAll("#scale-rows tr")) row.classList.remove("answered");
   $("next").disabled = true;
@@ -148,6 +157,74 @@ function render(progress) {
   $("progress-bar").value = progress.done;
   show("face-page");
   window.scrollTo(0, 0);
+}
+
+// -- pairwise pages ------------------------------------------------------------------------------------------
+
+function renderPair(progress) {
+  const n = progress.next;
+  const pair = $("pair");
+  pair.dataset.ready = "0";          // answers count only once both photos of this pair are shown
+  pair.dataset.position = String(n.position);
+  let loaded = 0;
+  const onLoad = () => { loaded += 1; if (loaded === 2) pair.dataset.ready = "1"; };
+  for (const [side, img, stim] of [["left", n.image_a, n.stimulus_a], ["right", n.image_b, n.stimulus_b]]) {
+    const el = $("img-" + side);
+    el.onload = onLoad;
+    el.onerror = onLoad;
+    el.dataset.stimulus = stim;
+    el.src = img;
+    $("pick-" + side).classList.remove("chosen");
+  }
+  $("pair-question").textContent = "Which face looks more " + n.question + "?";
+  const shown = Math.min(progress.done + 1, progress.total);
+  $("pair-progress-text").textContent = "Pair " + shown + " of " + progress.total;
+  $("pair-progress-bar").max = progress.total;
+  $("pair-progress-bar").value = progress.done;
+  setPairButtons(true);
+  show("pair-page");
+  window.scrollTo(0, 0);
+}
+
+function setPairButtons(enabled) {
+  for (const id of ["pick-left", "pick-right", "choose-left", "choose-tie", "choose-right"]) $(id).disabled = !enabled;
+}
+
+async function choose(choice) {
+  const n = state.next;
+  if (state.sending || !n || n.kind !== "pair" || $("pair").dataset.ready !== "1") return;
+  state.sending = true;
+  // A button keeps the focus after a tap: the space bar would then press it on the next pair too.
+  if (document.activeElement && document.activeElement.blur) document.activeElement.blur();
+  setPairButtons(false);
+  if (choice !== "tie") $("pick-" + choice).classList.add("chosen");
+  showError("");
+  try {
+    const p = await api("POST", "/api/answer", { participant: state.participant, position: n.position,
+                                                 stimulus_a: n.stimulus_a, stimulus_b: n.stimulus_b, choice });
+    render(p);
+  } catch (e) {
+    showError(e.message + " \u2014 your earlier answers are saved." +
+              (e.status === 409 ? " This is the pair that is next for you." : ""));
+    if (e.status === 409) {
+      // This page was out of date (answered in another tab, or before a reload): show the pair that is next.
+      try {
+        render(await api("GET", "/api/progress?participant=" + encodeURIComponent(state.participant)));
+      } catch (e2) { setPairButtons(true); }
+    } else {
+      setPairButtons(true);
+    }
+  } finally {
+    state.sending = false;
+  }
+}
+
+function onKey(ev) {
+  if ($("pair-page").hidden || ev.altKey || ev.ctrlKey || ev.metaKey) return;
+  const choice = { ArrowLeft: "left", ArrowRight: "right", ArrowDown: "tie", " ": "tie" }[ev.key];
+  if (!choice) return;
+  ev.preventDefault();               // the space bar would scroll, or press a focused button a second time
+  choose(choice);
 }
 
 async function start(body) {
@@ -225,6 +302,18 @@ async function init() {
   $("begin").addEventListener("click", () => render(state.pending));
   $("next").addEventListener("click", next);
   $("stop").addEventListener("click", () => { $("stopped-code").textContent = state.participant; show("stopped-page"); });
+  $("pair-stop").addEventListener("click", () => { $("stopped-code").textContent = state.participant; show("stopped-page"); });
+  for (const side of ["left", "right"]) {
+    $("pick-" + side).addEventListener("click", () => choose(side));
+    $("choose-" + side).addEventListener("click", () => choose(side));
+  }
+  $("choose-tie").addEventListener("click", () => choose("tie"));
+  document.addEventListener("keydown", onKey);
+  document.addEventListener("keyup", (ev) => { if (!$("pair-page").hidden && ev.key === " ") ev.preventDefault(); });
+  if (pairwise()) {
+    document.querySelector("main").classList.add("wide");
+    $("done-text").textContent = "You have answered every pair. Your answers are saved; you can close this page.";
+  }
   const kept = keptCode();
   $("code").value = kept;          // a real value, not a placeholder that looks filled in
   await describeKeptCode(kept);
