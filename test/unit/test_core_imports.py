@@ -59,6 +59,7 @@ TOOLS = {
     WEB + ".study": "scripts/rating_study serves a rating study's questionnaire from its export "
                     "(analysis.studies: stimuli's scale, jspsych; pandas)",
     WEB + ".study_store": "the rating study's answers, in the files analysis.studies.ratings_io reads (study.py's)",
+    WEB + ".pair_store": "the pairwise study's choices, in the files analysis.studies.pair_study reads (study.py's)",
 }
 # The modules that may import the run loop: what runs one (everything else needs only run.ports).
 LOOP = CORE + ".run.loop"
