@@ -156,6 +156,8 @@ class PairStore:
         if choice not in SIDES:
             raise Refused(400, "choice must be left, right or tie, got %r" % (choice,))
         try:
+            if isinstance(position, bool) or isinstance(position, float) and not position.is_integer():
+                raise TypeError(position)
             position = int(position)
         except (TypeError, ValueError):
             raise Refused(400, "position must be an integer, got %r" % (position,)) from None

@@ -272,6 +272,10 @@ def _offline(args):
 def main(argv=None):
     """``rating_study`` command line: serve until interrupted; returns the exit status (2: unusable input)."""
     args = build_parser().parse_args(argv)
+    if args.mode == "pairwise" and (args.jspsych or args.from_jspsych):
+        print("error: --jspsych and --from-jspsych are for the Likert study; a pairwise study is served by "
+              "rating_study --mode pairwise", file=sys.stderr)
+        return 2
     if args.jspsych or args.from_jspsych:
         return _offline(args)
     try:

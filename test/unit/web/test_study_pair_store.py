@@ -71,6 +71,9 @@ def test_choices_resume_and_refusals(export):
     with pytest.raises(Refused, match="not the next pair") as e:
         s.answer("P01", second.position, second.stimulus_a, second.stimulus_b, "left")
     assert e.value.status == 409
+    for bad in (True, "x", 1.5, None):
+        with pytest.raises(Refused, match="position must be an integer"):
+            s.answer("P01", bad, first.stimulus_a, first.stimulus_b, "left")
     s.answer("P01", first.position, first.stimulus_a, first.stimulus_b, "left")
     # A duplicate (a double tap) or a stale page (another tab still showing the first pair) is refused.
     with pytest.raises(Refused, match="answered already") as e:
@@ -167,3 +170,8 @@ def test_export_stimuli_mode_pairwise_writes_pairs_csv(tmp_path, capsys):
     # --overwrite replaces the design with the export; a Likert export has none
     assert X.main([str(tmp_path / "runs"), "-o", out, "-k", "1", "--crop", "frame", "--overwrite"]) == 0
     assert not os.path.exists(os.path.join(out, PS.PAIRS_FILE))
+
+
+def test_rating_study_pairwise_has_no_jspsych_export(export, capsys):
+    assert study_main([export, "--mode", "pairwise", "--jspsych", export + "_js"]) == 2
+    assert "for the Likert study" in capsys.readouterr().err and not os.path.exists(export + "_js")
