@@ -8,7 +8,10 @@ responses folder, by default ``<export>/responses``:
   stimulus_b, choice`` (``a``: the left photo looks more <target>, ``b``: the
   right one, ``tie``: about the same), what ``analyze_ratings --mode pairwise``
   reads;
-* ``sessions.csv`` -- ``participant, event, time``, as in the Likert study.
+* ``pair_sessions.csv`` -- ``participant, event, time``, as the Likert study's
+  ``sessions.csv``, but a file of its own: the two kinds of study of one export
+  share the responses folder and the participant codes, and a participant who
+  finished the Likert study has not finished the pairwise one.
 
 As :class:`borfeo_web.study_store.StudyStore` does for ratings: each answer
 is appended, flushed and fsynced before it is acknowledged; the state is
@@ -34,6 +37,7 @@ from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manife
 from .study_store import SESSIONS_HEADER, Refused, StudyError, _append, _now, _read
 
 SIDES = {"left": "a", "right": "b", "tie": "tie"}
+PAIR_SESSIONS_FILE = "pair_sessions.csv"
 
 
 @dataclass(frozen=True)
@@ -83,7 +87,7 @@ class PairStore:
         os.makedirs(self.dir, exist_ok=True)
         self.comparisons_path = os.path.join(self.dir, "comparisons.csv")
         self.ratings_path = self.comparisons_path      # the file to analyse, as the Likert store names it
-        self.sessions_path = os.path.join(self.dir, "sessions.csv")
+        self.sessions_path = os.path.join(self.dir, PAIR_SESSIONS_FILE)
         self._load()
 
     def _load(self):

@@ -110,8 +110,12 @@ def study_texts(store):
 
 def study_id(store):
     """Names this study (its export and responses folders) in the browser's storage: another study served on
-    the same address has codes P01... too, for other people."""
-    return hashlib.sha256(("%s\0%s" % (store.export_dir, store.dir)).encode("utf-8")).hexdigest()[:12]
+    the same address has codes P01... too, for other people. The pairwise study of the same export is
+    another study: a browser keeps a code for each."""
+    key = "%s\0%s" % (store.export_dir, store.dir)
+    if getattr(store, "mode", "likert") == "pairwise":
+        key += "\0pairwise"
+    return hashlib.sha256(key.encode("utf-8")).hexdigest()[:12]
 
 
 def _progress_json(p):

@@ -175,3 +175,19 @@ def test_export_stimuli_mode_pairwise_writes_pairs_csv(tmp_path, capsys):
 def test_rating_study_pairwise_has_no_jspsych_export(export, capsys):
     assert study_main([export, "--mode", "pairwise", "--jspsych", export + "_js"]) == 2
     assert "for the Likert study" in capsys.readouterr().err and not os.path.exists(export + "_js")
+
+
+def test_the_likert_and_the_pairwise_study_of_one_export_keep_their_own_sessions(export):
+    from borfeo_web.study import study_id
+    from borfeo_web.study_store import StudyStore
+    PS.write_pair_design(export)
+    likert = StudyStore(export, attention_every=0)
+    likert.start("P01")
+    for stim in likert.orders["P01"]:
+        likert.answer("P01", stim, {e: 3 for e in ("anger", "disgust", "fear", "happiness", "sadness", "surprise",
+                                                   "neutral")})
+    assert likert.progress("P01")["finished"]
+    pair = PairStore(export)                                   # the same responses folder
+    assert not pair.progress("P01")["finished"] and pair.start("P01")["done"] == 0
+    assert "P01" not in PairStore(export).finished and StudyStore(export, attention_every=0).progress("P01")["finished"]
+    assert study_id(pair) != study_id(likert)                   # a browser keeps a code for each
