@@ -1,4 +1,4 @@
-"""The pairwise rating study's state on disk: every choice in comparisons.csv as it is given (issue 33).
+"""The pairwise rating study's state on disk: every choice in comparisons.csv as it is given.
 
 A pairwise study is an export folder with ``pairs.csv``
 (:func:`borfeo_ros.analysis.studies.pair_study.write_pair_design`) and a
@@ -34,7 +34,7 @@ from typing import Dict
 from borfeo_ros.analysis.studies.pair_study import COMPARISONS_HEADER, PAIRS_FILE, read_pairs
 from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest
 
-from .study_store import SESSIONS_HEADER, Refused, StudyError, _append, _now, _read
+from .study_store import SESSIONS_HEADER, ParticipantSessions, Refused, StudyError, _append, _now, _read
 
 SIDES = {"left": "a", "right": "b", "tie": "tie"}
 PAIR_SESSIONS_FILE = "pair_sessions.csv"
@@ -50,7 +50,7 @@ class PairItem:
     kind: str = "pair"
 
 
-class PairStore:
+class PairStore(ParticipantSessions):
     """The pairwise study of one export folder, its comparisons on disk, and each participant's progress."""
 
     mode = "pairwise"
@@ -104,46 +104,19 @@ class PairStore:
         for row in _read(self.sessions_path, SESSIONS_HEADER):
             (self.finished if row["event"] == "finished" else self.started).add(row["participant"])
 
+    def _done(self, participant, item):
+        return item.position in self.answered[participant]
+
+    def _answer_count(self, participant):
+        return len(self.answered[participant])
+
+    def _total(self, participant):
+        return len(self.plans[participant])
+
     def _known(self, participant):
         if participant not in self.plans:
             raise Refused(404, "unknown participant code %r: use the code you were given (P01 ... %s)"
                           % (participant, max(self.plans)))
-
-    def next_index(self, participant):
-        """Index of the participant's first unanswered pair (len(plan) when all are answered)."""
-        for i, item in enumerate(self.plans[participant]):
-            if item.position not in self.answered[participant]:
-                return i
-        return len(self.plans[participant])
-
-    def progress(self, participant):
-        """{participant, done (pairs answered), total (pairs), finished, item (the next pair or None)}."""
-        self._known(participant)
-        i = self.next_index(participant)
-        items = self.plans[participant]
-        return dict(participant=participant, done=len(self.answered[participant]), total=len(items),
-                    finished=participant in self.finished, item=items[i] if i < len(items) else None)
-
-    def start_new(self):
-        """Start the first participant nobody has started yet (only on an explicit choice of a new participant)."""
-        free = [p for p in sorted(self.plans) if p not in self.started and not self.answered[p]]
-        if not free:
-            raise Refused(409, "every participant code of this study has been used: ask the experimenter")
-        return self.start(free[0])
-
-    def start(self, participant):
-        """Start or resume ``participant`` (their code, in any case)."""
-        if participant is None or not str(participant).strip():
-            raise Refused(400, "no participant code: give yours to continue, or choose a new participant")
-        participant = str(participant).strip().upper()
-        self._known(participant)
-        if participant in self.finished:
-            raise Refused(409, "participant %s has finished this study; their answers are kept and cannot be "
-                          "changed" % participant)
-        if participant not in self.started:
-            _append(self.sessions_path, SESSIONS_HEADER, [(participant, "started", _now())])
-            self.started.add(participant)
-        return self.progress(participant)
 
     def answer(self, participant, position, stimulus_a, stimulus_b, choice):
         """Record the choice ("left", "right" or "tie") for the participant's next pair; returns their progress.

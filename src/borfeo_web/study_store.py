@@ -131,7 +131,51 @@ def _read(path, header):
         return list(reader)
 
 
-class StudyStore:
+class ParticipantSessions:
+    """Participant codes, starts and resumes, kept in a sessions file: what the Likert and the
+    pairwise store share. A store has `plans` (code -> its items), `started`, `finished`,
+    `sessions_path`, and says `_known(code)`, `_done(code, item)`, `_answer_count(code)` and
+    `_total(code)` (faces rated of faces, pairs answered of pairs)."""
+
+    def next_index(self, participant):
+        """Index of the participant's first unanswered item (len(plan) when all are answered)."""
+        for i, item in enumerate(self.plans[participant]):
+            if not self._done(participant, item):
+                return i
+        return len(self.plans[participant])
+
+    def progress(self, participant):
+        """{participant, done, total, finished, item (the next page or pair, or None)}."""
+        self._known(participant)
+        i = self.next_index(participant)
+        items = self.plans[participant]
+        return dict(participant=participant, done=self._answer_count(participant), total=self._total(participant),
+                    finished=participant in self.finished, item=items[i] if i < len(items) else None)
+
+    def start_new(self):
+        """Start the first participant nobody has started yet: only on an explicit choice of a new participant,
+        since a code made up for someone who already answered splits their answers over two codes."""
+        free = [p for p in sorted(self.plans) if p not in self.started and not self._answer_count(p)]
+        if not free:
+            raise Refused(409, "every participant code of this study has been used: ask the experimenter")
+        return self.start(free[0])
+
+    def start(self, participant):
+        """Start or resume ``participant`` (their code, in any case)."""
+        if participant is None or not str(participant).strip():
+            raise Refused(400, "no participant code: give yours to continue, or choose a new participant")
+        participant = str(participant).strip().upper()
+        self._known(participant)
+        if participant in self.finished:
+            raise Refused(409, "participant %s has finished this study; their answers are kept and cannot be "
+                          "changed" % participant)
+        if participant not in self.started:
+            _append(self.sessions_path, SESSIONS_HEADER, [(participant, "started", _now())])
+            self.started.add(participant)
+        return self.progress(participant)
+
+
+class StudyStore(ParticipantSessions):
     """The study of one export folder, its responses on disk, and each participant's progress."""
 
     def __init__(self, export_dir, responses_dir=None, attention_every=DEFAULT_ATTENTION_EVERY, seed=0):
@@ -191,20 +235,11 @@ class StudyStore:
             return item.stimulus in self.rated[p]
         return item.check in self.checked[p]
 
-    def next_index(self, participant):
-        """Index of the participant's first unanswered page (len(plan) when all are answered)."""
-        for i, item in enumerate(self.plans[participant]):
-            if not self._done(participant, item):
-                return i
-        return len(self.plans[participant])
+    def _answer_count(self, participant):
+        return len(self.rated[participant])
 
-    def progress(self, participant):
-        """{participant, done (faces rated), total (faces), finished, item (the next page or None)}."""
-        self._known(participant)
-        i = self.next_index(participant)
-        items = self.plans[participant]
-        return dict(participant=participant, done=len(self.rated[participant]), total=len(self.orders[participant]),
-                    finished=participant in self.finished, item=items[i] if i < len(items) else None)
+    def _total(self, participant):
+        return len(self.orders[participant])
 
     def _known(self, participant):
         if participant not in self.orders:
@@ -212,28 +247,6 @@ class StudyStore:
                           % (participant, max(self.orders)))
 
     # -- actions -----------------------------------------------------------------------------------
-    def start_new(self):
-        """Start the first participant nobody has started yet: only on an explicit choice of a new participant,
-        since a code made up for someone who already answered splits their answers over two codes."""
-        free = [p for p in sorted(self.orders) if p not in self.started and not self.rated[p]]
-        if not free:
-            raise Refused(409, "every participant code of this study has been used: ask the experimenter")
-        return self.start(free[0])
-
-    def start(self, participant):
-        """Start or resume ``participant`` (their code, in any case)."""
-        if participant is None or not str(participant).strip():
-            raise Refused(400, "no participant code: give yours to continue, or choose a new participant")
-        participant = str(participant).strip().upper()
-        self._known(participant)
-        if participant in self.finished:
-            raise Refused(409, "participant %s has finished this study; their answers are kept and cannot be "
-                          "changed" % participant)
-        if participant not in self.started:
-            _append(self.sessions_path, SESSIONS_HEADER, [(participant, "started", _now())])
-            self.started.add(participant)
-        return self.progress(participant)
-
     def answer(self, participant, stimulus, ratings, kind="stimulus"):
         """Record the seven ratings of the participant's next page; returns their new progress.
 
