@@ -4,8 +4,8 @@ bridge:
   feedback_rate_min: 10      # controller readings per second (Nikola's stub: 20)
   tracking_error_warn: 1.0   # x the robot file's arrival tolerance, with the face at rest
   state_age_max: 2.0         # s without borfeo/actuator_state: robot_bridge is gone
-  following_error_warn: 1.0  # x the arrival tolerance: the face lags what its model predicts
-  following_error_error: 3.0 # x the arrival tolerance: the face is not following at all
+  following_share_warn: 0.8  # x the band the lag model allows: the face lags more than commissioned
+  following_share_error: 1.5 # x that band: the face is not following (the bridge faults on it)
   commissioning_age_warn: 30 # days since the commissioning the bridge measures with
 camera:
   rate_min: 10               # frames per second

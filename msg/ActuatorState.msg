@@ -34,6 +34,9 @@ uint32 refused
 # Largest |measured - predicted| over the axes (units), where predicted is what the
 # commissioned plant (or the robot file's lag bound) says the face should read now.
 float32 following_error
+# The same error as a share of the band the lag model allows on that axis (its margin plus a
+# share of the predicted lag): over 1 is a reading beyond the band, three in a row a fault.
+float32 following_share
 # The commissioning the bridge measures with: its file and date ("" when none is loaded:
 # readings are taken in command units), and its age in days (-1: none).
 string commissioning

@@ -19,10 +19,11 @@ DEFAULT_THRESHOLDS = {
     "bridge": {"feedback_rate_min": 10.0,      # readings per second (the stub: 20)
                "tracking_error_warn": 1.0,     # x the arrival tolerance, at rest
                "state_age_max": 2.0,           # s without actuator_state: the bridge is gone
-               # |measured - predicted| (ActuatorState.following_error), x the arrival tolerance:
-               # beyond 1x the face lags its model; beyond 3x it is not following at all.
-               "following_error_warn": 1.0,
-               "following_error_error": 3.0,
+               # |measured - predicted| as a share of the band the bridge's lag model allows
+               # (ActuatorState.following_share): near its edge the face lags more than it was
+               # commissioned to; far beyond it, it is not following (the bridge faults on it).
+               "following_share_warn": 0.8,
+               "following_share_error": 1.5,
                "commissioning_age_warn": 30.0},   # days: pneumatic actuators wear, commission again
     "camera": {"rate_min": 10.0,               # frames per second
                "frame_age_max": 1.0},          # s
@@ -78,6 +79,7 @@ def bridge_health(state, age, tolerance, t, feedback):
               "feedback rate (Hz)": "%.1f" % state.feedback_rate,
               "max tracking error (units)": "%.0f" % state.max_error,
               "following error (units)": "%.0f" % state.following_error,
+              "following error (share of band)": "%.2f" % state.following_share,
               "commissioning": state.commissioning or "-",
               "commissioning age (days)": "%.0f" % state.commissioning_age_days if commissioned else "-",
               "emergency stop": "latched" if state.emergency_stop else "no",
@@ -112,10 +114,12 @@ def _feedback_problems(state, tolerance, t):
     if state.feedback_rate < t["feedback_rate_min"]:
         problems.append((WARN, "controller feedback at %.1f Hz (expected >= %.0f Hz)"
                          % (state.feedback_rate, t["feedback_rate_min"])))
-    for level, key in ((ERROR, "following_error_error"), (WARN, "following_error_warn")):
-        if state.following_error > t[key] * tolerance:
-            problems.append((level, "following error %.0f units (over %.0fx the tolerance, %d units)"
-                             % (state.following_error, t[key], tolerance)))
+    # Against the band the lag model allows, not the arrival tolerance: mid-move a face lags
+    # its commands by far more than the tolerance, and an uncommissioned model is loose.
+    for level, key in ((ERROR, "following_share_error"), (WARN, "following_share_warn")):
+        if state.following_share > t[key]:
+            problems.append((level, "following error %.0f units, %.1fx the band the lag model allows (over %.1fx)"
+                             % (state.following_error, state.following_share, t[key])))
             break
     if not state.moving and state.max_error > t["tracking_error_warn"] * tolerance:
         problems.append((WARN, "tracking error %.0f units at rest (tolerance %d units)" % (state.max_error, tolerance)))

@@ -67,7 +67,8 @@ def state_msg(s):
                         move_source=s.move_source, feedback_gaps=s.feedback_gaps, excursions=s.excursions,
                         faults=s.faults, fault=s.fault,
                         owner=s.owner, last_error=s.last_error, refused=s.refused,
-                        following_error=s.following_error, commissioning=s.commissioning,
+                        following_error=s.following_error, following_share=s.following_share,
+                        commissioning=s.commissioning,
                         commissioning_age_days=s.commissioning_age_days, emergency_stop=s.emergency_stop)
     if s.last_error_stamp is not None:
         msg.last_error_stamp = rospy.Time.from_sec(time.time() - (time.monotonic() - s.last_error_stamp))

@@ -13,7 +13,7 @@ T = health.load_thresholds()
 def state(**kw):
     base = dict(arrival="arrived", feedback_age=0.05, feedback_rate=20.0, max_error=2.0, refused=0, faults=0,
                 owner="", last_error="", fault="", feedback_problem="", off_axes=b"", moving=False,
-                following_error=3.0, commissioning="config/nikola_commissioning.yaml (2026-12-01)",
+                following_error=3.0, following_share=0.1, commissioning="config/nikola_commissioning.yaml (2026-12-01)",
                 commissioning_age_days=5.0, emergency_stop=False)
     base.update(kw)
     return SimpleNamespace(**base)
@@ -29,12 +29,16 @@ def state(**kw):
     (state(feedback_rate=4.0), 0.1, WARN, "feedback at 4.0 Hz (expected >= 10 Hz)"),
     (state(max_error=25.0), 0.1, WARN, "tracking error 25 units at rest"),          # a lagging actuator
     (state(max_error=25.0, moving=True, arrival="moving"), 0.1, OK, "moving"),
-    # following error against the model: warn above 1x the tolerance (10), error above 3x
-    (state(following_error=10.0, moving=True, arrival="moving"), 0.1, OK, "moving"),
-    (state(following_error=12.0, moving=True, arrival="moving"), 0.1, WARN, "following error 12 units"),
-    (state(following_error=30.0), 0.1, WARN, "following error 30 units"),
-    (state(following_error=31.0, moving=True, arrival="moving"), 0.1, ERROR, "following error 31 units (over 3x"),
-    (state(following_error=31.0, arrival="no_feedback", feedback_problem="stale"), 0.1, ERROR, "stale"),
+    # following error against the band the lag model allows: warn above 0.8 of it, error above 1.5;
+    # mid-move a lag of many tolerances inside the band is normal
+    (state(following_error=95.0, following_share=0.6, moving=True, arrival="moving"), 0.1, OK, "moving"),
+    (state(following_error=40.0, following_share=0.9, moving=True, arrival="moving"), 0.1, WARN,
+     "following error 40 units, 0.9x the band"),
+    (state(following_error=20.0, following_share=0.8), 0.1, OK, "arrival arrived"),
+    (state(following_error=60.0, following_share=1.6, moving=True, arrival="moving"), 0.1, ERROR,
+     "1.6x the band the lag model allows (over 1.5x)"),
+    (state(following_error=60.0, following_share=1.6, arrival="no_feedback", feedback_problem="stale"), 0.1, ERROR,
+     "stale"),
     (state(commissioning="", commissioning_age_days=-1.0), 0.1, WARN,
      "readings taken in command units, not commissioned"),
     (state(commissioning_age_days=30.0), 0.1, OK, "arrival arrived"),
@@ -50,7 +54,8 @@ def test_the_bridge(s, age, level, words):
 @pytest.mark.parametrize("s, level, words", [
     (state(arrival="open_loop", feedback_rate=0.0, commissioning="", commissioning_age_days=-1.0), OK, "open_loop"),
     # no readings to lag or to commission on a robot without feedback, moving or not
-    (state(arrival="moving", moving=True, feedback_rate=0.0, following_error=50.0, commissioning=""), OK, "moving"),
+    (state(arrival="moving", moving=True, feedback_rate=0.0, following_error=50.0, following_share=3.0,
+           commissioning=""), OK, "moving"),
     (state(arrival="open_loop", emergency_stop=True), ERROR, "emergency stop latched"),
 ])
 def test_an_open_loop_bridge(s, level, words):

@@ -88,6 +88,7 @@ class BridgeStatus:
     refused: int
     feedback_problem: str = ""     # why there is no usable feedback ("" when fresh or none expected)
     following_error: float = 0.0   # largest |measured - predicted| (units)
+    following_share: float = 0.0   # largest |measured - predicted| / the band the lag model allows
     commissioning: str = ""        # the commissioning measured with ("" none)
     commissioning_age_days: float = -1.0
     emergency_stop: bool = False   # the operator's stop holds until cleared
@@ -545,5 +546,6 @@ class BridgeCore:
             feedback_problem="" if not self.spec.feedback or (fresh and not locating) else
             "the bridge has not located the face yet (waiting for steady readings on %s)" % self.spec.return_topic
             if locating else self.feedback.describe_silence(now, self.spec.return_topic),
-            following_error=float(self.following.last.error), emergency_stop=self.emergency,
+            following_error=float(self.following.last.error),
+            following_share=float(min(self.following.last.share, 1e6)), emergency_stop=self.emergency,
             commissioning=self.commissioning_label)

@@ -90,6 +90,7 @@ class FollowingResult:
     error: float            # largest |measured - predicted|
     over: List[int]         # axis ids beyond their band
     predicted: List[float]
+    share: float = 0.0      # largest |measured - predicted| / its band (over 1: beyond it)
 
 
 class FollowingCheck:
@@ -134,9 +135,12 @@ class FollowingCheck:
         self._predictions.append(self.model.predict(now))
         predicted = [sorted(column)[(len(column) - 1) // 2] for column in zip(*self._predictions)]
         errors = [abs(m - p) for m, p in zip(measured, predicted)]
-        over = [a for i, (a, e) in enumerate(zip(self.axis_ids, errors)) if e > self.band(i, predicted[i])]
+        bands = [self.band(i, p) for i, p in enumerate(predicted)]
+        over = [a for a, e, b in zip(self.axis_ids, errors, bands) if e > b]
         self.strikes = self.strikes + 1 if over else 0
-        self.last = FollowingResult(max(errors) if errors else 0.0, over, predicted)
+        share = max((e / b if b > 0 else (0.0 if e == 0 else float("inf"))) for e, b in zip(errors, bands)) \
+            if errors else 0.0
+        self.last = FollowingResult(max(errors) if errors else 0.0, over, predicted, share)
         return self.last
 
     def consistent(self, measured, now):

@@ -11,7 +11,7 @@ from borfeo_ros.robot.commissioning import AxisCommissioning, Commissioning
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
-from borfeo_ros.simface.plant import PneumaticPlant, load_plant
+from borfeo_ros.simface.plant import PneumaticPlant, ideal_plant, load_plant
 from helpers import NIKOLA, REPO
 
 ROBOT = load_robot(NIKOLA)
@@ -189,6 +189,27 @@ def test_a_stuck_potentiometer_is_a_fault():
     face.move(pose_with(x32=110))
     status = face.run(2.0)
     assert "x32 reads" in status.fault and status.arrival != "arrived"
+    assert status.following_share > 1.0          # /diagnostics reads it: beyond the band
+
+
+@pytest.mark.parametrize("commissioned, spec, lag", [
+    (True, PLANT, 5),                                   # the pneumatic face, its model commissioned
+    (False, ideal_plant(ROBOT, tau=0.03), 30),          # a fast face, the loose uncommissioned model
+])
+def test_the_following_share_of_a_normal_move_stays_inside_the_band(commissioned, spec, lag):
+    """Mid-move the readings are off the model by up to many tolerances (an uncommissioned
+    model is a guess); as a share of the band the model allows they stay below /diagnostics'
+    WARN (0.8)."""
+    face = PlantFace(spec=spec, commissioned=commissioned, seed=2)
+    face.run(0.5)
+    face.move(pose_with(x32=200, x10=220, x14=180))
+    shares, errors = [], []
+    for _ in range(60):
+        status = face.run(0.05)
+        shares.append(status.following_share)
+        errors.append(status.following_error)
+    assert face.core.fault == "" and status.arrival == "arrived"
+    assert max(errors) > lag and max(shares) < 0.8, (max(errors), max(shares))
 
 
 def test_the_emergency_stop_latches_until_the_operator_clears_it():
