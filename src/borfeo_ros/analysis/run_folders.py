@@ -56,6 +56,9 @@ def load_run(run_dir):
             raise RunFolderError("%s: invalid YAML (%s)" % (meta_path, e)) from None
         if not isinstance(meta, dict):
             raise RunFolderError("%s: expected a mapping" % meta_path)
+    if meta.get("mode") == "babble":
+        raise RunFolderError("%s: a babble run (mode: babble) has no target emotion: stimuli and machine "
+                             "ratings take emotion runs (rosrun borfeo report shows what it reached)" % meta_path)
     emotion = meta.get("emotion")
     if emotion is None:
         emotion = name.split("_", 1)[0]
@@ -77,15 +80,29 @@ def load_run(run_dir):
     return Run(path=run_dir, name=name, meta=meta, emotion=emotion, trials=trials, notes=notes)
 
 
-def discover_runs(paths):
-    """Run folders among ``paths``: each is a run folder (has trials.jsonl) or a folder of them."""
+def is_babble_run(run_dir):
+    """Whether run.yaml says mode: babble (a run with no target emotion)."""
+    try:
+        with open(os.path.join(run_dir, "run.yaml")) as f:
+            meta = yaml.safe_load(f) or {}
+    except (OSError, yaml.YAMLError):
+        return False
+    return isinstance(meta, dict) and meta.get("mode") == "babble"
+
+
+def discover_runs(paths, emotion_runs=False):
+    """Run folders among ``paths``: each is a run folder (has trials.jsonl) or a folder of them.
+
+    ``emotion_runs``: a folder of runs gives only its emotion runs (its babble runs are left
+    out); a babble run named itself is still returned, for load_run to refuse by name."""
     found = []
     for p in paths:
         if os.path.isfile(os.path.join(p, "trials.jsonl")):
             found.append(p)
         elif os.path.isdir(p):
             subs = sorted(os.path.join(p, d) for d in os.listdir(p)
-                          if os.path.isfile(os.path.join(p, d, "trials.jsonl")))
+                          if os.path.isfile(os.path.join(p, d, "trials.jsonl"))
+                          and not (emotion_runs and is_babble_run(os.path.join(p, d))))
             if not subs:
                 raise RunFolderError("%s: neither a run folder (no trials.jsonl) nor a folder of runs" % p)
             found.extend(subs)

@@ -304,7 +304,7 @@ def machine_rating(runs=(), out_dir=None, render=None, score=None, library=None,
     loaded = [r for r in runs if not isinstance(r, (str, os.PathLike))]
     if dirs:
         try:
-            loaded += [read_run(d) for d in discover_runs(dirs)]
+            loaded += [read_run(d) for d in discover_runs(dirs, emotion_runs=True)]
         except (RunFolderError, ReportError) as e:
             raise MachineRatingError(str(e)) from None
     for r in loaded:
@@ -391,7 +391,7 @@ def main(argv=None):
     try:
         from borfeo_ros.robot.expressions import ExpressionLibrary
         from borfeo_ros.robot.robot_file import default_robot_file, load_robot
-        runs = [read_run(d) for d in discover_runs(args.runs)] if args.runs else []
+        runs = [read_run(d) for d in discover_runs(args.runs, emotion_runs=True)] if args.runs else []
         robot_file = args.robot
         if robot_file is None:
             for r in runs:

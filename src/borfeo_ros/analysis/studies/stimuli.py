@@ -163,7 +163,7 @@ def export_stimuli(runs, out_dir, prototypes=None, k=DEFAULT_K, min_distance=DEF
         raise StimulusExportError("min_score must be a number, got %r" % (min_score,))
     if isinstance(runs, (str, os.PathLike)):
         runs = [runs]
-    run_dirs = discover_runs([os.fspath(r) for r in runs])
+    run_dirs = discover_runs([os.fspath(r) for r in runs], emotion_runs=True)
     loaded = [load_run(d) for d in run_dirs]
     notes = [n for r in loaded for n in r.notes]
     if emotions is not None:
@@ -391,7 +391,7 @@ def _cli_scorer(name, run_paths):
     """(score callable, label) of backend ``name``, or of the runs' own scorer when None."""
     if not name:
         backends = set()
-        for d in discover_runs(run_paths):
+        for d in discover_runs(run_paths, emotion_runs=True):
             meta = load_run(d).meta
             sc = meta.get("scorer")
             if isinstance(sc, dict) and sc.get("backend"):
