@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Which acquisition a preference loop should use: run/preference.py's choices on a known utility.
 
-A plain script, not a test, and not yet issue 33's proof (that needs the
+A plain script, not a test, and not yet the proof of a preference loop (that needs the
 simulated face and a simulated rater panel answering both Likert and
 pairwise questions): here the "face" is a known smooth utility over Nikola's
 12-dimension space (a Gaussian bump at a random centre, width `--width` of each

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """borfeo's preference GP (run/preference.py) against BoTorch's PairwiseGP on the same comparisons.
 
-A plain script, not a test (issue 33: "against BoTorch's PairwiseGP on the
-same comparisons where BoTorch is installable"). BoTorch is a benchmark
+A plain script, not a test: the two models on the same comparisons, where
+BoTorch installs. BoTorch is a benchmark
 extra, never a run-time dependency: it needs PyTorch and Python >= 3.10,
 which the robot's Noetic machine does not have. Without it the script says
 so, prints borfeo's side alone and exits 0.

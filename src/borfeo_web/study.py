@@ -20,7 +20,7 @@ JSON API (every refusal is a 4xx with ``{"error": reason}``):
 progress = {participant, done, total, finished, next: {kind, stimulus, image,
 check, rated, expected} or null}.
 
-``--mode pairwise`` (issue 33) serves the export's ``pairs.csv`` instead
+``--mode pairwise`` serves the export's ``pairs.csv`` instead
 (written from the manifest when the export has none): each page shows two
 faces of one target emotion side by side, "which looks more <emotion>?",
 left / right / about the same (:mod:`borfeo_web.pair_store`, answers in

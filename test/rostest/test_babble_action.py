@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""A babble goal on the simulated robot, then an emotion goal that warm starts from its trials (issue 32)."""
+"""A babble goal on the simulated robot, then an emotion goal that warm starts from its trials."""
 
 import json
 import os

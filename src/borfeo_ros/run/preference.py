@@ -1,4 +1,4 @@
-"""A preference model over the optimized space: which of two faces people choose (issue 33).
+"""A preference model over the optimized space: which of two faces people choose.
 
 People judge "which looks more afraid?" more steadily than they rate a face
 on 1..7 (each rater uses a scale differently and drifts). This is Chu &

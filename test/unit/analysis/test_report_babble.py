@@ -1,4 +1,4 @@
-"""The report of a babble run (issue 32): per emotion the highest score reached, its trial and pose, and
+"""The report of a babble run: per emotion the highest score reached, its trial and pose, and
 that trial's face; listed on the index beside emotion runs."""
 
 import os

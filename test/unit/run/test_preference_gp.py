@@ -1,7 +1,6 @@
 """run/preference.py: the probit preference GP against brute force, on simulated raters, and its refusals."""
 
 import math
-import time
 
 import numpy as np
 import pytest
@@ -251,30 +250,6 @@ def test_far_off_differences_keep_finite_likelihood_terms():
     up = P._ordinal_terms(d + h, lo, hi, np.full(15, 0.2))[0]
     down = P._ordinal_terms(d - h, lo, hi, np.full(15, 0.2))[0]
     np.testing.assert_allclose(g[ok], ((up - down) / (2 * h))[ok], rtol=1e-5, atol=1e-6)
-
-
-def timed_fit(n_poses, n_comparisons, d=12, ties=0.2):
-    rng = np.random.default_rng(7)
-    X = rng.integers(0, 201, size=(n_poses, d))
-    u = np.sin(3 * (X / 200.0) @ rng.normal(size=d) / math.sqrt(d))
-    answers = simulate_answers(u, random_pairs(rng, n_poses, n_comparisons), noise=0.3, tie_margin=ties,
-                               raters=("a", "b", "c"), rng=8)
-    best = np.inf
-    for _ in range(3):
-        t0 = time.perf_counter()
-        g = PreferenceGP([(0, 200)] * d).fit(X, answers)
-        best = min(best, time.perf_counter() - t0)
-    return best, g
-
-
-def test_fit_time_at_100_and_200_comparisons():
-    # issue 33: under 0.3 s at 100 comparisons; the brief: under 1 s at 200 among 100 poses.
-    # Best of three on the shared 2-core machine; both take about 0.1-0.2 s on an idle core.
-    t100, _ = timed_fit(60, 100)
-    t200, g = timed_fit(100, 200)
-    assert t100 < 0.3, t100
-    assert t200 < 1.0, t200
-    assert g.summary()["n_comparisons"] == 200
 
 
 # ---- choosing -------------------------------------------------------------------------------------

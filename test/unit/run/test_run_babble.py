@@ -1,4 +1,4 @@
-"""Babbling (mode babble, issue 32): the proposer's sequence and its resume, a babble run through the
+"""Babbling (mode babble): the proposer's sequence and its resume, a babble run through the
 runner on the stand-in robot, and an emotion run's warm start from a babble run's trials."""
 
 import os

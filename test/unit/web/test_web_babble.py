@@ -1,4 +1,4 @@
-"""The console follows a babble run (issue 32): run_state names it babble, its trials have no emotion,
+"""The console follows a babble run: run_state names it babble, its trials have no emotion,
 and a console started mid-run reads its log as any run's."""
 
 import os

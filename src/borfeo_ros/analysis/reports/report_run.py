@@ -254,7 +254,7 @@ def run_started(run):
     return None
 
 
-# run.yaml's acquisition setting, as the report names it (RunConfig's until issue 31; a run of
+# run.yaml's acquisition setting, as the report names it (RunConfig's in earlier versions; a run of
 # LogEI keeps it, and its report says so).
 ACQUISITION_NAMES = {"ucb": "GP-UCB", "logei": "LogEI"}
 

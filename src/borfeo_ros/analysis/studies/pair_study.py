@@ -1,4 +1,4 @@
-"""A pairwise rating study: its design (pairs.csv), its answers (comparisons.csv) and their analysis (issue 33).
+"""A pairwise rating study: its design (pairs.csv), its answers (comparisons.csv) and their analysis.
 
 In a pairwise study a participant sees two photos of the same target emotion
 side by side and answers "which looks more <emotion>?": left, right or about

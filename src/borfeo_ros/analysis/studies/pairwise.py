@@ -1,4 +1,4 @@
-"""Pairwise choices and recognition in rating studies: Bradley-Terry scores and Wagner's unbiased hit rate (issue 33).
+"""Pairwise choices and recognition in rating studies: Bradley-Terry scores and Wagner's unbiased hit rate.
 
 * :func:`bradley_terry` -- a score per stimulus from "which of these two looks
   more <emotion>?" answers: ``P(i chosen over j) = 1 / (1 + exp(-(s_i - s_j)))``
