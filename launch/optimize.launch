@@ -15,7 +15,9 @@
   <arg name="extend_to" default="0" doc="with resume: lengthen the run to this many trials (0: as it was planned)"/>
   <arg name="save" default="better" doc="the expression library: better (a finished run whose best beats the saved entry, same scorer and objective) | always | never"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
-  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model)"/>
+  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); mix (a weighted blend of emotions, see mix) | imitate (a profile of seven scores, see profile); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model)"/>
+  <arg name="mix" default="none" doc="objective mix: EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4), positive weights scaled to sum to 1; the run's emotion is the highest-weighted one (leave emotion out); none: no mix"/>
+  <arg name="profile" default="none" doc="objective imitate: seven scores anger,disgust,fear,happiness,sadness,surprise,neutral of a person's photo as this scorer scores it; the objective is 1 - their total variation distance to the face's; none: no profile"/>
   <arg name="human_model" default="none" doc="objective human_model: the model file of rosrun borfeo fit_human_model (made for this scorer); none: no model"/>
   <arg name="human_objective" default="target" doc="objective human/blend: target | normalized | margin of the rated emotions (normalized and margin need rate_all_emotions)"/>
   <arg name="human_weight" default="0.5" doc="objective blend: weight of the mean rating, mapped (r - 1) / 6, against the machine score"/>
@@ -108,6 +110,8 @@
     <param name="save" value="$(arg save)"/>
     <param name="space" value="$(arg space)"/>
     <param name="objective" value="$(arg objective)"/>
+    <param name="mix" value="$(eval '' if arg('mix') in ('none', '') else arg('mix'))"/>
+    <param name="profile" value="$(eval '' if arg('profile') in ('none', '') else arg('profile'))"/>
     <param name="settle" value="$(arg settle)"/>
     <param name="n_frames" value="$(arg n_frames)"/>
     <param name="kappa" value="$(arg kappa)"/>

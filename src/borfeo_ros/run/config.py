@@ -16,7 +16,16 @@ from typing import Optional
 
 from ..emotions import EMOTIONS
 from .babble import MODE_BABBLE, MODES, TARGETS
-from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, objective_range
+from .objective import (
+    MODEL_OBJECTIVES,
+    OBJECTIVES,
+    RATED_OBJECTIVES,
+    VECTOR_OBJECTIVES,
+    objective_range,
+    parse_mix,
+    parse_profile,
+    vector_emotion,
+)
 from .objective_warp import WARPS
 from .optimizer_settings import GP_PRIORS
 
@@ -49,7 +58,7 @@ def _setting(default, doc, kept=False, before=_NOT_GIVEN):
     return field(default=default, metadata=meta)
 
 
-OBJECTIVE_NAMES = OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
+OBJECTIVE_NAMES = OBJECTIVES + VECTOR_OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
 SAVE_RULES = ("better", "always", "never")
 FACE_LOCK_RULES = ("auto", "on", "off")
 # Settings a run.yaml may still have, removed from the optimizer: the value it runs,
@@ -116,7 +125,16 @@ class RunConfig:
                                kept=True)
     face_lock: str = _setting("auto", "lock the face box found at neutral for the run: on | off | auto (on when "
                                       "the robot file says the head does not move)", kept=True, before="off")
-    objective: str = _setting("target", "target | normalized | margin | human | blend | human_model", kept=True)
+    objective: str = _setting("target", "target | normalized | margin | mix (a weighted blend of emotions, see "
+                                        "mix) | imitate (a seven-score profile, see profile) | human | blend "
+                                        "(people's ratings with the machine score) | human_model", kept=True)
+    mix: str = _setting("", "objective mix: EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4; positive "
+                            "weights, scaled to sum to 1); the objective is the weighted sum of the scores, "
+                            "the run's emotion the highest-weighted one", kept=True, before="")
+    profile: str = _setting("", "objective imitate: the seven scores to imitate, comma separated in the order "
+                                "anger,disgust,fear,happiness,sadness,surprise,neutral (a person's photo as "
+                                "the run's scorer scores it); the objective is 1 - the total variation "
+                                "distance to it, the run's emotion its highest score", kept=True, before="")
     human_objective: str = _setting("target", "objective human/blend: target | normalized | margin of the "
                                               "ratings", kept=True)
     human_weight: float = _setting(0.5, "objective blend: weight of the mean rating", kept=True)
@@ -160,7 +178,7 @@ class RunConfig:
                 problems.append("mode babble has no target emotion, got emotion %r (leave it out)" % self.emotion)
             if self.prior_runs:
                 problems.append("mode babble tells no model: prior_runs %r is for an emotion run" % self.prior_runs)
-            if self.objective in RATED_OBJECTIVES + MODEL_OBJECTIVES:
+            if self.objective in RATED_OBJECTIVES + MODEL_OBJECTIVES + VECTOR_OBJECTIVES:
                 problems.append("mode babble logs the scorer's seven scores; objective %r is for an emotion run"
                                 % self.objective)
         if self.emotion:
@@ -168,6 +186,7 @@ class RunConfig:
                 problems.append("emotion %r is not one of %s" % (self.emotion, ", ".join(EMOTIONS)))
             else:
                 self.emotion = self.emotion.lower()
+        problems += self._vector_problems()
         for name in ("n_trials", "n_frames", "min_raters"):
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
@@ -200,6 +219,65 @@ class RunConfig:
         if problems:
             raise RunConfigError("; ".join(problems))
         return warnings + self.budget_warnings(self.planned_seeds)
+
+    def _vector_problems(self):
+        """objective mix/imitate: its target parses (the run's emotion is then the vector's);
+        mix or profile without its objective is refused too."""
+        problems = []
+        for name, kind in (("mix", "mix"), ("profile", "imitate")):
+            if getattr(self, name) and self.objective != kind:
+                problems.append("%s %r is for objective %s, not %s" % (name, getattr(self, name), kind,
+                                                                      self.objective))
+        if self.objective not in VECTOR_OBJECTIVES or self.babble:
+            return problems
+        name = "mix" if self.objective == "mix" else "profile"
+        if not getattr(self, name):
+            return problems + ["objective %s needs %s:=%s" % (
+                self.objective, name, "EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4)"
+                if name == "mix" else "seven scores (anger,...,neutral)")]
+        try:
+            own = vector_emotion(self.objective_vector)
+        except ValueError as e:
+            return problems + [str(e)]
+        if self.emotion and self.emotion.lower() != own:
+            problems.append("objective %s: the run's emotion is the %s's %s %s, got emotion %r (leave it out)"
+                            % (self.objective, name, "highest-weighted" if name == "mix" else "highest-scoring",
+                               own, self.emotion))
+        else:
+            self.emotion = own
+        return problems
+
+    @property
+    def objective_vector(self):
+        """objective mix: its seven weights (summing to 1); imitate: the profile; else None.
+        ValueError when it does not parse."""
+        if self.objective == "mix":
+            return parse_mix(self.mix)
+        if self.objective == "imitate":
+            return parse_profile(self.profile)
+        return None
+
+    @property
+    def library_name(self):
+        """The expression library's entry for the run's best: save_as, else '' (borfeo_<emotion>);
+        a mix or imitate run's is its own (borfeo_mix_happiness_surprise, borfeo_imitate_<emotion>),
+        so it neither replaces nor seeds the runs of one emotion."""
+        if self.save_as or self.objective not in VECTOR_OBJECTIVES:
+            return self.save_as
+        if self.objective == "mix":
+            weights = self.objective_vector
+            return "borfeo_mix_" + "_".join(e for e, w in zip(EMOTIONS, weights) if w > 0)
+        return "borfeo_imitate_" + self.emotion
+
+    @property
+    def library_objective(self):
+        """The objective an entry of the library records, and `save:=better` compares: a mix's
+        or a profile's with its weights or scores (another mix is not comparable)."""
+        if self.objective == "mix":
+            return "mix " + ",".join("%s:%.4g" % (e, w) for e, w in zip(EMOTIONS, self.objective_vector) if w > 0)
+        if self.objective == "imitate":
+            return "imitate " + ",".join("%.4g" % v for v in self.objective_vector)
+        return self.objective
 
     @property
     def babble(self):
@@ -255,7 +333,7 @@ class RunConfig:
         is not a probability near 0) and models of them."""
         if self.objective_warp != "auto":
             return self.objective_warp
-        return "logit" if self.objective in OBJECTIVES else "none"
+        return "logit" if self.objective in OBJECTIVES + VECTOR_OBJECTIVES else "none"
 
     @property
     def confirm_trials(self):

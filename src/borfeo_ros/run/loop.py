@@ -84,6 +84,8 @@ class RunSettings:
     save_images: bool = True
     # objective "human_model": the loaded model of people's ratings (run.human_model).
     objective_model: Any = None
+    # objective "mix"/"imitate": the seven-number target (RunConfig.objective_vector).
+    objective_vector: Any = None
     # The last confirm_top trials of the budget re-film the best candidates by the
     # model's posterior mean (phase "confirm", confirm.py); 0: none. A run's is
     # RunConfig.confirm_trials, its confirm_top less what the budget cannot afford.
@@ -104,7 +106,8 @@ class RunSettings:
                   if f.name in RunConfig.__dataclass_fields__}
         # People's ratings are turned into an objective by the rating scale's own objective.
         values["objective"] = cfg.human_objective if cfg.objective in RATED_OBJECTIVES else cfg.objective
-        values.update(objective_model=objective_model, confirm_top=cfg.confirm_trials)
+        values.update(objective_model=objective_model, confirm_top=cfg.confirm_trials,
+                      objective_vector=cfg.objective_vector)
         return cls(**values)
 
 
@@ -289,7 +292,7 @@ class OptimizationRun:
             objective = babble_objective(scores)
         else:
             objective = objective_value(scores, self.settings.emotion, self.settings.objective,
-                                        self.settings.objective_model)
+                                        self.settings.objective_model, self.settings.objective_vector)
         record = new_trial(
             index, phase, self.settings.emotion, params, values, scores, objective, measured=measured,
             arrival=arrival, failure=error, failure_cause="robot" if robot_error is not None else

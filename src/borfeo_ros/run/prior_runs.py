@@ -8,7 +8,8 @@ the new run's emotion and objective kind from its logged scores
 (objective.objective_value). Only runs that can be trusted to describe the
 same black box are used: the same robot file (its sha256 in run.yaml),
 parameter space, antagonist encoding, scorer (backend and version) and face
-lock. Objectives that need people's ratings (human, blend) cannot be
+lock. (mix and imitate are recomputed with the new run's weights or profile.)
+Objectives that need people's ratings (human, blend) cannot be
 recomputed from the scores; for them a run must also have the same emotion
 and objective, and its logged objective is told (the rule before every
 trial taught every emotion).
@@ -29,13 +30,13 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import yaml
 
 from ..emotions import EMOTIONS
-from .objective import MODEL_OBJECTIVES, OBJECTIVES, objective_value
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, VECTOR_OBJECTIVES, objective_value
 from .trial_log import RUN, read_trials
 
 # run.yaml keys a run must share with this one (when this one's settings name them).
 MATCH_KEYS = ("space", "antagonists", "face_lock")
-# Objectives computed from the seven scores (human_model with its model too).
-RECOMPUTABLE = OBJECTIVES + MODEL_OBJECTIVES
+# Objectives computed from the seven scores (human_model with its model, mix and imitate with their vector).
+RECOMPUTABLE = OBJECTIVES + VECTOR_OBJECTIVES + MODEL_OBJECTIVES
 
 Mismatch = Tuple[str, object, object]     # (key, that run's value, this run's)
 
@@ -166,7 +167,8 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
     """The usable trials of `run_dirs` for a model over `space`, valued for `emotion`.
 
     ``settings``: the new run's space, antagonists, face_lock, scorer and
-    objective (see mismatches). ``strict``: a listed run that is missing or
+    objective (see mismatches), and for objective mix or imitate its
+    ``vector`` (the weights, the profile). ``strict``: a listed run that is missing or
     does not match raises ValueError (else it is skipped with a note). Trials
     with status ok are told with their objective recomputed from their
     logged scores for `emotion` and the objective kind (`model`: the human
@@ -204,7 +206,7 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
                     if scores is None:
                         no_scores += 1
                         continue
-                    y = objective_value(scores, emotion, kind, model)
+                    y = objective_value(scores, emotion, kind, model, settings.get("vector"))
                 else:
                     y = t.get("objective")
                     if isinstance(y, bool) or not isinstance(y, (int, float)) or not math.isfinite(float(y)):

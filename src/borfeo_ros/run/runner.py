@@ -36,7 +36,7 @@ from . import babble
 from .config import RunConfig, RunConfigError
 from .human_model import HumanModelError, load_human_model, run_record
 from .loop import OptimizationRun, RunAborted, RunSettings
-from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, VECTOR_OBJECTIVES
 from .optimizer import ExpressionOptimizer
 from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInvalid
 from .prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
@@ -138,6 +138,8 @@ def prior_settings(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()) ->
     the scorer only when it has said its backend."""
     settings = {"space": cfg.space, "antagonists": cfg.antagonists, "face_lock": cfg.face_lock,
                 "objective": cfg.objective, "human_objective": cfg.human_objective}
+    if cfg.objective in VECTOR_OBJECTIVES:
+        settings["vector"] = list(cfg.objective_vector)     # mix's weights, imitate's profile
     if scorer.backend:
         settings["scorer"] = scorer.record()
     return settings
@@ -201,12 +203,13 @@ class Runner:
             asked.prior_runs = ""
             if asked.objective not in OBJECTIVES:
                 asked.objective = "target"
+            asked.mix = asked.profile = ""
         if resume_dir:
             run_dir = self.resume_dir(resume_dir)
             stored = read_run_config(run_dir)
             cfg = self.base.resumed(RunConfig.from_stored(stored), asked, extend_to)
         else:
-            if not asked.emotion and not asked.babble:
+            if not asked.emotion and not asked.babble and asked.objective not in VECTOR_OBJECTIVES:
                 raise RunConfigError("no emotion given (emotion:=sadness, or a goal's emotion; mode:=babble "
                                      "needs none)")
             if extend_to:
@@ -363,12 +366,12 @@ class Runner:
         result = RunResult(outcome, message, log.run_dir, len(trials), best=record, best_trial=loop.state.best)
         if record is not None:
             log.write_best(record)
-            save, result.why = library_decision(library, record, outcome, cfg.save, scorer.label, cfg.objective,
-                                                cfg.save_as)
+            save, result.why = library_decision(library, record, outcome, cfg.save, scorer.label,
+                                                cfg.library_objective, cfg.library_name)
             if save:
                 try:
-                    result.saved = save_to_library(library, record, log.run_dir, scorer.label, cfg.objective,
-                                                   cfg.save_as)
+                    result.saved = save_to_library(library, record, log.run_dir, scorer.label,
+                                                   cfg.library_objective, cfg.library_name)
                 except (ExpressionError, OSError) as e:
                     result.why = "could not save: %s" % e
             self.logger.info("best %s = %.3f (trial %d); library: %s", cfg.emotion, record["objective"],

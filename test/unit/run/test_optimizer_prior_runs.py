@@ -183,3 +183,24 @@ def test_trials_without_usable_scores_are_skipped_and_counted(tmp_path):
     prior = load_prior_trials([d], "fear", ROBOT.sha256, SPACE, SETTINGS)
     assert prior.xs == [p[0]] and prior.ys == [pytest.approx(0.3)]
     assert prior.runs == [{"dir": d, "used": 1, "emotion": "sadness", "no_scores": 3}]
+
+
+def test_mix_and_imitate_are_recomputed_from_the_logged_scores_of_any_run(tmp_path):
+    from borfeo_ros.run.objective import objective_value, parse_mix, parse_profile
+    p = pts(3, seed=5)
+    logged = [scores_of(0.3), scores_of(0.7, "happiness"), scores_of(0.5, "surprise")]
+    d = make_run(tmp_path, "sad_1", emotion="sadness", trials=[
+        {"params": x, "objective": 0.1, "status": "ok", "scores": s} for x, s in zip(p, logged)])
+    weights = parse_mix("happiness:0.6,surprise:0.4")
+    mix = load_prior_trials([d], "happiness", ROBOT.sha256, SPACE,
+                            dict(SETTINGS, objective="mix", vector=list(weights)))
+    # by hand: 0.6 * happiness + 0.4 * surprise of each trial's scores
+    rest = [0.7 / 6, 0.3 / 6, 0.5 / 6]
+    assert mix.ys == pytest.approx([rest[0], 0.6 * 0.7 + 0.4 * rest[1], 0.6 * rest[2] + 0.4 * 0.5])
+    profile = parse_profile(",".join(str(logged[1][e]) for e in EMOTIONS))
+    imitate = load_prior_trials([d], "happiness", ROBOT.sha256, SPACE,
+                                dict(SETTINGS, objective="imitate", vector=list(profile)))
+    assert imitate.ys[1] == pytest.approx(1.0)
+    assert imitate.ys == pytest.approx([objective_value([s[e] for e in EMOTIONS], "happiness", "imitate",
+                                                        vector=profile) for s in logged])
+    assert mix.record()["runs"][0] == {"dir": d, "used": 3, "emotion": "sadness"}

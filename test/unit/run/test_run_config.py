@@ -216,3 +216,51 @@ def test_optimize_launch_defaults_are_the_run_configs():
             assert got == expected or (default == "none" and expected == ""), (name, default, expected)
             checked += 1
     assert checked >= 10
+
+
+def test_objective_mix_takes_its_emotion_from_the_weights_and_refuses_a_clear_mistake():
+    cfg = RunConfig(objective="mix", mix="happiness:0.6,surprise:0.4")
+    assert cfg.validate() == [] and cfg.emotion == "happiness" and cfg.warp_used == "logit"
+    assert list(cfg.objective_vector) == [0, 0, 0, 0.6, 0, 0.4, 0]
+    imitate = RunConfig(objective="imitate", profile="0.1,0,0,0.2,0,0.6,0.1")
+    assert imitate.validate() == [] and imitate.emotion == "surprise"
+    assert RunConfig(objective="mix", mix="fear:1", emotion="Fear").validate() == []
+    for settings, problem in [
+            (dict(objective="mix", mix="joy:1"), "mix item 'joy:1': 'joy' is not one of"),
+            (dict(objective="mix", mix="happiness:0"), "mix item 'happiness:0': weight must be a positive"),
+            (dict(objective="mix", mix="happiness 0.6"), "is not EMOTION:WEIGHT"),
+            (dict(objective="mix"), "objective mix needs mix:="),
+            (dict(objective="imitate"), "objective imitate needs profile:="),
+            (dict(objective="imitate", profile="1,2,3"), "profile needs 7 scores"),
+            (dict(mix="happiness:1", emotion="fear"), "mix 'happiness:1' is for objective mix, not target"),
+            (dict(objective="blend", profile="1,0,0,0,0,0,0", emotion="fear"), "profile .* is for objective imitate"),
+            (dict(objective="mix", mix="happiness:1", emotion="fear"),
+             "the run's emotion is the mix's highest-weighted happiness, got emotion 'fear'"),
+            (dict(mode="babble", objective="mix", mix="happiness:1"), "objective 'mix' is for an emotion run")]:
+        with pytest.raises(RunConfigError, match=problem):
+            RunConfig(**settings).validate()
+
+
+def test_mix_and_profile_are_kept_on_resume_and_an_old_run_yaml_has_neither():
+    stored = RunConfig(objective="mix", mix="happiness:0.6,surprise:0.4")
+    stored.validate()
+    back = RunConfig.from_stored(stored.to_dict())
+    assert back.mix == stored.mix and back.emotion == "happiness"
+    assert RunConfig().resumed(back, RunConfig()).mix == stored.mix
+    with pytest.raises(RunConfigError, match="mix: the run has 'happiness:0.6,surprise:0.4'"):
+        RunConfig().resumed(back, RunConfig(objective="mix", mix="happiness:1"))
+    old = RunConfig.from_stored({"emotion": "fear"})
+    assert old.mix == "" and old.profile == ""
+
+
+def test_a_mix_or_imitate_run_saves_under_its_own_library_name_with_its_weights():
+    mix = RunConfig(objective="mix", mix="surprise:1,happiness:3")
+    mix.validate()
+    assert mix.library_name == "borfeo_mix_happiness_surprise"
+    assert mix.library_objective == "mix happiness:0.75,surprise:0.25"
+    imitate = RunConfig(objective="imitate", profile="0,0,0,0.5,0,0.25,0.25")
+    imitate.validate()
+    assert imitate.library_name == "borfeo_imitate_happiness"
+    assert imitate.library_objective == "imitate 0,0,0,0.5,0,0.25,0.25"
+    assert RunConfig(objective="mix", mix="fear:1", save_as="mine").library_name == "mine"
+    assert RunConfig(emotion="fear").library_name == "" and RunConfig().library_objective == "target"

@@ -218,3 +218,31 @@ def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_pat
     said = caplog.text
     assert "warm start: 3 trials of 1 earlier runs told to the model first" in said
     assert "warm start: 3 earlier trials make every model fit slow" in said
+
+
+def test_a_mix_run_needs_no_emotion_logs_its_weights_and_its_trials_value_the_blend(tmp_path):
+    from borfeo_ros.emotions import EMOTIONS
+    from borfeo_ros.run.objective import objective_value, parse_mix
+    runner = make_runner(tmp_path, objective="mix", mix="sadness:0.7,surprise:0.3", n_trials=6, confirm_top=0,
+                         save="always")
+    plan = runner.prepare()
+    assert plan.cfg.emotion == "sadness"
+    result = run(runner, plan)
+    assert result.outcome == "done" and os.path.basename(result.run_dir).startswith("sadness_")
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    assert stored["objective"] == "mix" and stored["mix"] == "sadness:0.7,surprise:0.3"
+    trials, _ = read_trials(result.run_dir)
+    weights = parse_mix(stored["mix"])
+    for t in (t for t in trials if t["status"] == "ok"):
+        s = t["scores"]
+        s = [s[e] for e in EMOTIONS] if isinstance(s, dict) else s
+        assert t["objective"] == pytest.approx(objective_value(s, "sadness", "mix", vector=weights))
+    with pytest.raises(RunConfigError, match="the run has 'sadness:0.7,surprise:0.3'"):
+        make_runner(tmp_path, objective="mix", mix="sadness:1", n_trials=6, confirm_top=0).prepare(
+            resume_dir=result.run_dir)
+    assert make_runner(tmp_path, n_trials=6, confirm_top=0).prepare(resume_dir=result.run_dir).cfg.mix == stored["mix"]
+    # its best is its own library entry, not sadness's, recording the weights
+    assert result.saved[0] == "borfeo_mix_sadness_surprise" and "borfeo_sadness" not in result.saved
+    entry = library_at(str(tmp_path)).entry("borfeo_mix_sadness_surprise")
+    assert entry["objective_kind"] == "mix sadness:0.7,surprise:0.3"
