@@ -36,7 +36,7 @@ from .babble import MODE_BABBLE, babble_objective, strongest_emotion
 from .camera_check import camera_saw_move
 from .config import RunConfig
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
-from .objective import RATED_OBJECTIVES, objective_value
+from .objective import RATED_OBJECTIVES, VECTOR_OBJECTIVES, objective_value
 from .ports import (
     Arrival,
     FaceTaken,
@@ -361,9 +361,10 @@ class OptimizationRun:
                              strongest_emotion(t["scores"]), t["objective"], self.state.best_objective,
                              self.state.best_index)
         elif t["status"] == "ok":
+            # a mix or an imitation is not the emotion's score: the log names the objective
+            label = self.settings.objective if self.settings.objective in VECTOR_OBJECTIVES else self.settings.emotion
             self.logger.info("trial %3d %-7s %s=%.3f  best=%.3f (trial %d)", t["index"], t["phase"],
-                             self.settings.emotion, t["objective"], self.state.best_objective,
-                             self.state.best_index)
+                             label, t["objective"], self.state.best_objective, self.state.best_index)
         else:
             self.logger.warning("trial %3d %-7s FAILED: %s", t["index"], t["phase"], t["failure"])
 

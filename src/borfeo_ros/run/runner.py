@@ -314,8 +314,10 @@ class Runner:
                              "space (%d dims), run %s", cfg.n_trials, len(seeds), cfg.seed, space.name,
                              space.n_dims, log.run_dir)
         else:
+            target = cfg.emotion if cfg.objective not in VECTOR_OBJECTIVES else "%s (objective %s)" % (
+                cfg.emotion, cfg.objective)
             self.logger.info("optimizing %s: %d trials (%d initial) in the %s space (%d dims), run %s",
-                             cfg.emotion, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
+                             target, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
         started = time.monotonic()
         outcome, message = "done", ""
         try:
