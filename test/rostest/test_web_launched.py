@@ -21,6 +21,7 @@ import numpy as np
 import rospy
 import rostest
 import yaml
+from selenium.common.exceptions import TimeoutException
 
 from borfeo.msg import RunState, Trial
 from rostest_utils import Latest
@@ -47,9 +48,16 @@ class LaunchedRun(unittest.TestCase):
             self.assertNotIn("this machine", links["rate"])
             qr = console.find_element("id", "rate-qr")
             wait_for(console, lambda d: qr.is_displayed())
-            png = np.frombuffer(qr.screenshot_as_png, np.uint8)
-            decoded, _, _ = cv2.QRCodeDetector().detectAndDecode(cv2.imdecode(png, cv2.IMREAD_COLOR))
-            self.assertEqual(decoded, links["rate"])
+
+            def decoded(_driver=None):
+                png = np.frombuffer(qr.screenshot_as_png, np.uint8)
+                return cv2.QRCodeDetector().detectAndDecode(cv2.imdecode(png, cv2.IMREAD_COLOR))[0]
+            # the code is drawn after the element shows (on a loaded machine, a frame or two later)
+            try:
+                wait_for(console, lambda d: decoded() == links["rate"], timeout=10)
+            except TimeoutException:
+                pass                                  # the assertion says what it read
+            self.assertEqual(decoded(), links["rate"])
             qr.find_element("xpath", "..").screenshot(os.path.join(shots, "console_tablet.png"))
             self.assertIsNotNone(trials.wait_for(lambda m: m.index >= 1, timeout=180), "no trials")
             shows(console, "run-status", lambda t: t == "running")
