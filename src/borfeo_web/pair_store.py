@@ -133,7 +133,7 @@ class PairStore(ParticipantSessions):
         if choice not in SIDES:
             raise Refused(400, "choice must be left, right or tie, got %r" % (choice,))
         try:
-            if isinstance(position, bool) or isinstance(position, float) and not position.is_integer():
+            if isinstance(position, bool) or isinstance(position, float) and not float(position).is_integer():
                 raise TypeError(position)
             position = int(position)
         except (TypeError, ValueError):

@@ -16,7 +16,11 @@ SCRIPT = textwrap.dedent("""\
     source "{steps}"
     step "background work"
     setsid sleep 300 > /dev/null 2>&1 &
-    echo "$!" > "{pidfile}"
+    job=$!
+    # the job is its own session (the group the cleanup kills) once setsid has run in it: on a
+    # loaded machine the script could reach its failure before that, and kill no group at all
+    for _ in $(seq 500); do [ "$(cut -d' ' -f6 /proc/$job/stat 2>/dev/null)" = "$job" ] && break; sleep 0.01; done
+    echo "$job" > "{pidfile}"
     SETUP_CLEANUP='kill -- -"$(cat "{pidfile}")" 2>/dev/null || true'
     {clear}
     step "the failing step"
