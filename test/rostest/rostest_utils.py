@@ -81,3 +81,22 @@ def wait_for_subscribers(pub, n=1, timeout=10.0):
     while pub.get_num_connections() < n and time.monotonic() < deadline:
         time.sleep(0.05)
     return pub.get_num_connections() >= n
+
+
+def optimize_client():
+    """The optimizer's action client, once its server is up (within 60 s)."""
+    import actionlib
+
+    from borfeo.msg import OptimizeAction
+    client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
+    assert client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
+    return client
+
+
+def run_goal(test, client, timeout, **goal):
+    """Send an Optimize goal and wait for its end (failing `test` past `timeout` s): (state, result)."""
+    from borfeo.msg import OptimizeGoal
+    client.send_goal(OptimizeGoal(**goal))
+    test.assertTrue(client.wait_for_result(rospy.Duration(timeout)),
+                    "the goal %s did not end (state %d)" % (goal, client.get_state()))
+    return client.get_state(), client.get_result()

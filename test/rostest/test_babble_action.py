@@ -6,14 +6,13 @@ import os
 import shutil
 import unittest
 
-import actionlib
 import rospy
 import rostest
 import yaml
 from actionlib_msgs.msg import GoalStatus
 
-from borfeo.msg import OptimizeAction, OptimizeGoal, RunState, Trial
-from rostest_utils import Latest
+from borfeo.msg import RunState, Trial
+from rostest_utils import Latest, optimize_client, run_goal
 
 PROTOTYPES = ["prototype_" + e for e in ("anger", "disgust", "fear", "happiness", "sadness", "surprise")]
 
@@ -34,16 +33,12 @@ class BabbleThenWarmStart(unittest.TestCase):
         rospy.init_node("test_babble_action")
         cls.root = rospy.get_param("~runs_root")
         shutil.rmtree(cls.root, ignore_errors=True)
-        cls.client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
-        assert cls.client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
+        cls.client = optimize_client()
         cls.trials = Latest("/borfeo/trials", Trial)
         cls.states = Latest("/borfeo/run_state", RunState)
 
     def run_goal(self, timeout=60, **goal):
-        self.client.send_goal(OptimizeGoal(**goal))
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)),
-                        "the goal %s did not end (state %d)" % (goal, self.client.get_state()))
-        return self.client.get_state(), self.client.get_result()
+        return run_goal(self, self.client, timeout, **goal)
 
     def test_babble_then_an_emotion_run_from_it(self):
         state, result = self.run_goal(emotion="fear", mode="babble", n_trials=7)

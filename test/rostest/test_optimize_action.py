@@ -21,7 +21,7 @@ from std_msgs.msg import UInt8MultiArray
 
 from borfeo.msg import EmotionScores, OptimizeAction, OptimizeGoal, Trial
 from borfeo_ros.robot.robot_file import load_robot
-from rostest_utils import Latest
+from rostest_utils import Latest, optimize_client, run_goal
 
 PKG = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 NEUTRAL = load_robot(os.path.join(PKG, "config", "nikola.yaml")).neutral
@@ -38,17 +38,13 @@ class OptimizeRuns(unittest.TestCase):
         rospy.init_node("test_optimize_action")
         cls.root = rospy.get_param("~runs_root")
         shutil.rmtree(cls.root, ignore_errors=True)
-        cls.client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
-        assert cls.client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
+        cls.client = optimize_client()
         cls.trials = Latest("/borfeo/trials", Trial)
         cls.robot = Latest("/sim_nikola/last_command", UInt8MultiArray)
         cls.scores = Latest("/borfeo/scores", EmotionScores)
 
     def run_goal(self, timeout=300, **goal):
-        self.client.send_goal(OptimizeGoal(**goal))
-        self.assertTrue(self.client.wait_for_result(rospy.Duration(timeout)),
-                        "the goal %s did not end (state %d)" % (goal, self.client.get_state()))
-        return self.client.get_state(), self.client.get_result()
+        return run_goal(self, self.client, timeout, **goal)
 
     def test_1_a_short_run_leaves_a_complete_run_directory(self):
         state, result = self.run_goal(emotion="sadness", n_trials=20, n_initial=5, seed=3)
