@@ -13,6 +13,7 @@ catkin_python_setup()
 add_message_files(FILES
   ActuatorCommand.msg
   ActuatorState.msg
+  ComparisonRequest.msg
   EmotionScores.msg
   RatingRequest.msg
   RunState.msg
@@ -23,6 +24,7 @@ add_service_files(FILES
   LockFaceBox.srv
   ScoreImage.srv
   SetExpression.srv
+  SubmitComparison.srv
   SubmitRating.srv
 )
 add_action_files(FILES
