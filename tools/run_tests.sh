@@ -15,8 +15,19 @@ fail() { echo "$1: FAILED"; failed_steps+=("$1"); status=1; }
 echo "== catkin_lint"
 catkin_lint -W2 --strict "$WS/src/borfeo" || fail "catkin_lint"
 
-echo "== catkin_make run_tests"
 rm -rf "$RESULTS"
+# Noetic (Python 3.8) without a Noetic machine: vermin -t=3.8- over the code,
+# and requirements-noetic*.txt resolved for cp38 manylinux wheels (needs the
+# package registry; about a minute, most of it waiting on the network, so it
+# runs beside the catkin tests). See test/noetic/test_python38.py.
+echo "== Noetic: Python 3.8 code check and requirements resolution (in the background, log below)"
+# Its results wait outside $RESULTS: run_tests clears that folder when it starts.
+NOETIC_OUT="$(mktemp -d /tmp/borfeo-noetic.XXXXXX)"
+"$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
+  --junitxml="$NOETIC_OUT/pytest-noetic.xml" >"$NOETIC_OUT/log" 2>&1 &
+noetic_pid=$!
+
+echo "== catkin_make run_tests"
 (cd "$WS" && catkin_make run_tests -j1) || fail "catkin_make run_tests (build)"
 
 # The optional py-feat backend runs in its own venv (torch 2.14.1 + torchvision,
@@ -32,13 +43,12 @@ if [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
   fi
 fi
 
-# Noetic (Python 3.8) without a Noetic machine: vermin -t=3.8- over the code,
-# and requirements-noetic*.txt resolved for cp38 manylinux wheels (needs the
-# package registry; about a minute). See test/noetic/test_python38.py.
-echo "== Noetic: Python 3.8 code check and requirements resolution"
+echo "== Noetic: Python 3.8 code check and requirements resolution (started before the catkin tests)"
+wait "$noetic_pid" || fail "Noetic checks"
+cat "$NOETIC_OUT/log"
 mkdir -p "$RESULTS/borfeo"
-"$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
-  --junitxml="$RESULTS/borfeo/pytest-noetic.xml" || fail "Noetic checks"
+cp "$NOETIC_OUT/pytest-noetic.xml" "$RESULTS/borfeo/" 2>/dev/null || fail "Noetic checks (no results file)"
+rm -rf "$NOETIC_OUT"
 
 # The Python linter (ruff.toml): src/, test/, tools/, benchmarks/, and nodes/ and scripts/
 # by name (no .py extension). Its verdict reaches the summary as a JUnit file.
