@@ -32,23 +32,30 @@ keeps its machine score).
 from __future__ import annotations
 
 import math
-import re
-import threading
-import time
 from dataclasses import dataclass, field
-from typing import Callable, Dict, List, Optional, Sequence
+from typing import Callable, List, Optional, Sequence
 
 import numpy as np
 
 from ..emotions import EMOTIONS, emotion_index
+from .answer_collector import (
+    RATER_PATTERN,
+    AnswerCollector,
+    AnswerRefused,
+    AnswersTimedOut,
+    Question,
+    check_index,
+    check_rater,
+)
 from .objective import OBJECTIVES, RATED_OBJECTIVES
-from .ports import RunCancelled, Score
+from .ports import Score
 from .trial_log import utc_now
 
 RATING_MIN = 1
 RATING_MAX = 7
 MODES = RATED_OBJECTIVES
-RATER_PATTERN = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.@-]{0,39}$")
+__all__ = ["RATER_PATTERN", "RatedScore", "RatedScorer", "RatingCollector", "RatingRefused", "RatingsTimedOut",
+           "check_trial", "check_value", "rating_to_unit", "summarize"]
 
 
 def rating_to_unit(rating: float) -> float:
@@ -56,20 +63,13 @@ def rating_to_unit(rating: float) -> float:
     return (float(rating) - RATING_MIN) / (RATING_MAX - RATING_MIN)
 
 
-class RatingRefused(ValueError):
+class RatingRefused(AnswerRefused):
     """A rating that is not counted; `code` names the rule for programs."""
-
-    def __init__(self, code: str, message: str):
-        super().__init__(message)
-        self.code = code
-        self.message = message
 
 
 def check_trial(trial) -> int:
     """A trial index as a rating names it; RatingRefused otherwise."""
-    if isinstance(trial, bool) or not isinstance(trial, int) or trial < 0:
-        raise RatingRefused("bad_request", "trial must be a trial index (0, 1, ...), got %r" % (trial,))
-    return trial
+    return check_index(trial, "trial", RatingRefused)
 
 
 def check_value(emotion: str, value) -> int:
@@ -81,36 +81,29 @@ def check_value(emotion: str, value) -> int:
     return int(value)
 
 
-class RatingsTimedOut(Exception):
+class RatingsTimedOut(AnswersTimedOut):
     """Too few raters before the timeout; `ratings` are those that came (kept in the trial)."""
 
-    def __init__(self, message: str, ratings: Sequence[dict] = ()):
-        super().__init__(message)
-        self.ratings = list(ratings)
+    @property
+    def ratings(self) -> List[dict]:
+        """The ratings that came before the timeout."""
+        return self.answers
 
 
 @dataclass
-class _OpenTrial:
-    trial: int
-    emotion: str
-    emotions: List[str]
-    min_raters: int
-    opened: float
-    timeout: Optional[float] = None
-    ratings: List[dict] = field(default_factory=list)
+class _RatedTrial(Question):
+    emotion: str = ""
+    emotions: List[str] = field(default_factory=list)
 
 
-class RatingCollector:
-    """Thread-safe: `submit` comes from service threads, `wait_for` from the loop."""
+class RatingCollector(AnswerCollector):
+    """Thread-safe: `submit` comes from service threads, `wait_for` from the loop (answer_collector's rules)."""
 
-    def __init__(self, clock: Callable[[], float] = time.monotonic,
-                 on_change: Callable[[dict], None] = lambda snapshot: None):
-        self._clock = clock
-        self._on_change = on_change
-        self._cond = threading.Condition()
-        self._open: Optional[_OpenTrial] = None
-        self._finished: Dict[int, str] = {}    # trial -> "rated" | "timed out" | "cancelled"
-        self._last: Optional[int] = None
+    answered = "rated"
+    verb = "rated"
+    noun = "ratings"
+    nothing_open = "no trial awaits ratings now"
+    one_each = "one rating per rater per trial"
 
     # -- the loop's side -----------------------------------------------------------------------
     def open(self, trial: int, emotion: str, emotions: Sequence[str], min_raters: int = 1,
@@ -123,66 +116,18 @@ class RatingCollector:
             emotion_index(e)
         if emotion not in emotions:
             raise ValueError("the rated emotions %s must include the target %r" % (emotions, emotion))
-        if int(min_raters) < 1:
-            raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
-        with self._cond:
-            if self._open is not None:
-                raise RuntimeError("trial %d is still open for ratings" % self._open.trial)
-            if trial in self._finished:
-                raise ValueError("trial %d was rated already" % trial)
-            self._open = _OpenTrial(int(trial), emotion, emotions, int(min_raters), self._clock(),
-                                    None if timeout is None else float(timeout))
-            snapshot = self._snapshot()
-        self._on_change(snapshot)
+        self._open_question(_RatedTrial(int(trial), int(min_raters), self._clock(),
+                                        None if timeout is None else float(timeout), emotion=emotion,
+                                        emotions=emotions))
 
-    def wait_for(self, trial: int, should_stop: Callable[[], bool] = lambda: False,
-                 poll: float = 0.2) -> List[dict]:
-        """Block until the open trial has its raters; return its ratings and close it.
-
-        Raises RatingsTimedOut when the trial's timeout (given to `open`) has
-        passed and RunCancelled when `should_stop()` says so; either closes
-        the trial, so ratings arriving later are refused as late."""
-        failure = None
-        with self._cond:
-            current = self._require_open(trial)
-            timeout = current.timeout
-            deadline = None if timeout is None else current.opened + timeout
-            while len(current.ratings) < current.min_raters:
-                if should_stop():
-                    failure = ("cancelled", RunCancelled())
-                    break
-                remaining = poll if deadline is None else min(poll, deadline - self._clock())
-                if remaining <= 0:
-                    failure = ("timed out", RatingsTimedOut("%d of %d raters rated trial %d within %g s" % (
-                        len(current.ratings), current.min_raters, trial, timeout), current.ratings))
-                    break
-                self._cond.wait(remaining)
-            ratings = list(current.ratings)
-            snapshot = self._close(failure[0] if failure else "rated")
-        self._on_change(snapshot)
-        if failure:
-            raise failure[1]
-        return ratings
-
-    def _require_open(self, trial):
-        if self._open is None or self._open.trial != trial:
-            raise RuntimeError("trial %d is not open for ratings" % trial)
-        return self._open
-
-    def _close(self, how):
-        self._finished[self._open.trial] = how
-        self._last = self._open.trial
-        self._open = None
-        self._cond.notify_all()
-        return self._snapshot()
+    def _timed_out(self, message, answers):
+        return RatingsTimedOut(message, answers)
 
     # -- the raters' side ----------------------------------------------------------------------
     def submit(self, trial, rater, ratings) -> dict:
         """Count one rater's ratings for one trial; raises RatingRefused."""
         check_trial(trial)
-        if not isinstance(rater, str) or not RATER_PATTERN.match(rater):
-            raise RatingRefused("bad_rater", "rater must be an id of 1..40 letters, digits or _.@- "
-                                "(starting with a letter or digit), got %r" % (rater,))
+        check_rater(rater, RatingRefused)
         if not isinstance(ratings, dict) or not ratings:
             raise RatingRefused("bad_request", "ratings must be an object of emotion -> 1..7, "
                                 "e.g. {\"sadness\": 5}")
@@ -203,44 +148,22 @@ class RatingCollector:
             if missing:
                 raise RatingRefused("missing_emotion", "trial %d asks about every one of %s; "
                                     "missing: %s" % (trial, ", ".join(current.emotions), ", ".join(missing)))
-            if any(r["rater"] == rater for r in current.ratings):
-                raise RatingRefused("duplicate", "rater %s has rated trial %d already "
-                                    "(one rating per rater per trial)" % (rater, trial))
             entry = {"rater": rater, "ratings": clean, "time": utc_now()}
-            current.ratings.append(entry)
-            self._cond.notify_all()
-            snapshot = self._snapshot()
+            snapshot = self._count(current, entry, RatingRefused)
         self._on_change(snapshot)
         return dict(entry)
 
     def _wrong_trial(self, trial, current):
-        if trial in self._finished:
-            return RatingRefused("late", "trial %d is finished (%s); %s" % (
-                trial, self._finished[trial], "trial %d is open now" % current.trial
-                if current is not None else "no trial awaits ratings now"))
+        late = self._late(trial, RatingRefused)
+        if late is not None:
+            return late
         if current is None:
-            return RatingRefused("not_awaiting", "no trial awaits ratings now%s" % (
-                " (the last was trial %d)" % self._last if self._last is not None else ""))
+            return self._not_awaiting(RatingRefused)
         return RatingRefused("wrong_trial", "trial %d is not open for ratings; trial %d is" % (
             trial, current.trial))
 
-    # -- what the pages show -------------------------------------------------------------------
-    def snapshot(self) -> dict:
-        """What the pages show: whether a trial awaits ratings, who rated it, how long it waited, the last outcome."""
-        with self._cond:
-            return self._snapshot()
-
-    def _snapshot(self):
-        current = self._open
-        if current is None:
-            return {"awaiting": False, "trial": None, "last_trial": self._last,
-                    "last_outcome": self._finished.get(self._last)}
-        return {"awaiting": True, "trial": current.trial, "emotion": current.emotion,
-                "emotions": list(current.emotions), "min_raters": current.min_raters,
-                "raters": [r["rater"] for r in current.ratings],
-                "waiting_s": round(self._clock() - current.opened, 3), "timeout_s": current.timeout,
-                "last_trial": self._last,
-                "last_outcome": self._finished.get(self._last)}
+    def _question_snapshot(self, question):
+        return {"emotion": question.emotion, "emotions": list(question.emotions)}
 
 
 def summarize(ratings: Sequence[dict], emotions: Sequence[str]) -> dict:
