@@ -14,13 +14,17 @@ next to the raw score's correlation with the ratings and the held-out R² of
 the raw score rescaled linearly (the fairest "no adaptation" baseline).  An
 emotion where the model does not beat the raw score is said so plainly.
 
-    fit_human_model <export dir> [--ratings FILE] [-o model.json] [--folds 5]
+A pairwise study ("which of these two looks more <emotion>?") fits the same
+model form on its choices instead (:mod:`human_model_pairs`); ``--mode``
+chooses, and by default the export's answers do (:func:`study_mode`).
+
+    fit_human_model <export dir> [--mode auto|likert|pairwise] [--ratings FILE | --comparisons FILE]
+                    [-o model.json] [--folds 5]
 
 No ROS here.
 """
 
 import argparse
-import datetime
 import json
 import os
 import sys
@@ -30,16 +34,21 @@ import numpy as np
 import pandas as pd
 import yaml
 
+from borfeo_ros.analysis.studies import human_model_pairs as pairs
+from borfeo_ros.analysis.studies.human_model_cv import (
+    ALPHAS,
+    DEFAULT_FOLDS,
+    HELPS_MARGIN,
+    fitted_model,
+    stimulus_folds,
+    verdict_lines,
+)
 from borfeo_ros.analysis.studies.ratings_io import RatingsFileError, load_manifest, load_ratings
 from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
 from borfeo_ros.analysis.studies.stimuli import file_sha256
 from borfeo_ros.analysis.studies.tables import to_markdown
 from borfeo_ros.emotions import EMOTIONS
-from borfeo_ros.run.human_model import EmotionModel, HumanModel, HumanModelError, model_to_dict
-
-ALPHAS = tuple(float(a) for a in np.logspace(-3, 3, 13))
-DEFAULT_FOLDS = 5
-HELPS_MARGIN = 0.02
+from borfeo_ros.run.human_model import EmotionModel, HumanModelError, model_to_dict
 
 
 def study_scorer(export_dir):
@@ -84,12 +93,6 @@ def _ridge_fit(x, y, alphas=ALPHAS):
     return model, mean, scale
 
 
-def _folds(n, k, seed):
-    k = int(max(2, min(k, n)))
-    perm = np.random.default_rng(seed).permutation(n)
-    return [perm[i::k] for i in range(k)]
-
-
 def _r2(y, pred):
     ss = float(((y - y.mean()) ** 2).sum())
     return 1.0 - float(((y - pred) ** 2).sum()) / ss if ss > 0 else float("nan")
@@ -120,7 +123,7 @@ def fit_human_model(ratings, manifest, scorer, folds=DEFAULT_FOLDS, seed=0, stud
     if len(t) < 6:
         raise HumanModelError("only %d stimuli with machine scores; a cross-validated fit needs at least 6" % len(t))
     x = t[SCORE_COLUMNS].to_numpy(float)
-    fold_idx = _folds(len(t), folds, seed)
+    fold_idx = stimulus_folds(len(t), folds, seed)
     rows, models = [], {}
     for e in emotions or EMOTIONS:
         y = t["rating_%s" % e].to_numpy(float)
@@ -136,10 +139,8 @@ def fit_human_model(ratings, manifest, scorer, folds=DEFAULT_FOLDS, seed=0, stud
         rows.append(dict(emotion=e, n_stimuli=len(y), raw_r=r_raw, raw_heldout_r2=raw_cv_r2, model_heldout_r2=cv_r2,
                          model_heldout_r=float(np.corrcoef(pred, y)[0, 1]) if np.ptp(pred) > 0 else float("nan"),
                          alpha=float(model.alpha_), verdict="helps" if helps else "does not help"))
-    hm = HumanModel(path="", scorer=dict(scorer), study=dict(study or {}), features=list(SCORE_COLUMNS),
-                    emotions=models,
-                    created=datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ"))
-    hm.study.update(n_stimuli=int(len(t)), n_participants=int(ratings["participant"].nunique()),
+    hm = fitted_model(scorer, study, models)
+    hm.study.update(answers="likert", n_stimuli=int(len(t)), n_participants=int(ratings["participant"].nunique()),
                     folds=len(fold_idx), cv_seed=int(seed))
     return hm, pd.DataFrame(rows), notes
 
@@ -155,14 +156,7 @@ def report_markdown(table, model, notes=()):
            "raw_heldout_r2: the raw score rescaled linearly, held out; model_heldout_r2: the ridge model on all "
            "seven scores, held out. 'helps' = the model's held-out R² beats the raw score's by more than %g."
            % HELPS_MARGIN, "", to_markdown(table)]
-    good = table[table["verdict"] == "helps"]["emotion"].tolist()
-    bad = table[table["verdict"] != "helps"]["emotion"].tolist()
-    if good:
-        out.append("The model predicts people better than the raw score for: %s." % ", ".join(good))
-    if bad:
-        out.append("It does **not** help for: %s (there the raw score is as good, or neither predicts the "
-                   "ratings); optimizing the model for these is no better than optimizing the score."
-                   % ", ".join(bad))
+    out += verdict_lines(table)
     neg = table[table["raw_r"] < 0]["emotion"].tolist()
     if neg:
         out.append("The raw score correlates negatively with people's ratings for: %s." % ", ".join(neg))
@@ -171,23 +165,63 @@ def report_markdown(table, model, notes=()):
     return "\n".join(out) + "\n"
 
 
-def run(export_dir, out_path, ratings_path=None, folds=DEFAULT_FOLDS, seed=0, scorer=None,
-        on_incomplete="error", report_path: Optional[str] = None):
-    """Fit, write the model file and its report; returns (model, table, notes)."""
-    ratings_path = ratings_path or os.path.join(export_dir, "responses", "ratings.csv")
-    manifest = load_manifest(os.path.join(export_dir, "manifest.csv"))
-    ratings = load_ratings(ratings_path, manifest=manifest, on_incomplete=on_incomplete)
-    scorer = scorer or study_scorer(export_dir)
-    study = dict(export_dir=os.path.abspath(export_dir), ratings=os.path.abspath(ratings_path),
-                 ratings_sha256=file_sha256(ratings_path))
-    model, table, notes = fit_human_model(ratings, manifest, scorer, folds=folds, seed=seed, study=study)
+MODES = ("auto", "likert", "pairwise")
+
+
+def study_mode(export_dir, mode="auto", ratings_path=None, comparisons_path=None):
+    """"likert" or "pairwise": ``mode`` itself, or with "auto" the answers the export holds.
+
+    A file given on the command line decides; else the Likert ratings
+    (``responses/ratings.csv``) when the export has them, else its pairwise
+    comparisons (``responses/comparisons.csv``); HumanModelError with neither.
+    """
+    if mode not in MODES:
+        raise HumanModelError("mode must be one of %s, got %r" % (", ".join(MODES), mode))
+    if mode != "auto":
+        return mode
+    if ratings_path or comparisons_path:
+        return "likert" if ratings_path else "pairwise"
+    if os.path.isfile(os.path.join(export_dir, "responses", "ratings.csv")):
+        return "likert"
+    if os.path.isfile(os.path.join(export_dir, "responses", "comparisons.csv")):
+        return "pairwise"
+    raise HumanModelError("%s: no answers to fit: neither responses/ratings.csv (a Likert study) nor "
+                          "responses/comparisons.csv (a pairwise study); give --ratings or --comparisons"
+                          % export_dir)
+
+
+def write_model(model, report, out_path, report_path=None):
+    """Write the model file and its report (default beside it, .md); sets ``model.path``."""
     os.makedirs(os.path.dirname(os.path.abspath(out_path)), exist_ok=True)
     with open(out_path, "w") as f:
         json.dump(model_to_dict(model), f, indent=1)
     model.path = out_path
-    report_path = report_path or os.path.splitext(out_path)[0] + ".md"
-    with open(report_path, "w") as f:
-        f.write(report_markdown(table, model, notes))
+    with open(report_path or os.path.splitext(out_path)[0] + ".md", "w") as f:
+        f.write(report)
+
+
+def run(export_dir, out_path, ratings_path=None, folds=DEFAULT_FOLDS, seed=0, scorer=None,
+        on_incomplete="error", report_path: Optional[str] = None, mode="likert", comparisons_path=None):
+    """Fit (``mode`` "likert", "pairwise" or "auto": :func:`study_mode`), write the model file and its report;
+    returns (model, table, notes)."""
+    mode = study_mode(export_dir, mode, ratings_path, comparisons_path)
+    manifest = load_manifest(os.path.join(export_dir, "manifest.csv"))
+    scorer = scorer or study_scorer(export_dir)
+    if mode == "pairwise":
+        comparisons, path = pairs.load_pairwise_study(export_dir, manifest, comparisons_path)
+        study = dict(export_dir=os.path.abspath(export_dir), ratings=os.path.abspath(path),
+                     ratings_sha256=file_sha256(path))
+        model, table, notes = pairs.fit_pairwise_model(comparisons, manifest, scorer, folds=folds, seed=seed,
+                                                       study=study)
+        report = pairs.pairwise_report_markdown(table, model, notes)
+    else:
+        ratings_path = ratings_path or os.path.join(export_dir, "responses", "ratings.csv")
+        ratings = load_ratings(ratings_path, manifest=manifest, on_incomplete=on_incomplete)
+        study = dict(export_dir=os.path.abspath(export_dir), ratings=os.path.abspath(ratings_path),
+                     ratings_sha256=file_sha256(ratings_path))
+        model, table, notes = fit_human_model(ratings, manifest, scorer, folds=folds, seed=seed, study=study)
+        report = report_markdown(table, model, notes)
+    write_model(model, report, out_path, report_path)
     return model, table, notes
 
 
@@ -195,7 +229,13 @@ def build_parser():
     """`rosrun borfeo fit_human_model`'s command line."""
     p = argparse.ArgumentParser(prog="fit_human_model", description=__doc__.split("\n\n")[0])
     p.add_argument("export", help="the study's export folder (manifest.csv with score_* columns, export.yaml)")
+    p.add_argument("--mode", choices=MODES, default="auto",
+                   help="likert: fit the mean 1..7 ratings (responses/ratings.csv); pairwise: fit the choices of a "
+                        "pairwise study (responses/comparisons.csv) with a probit on the two faces' difference; "
+                        "auto (default): the file given (--ratings or --comparisons), else ratings.csv when the "
+                        "export has it, else comparisons.csv")
     p.add_argument("--ratings", help="ratings CSV (default <export>/responses/ratings.csv)")
+    p.add_argument("--comparisons", help="pairwise answers CSV (default <export>/responses/comparisons.csv)")
     p.add_argument("-o", "--out", help="model file (default <export>/human_model.json); the report goes "
                                        "beside it (.md)")
     p.add_argument("--folds", type=int, default=DEFAULT_FOLDS, help="cross-validation folds over the stimuli")
@@ -215,11 +255,16 @@ def main(argv=None):
     out = args.out or os.path.join(args.export, "human_model.json")
     try:
         model, table, notes = run(args.export, out, args.ratings, folds=args.folds, seed=args.seed, scorer=scorer,
-                                  on_incomplete=args.on_incomplete)
+                                  on_incomplete=args.on_incomplete, mode=args.mode,
+                                  comparisons_path=args.comparisons)
     except (HumanModelError, RatingsFileError, OSError) as e:
         print("error: %s" % e, file=sys.stderr)
         return 2
-    print(to_markdown(table[["emotion", "raw_r", "raw_heldout_r2", "model_heldout_r2", "verdict"]]), end="")
+    answers = model.study.get("answers", "likert")
+    held = (["raw_heldout_r2", "model_heldout_r2"] if answers == "likert" else
+            ["raw_heldout_pseudo_r2", "model_heldout_pseudo_r2", "model_heldout_correct"])
+    print("fitted on a %s study:" % answers)
+    print(to_markdown(table[["emotion", "raw_r"] + held + ["verdict"]]), end="")
     for n in notes:
         print("note: %s" % n, file=sys.stderr)
     print("model -> %s (report %s)" % (out, os.path.splitext(out)[0] + ".md"))
