@@ -20,6 +20,10 @@ the optimizer as a bad point); not found, the camera or the scene is at
 fault (failure_cause "setup", not told). Only the face moved in between.
 A frame scored but given no objective (too few people rated it in time,
 failure_cause "rating") is written with its image and scores, and not told.
+A trial people compared with an earlier one (objective preference,
+compared_scorer.ComparedScore) is valued by the optimizer it is told to
+(preference_optimizer.PreferenceProposer.tell_comparisons: its posterior
+utility), before it is written, so that its line holds the value.
 """
 
 import dataclasses
@@ -36,7 +40,7 @@ from .babble import MODE_BABBLE, babble_objective, strongest_emotion
 from .camera_check import camera_saw_move
 from .config import RunConfig
 from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
-from .objective import RATED_OBJECTIVES, VECTOR_OBJECTIVES, objective_value
+from .objective import PREFERENCE_OBJECTIVES, RATED_OBJECTIVES, VECTOR_OBJECTIVES, objective_value
 from .ports import (
     Arrival,
     FaceTaken,
@@ -156,10 +160,15 @@ class OptimizationRun:
         self.state = RunState()
         self._last_tell = 0.0
         self._confirm_plan = None     # the poses the confirm phase re-films, once chosen
+        self.trial_in_progress = (0, [])   # (index, params) of the trial being made, for its scorer
+        self._scored = None           # the trial's Score, kept when the robot fails after scoring
 
     # ---- resume -----------------------------------------------------------
     def restore(self, trials):
         """Tell earlier trials to the optimizer in one fit."""
+        rebuild = getattr(self.optimizer, "restore_trials", None)
+        if rebuild is not None:       # a preference model is fitted to the logged answers, not to values
+            rebuild(trials)
         xs, ys = [], []
         for t in trials:
             self.state.add(t)
@@ -225,6 +234,7 @@ class OptimizationRun:
             last_error = "no face found" + (": " + score.message if score.message else "")
             self.logger.warning("no face in the frame, attempt %d", attempt + 1)
         timings["score"] = time.monotonic() - t0
+        self._scored = score
         # After scoring: the face held the pose through the frames that were scored
         # (the robot's record is read from after the last of them).
         measured = self.robot.verify(arrival, score.frame_stamp if score is not None else None)
@@ -266,6 +276,7 @@ class OptimizationRun:
 
     def _trial(self, index, params, phase, seed_label, ask_time):
         values = self.space.to_values(params)
+        self.trial_in_progress, self._scored = (index, list(params)), None
         t_start = time.monotonic()
         timings = {}
         score, error, arrival, measured = None, None, None, None
@@ -286,10 +297,15 @@ class OptimizationRun:
         ok = score is not None and score.face_found and not unscored
         face_lost = score is not None and not score.face_found
         scores = score.scores if score is not None else np.zeros(len(EMOTIONS))
+        compared = getattr(score, "comparisons", None)
+        preference = None
         if not ok:
             objective = None
         elif self.settings.mode == MODE_BABBLE:
             objective = babble_objective(scores)
+        elif compared is not None:
+            told = self.optimizer.tell_comparisons(index, params, compared, scores)
+            objective, preference = told["objective"], told["preference"]
         else:
             objective = objective_value(scores, self.settings.emotion, self.settings.objective,
                                         self.settings.objective_model, self.settings.objective_vector)
@@ -299,8 +315,11 @@ class OptimizationRun:
             score.failure_cause if unscored else "setup", face_found=score is not None and score.face_found,
             backend=score.backend if score is not None else "", stamp=utc_now(), timings=timings,
             seed=seed_label)
-        # Ratings and the machine/human parts, when people score (ratings_collector.RatedScore).
-        record.update(getattr(score, "record", None) or {})
+        # Ratings, comparisons and the machine/human parts, when people score (ratings_collector.RatedScore),
+        # kept when the robot failed after people answered.
+        record.update(getattr(score if score is not None else self._scored, "record", None) or {})
+        if preference is not None:
+            record["preference"] = preference
         t0 = time.monotonic()
         if self.settings.save_images and score is not None and score.image is not None:
             record["image"] = self.log.save_image(index, score.image)
@@ -361,8 +380,9 @@ class OptimizationRun:
                              strongest_emotion(t["scores"]), t["objective"], self.state.best_objective,
                              self.state.best_index)
         elif t["status"] == "ok":
-            # a mix or an imitation is not the emotion's score: the log names the objective
-            label = self.settings.objective if self.settings.objective in VECTOR_OBJECTIVES else self.settings.emotion
+            # a mix, an imitation or a preference is not the emotion's score: the log names the objective
+            label = (self.settings.objective if self.settings.objective in VECTOR_OBJECTIVES + PREFERENCE_OBJECTIVES
+                     else self.settings.emotion)
             self.logger.info("trial %3d %-7s %s=%.3f  best=%.3f (trial %d)", t["index"], t["phase"],
                              label, t["objective"], self.state.best_objective, self.state.best_index)
         else:

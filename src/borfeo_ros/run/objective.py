@@ -13,7 +13,9 @@ scaled to sum to 1, so the objective is on 0..1), and `imitate`, the
 similarity of the face's scores to a seven-score profile (a person's photo
 as the scorer sees it): 1 minus the total variation distance of the two,
 each scaled to sum to 1, on 0..1. (`blend` was taken: people's ratings
-mixed with the machine score, RATED_OBJECTIVES.)
+mixed with the machine score, RATED_OBJECTIVES.) People's choices between
+two faces are PREFERENCE_OBJECTIVES: their value is a preference model's,
+not a function of the scores (preference_optimizer).
 """
 
 import numpy as np
@@ -26,6 +28,11 @@ VECTOR_OBJECTIVES = ("mix", "imitate")
 # Objectives scored by people's ratings (ratings_collector), by one of OBJECTIVES
 # over the rated emotions (`human_objective`).
 RATED_OBJECTIVES = ("human", "blend")
+# Objectives of people's choices between two faces (comparisons_collector, preference_optimizer):
+# the posterior utility of a preference model, alone or blended with the machine score.
+PREFERENCE = "preference"
+PREFERENCE_BLEND = "preference_blend"
+PREFERENCE_OBJECTIVES = (PREFERENCE, PREFERENCE_BLEND)
 
 
 def objective_value(scores, emotion, kind="target", model=None, vector=None):

@@ -55,7 +55,7 @@ RATING_MIN = 1
 RATING_MAX = 7
 MODES = RATED_OBJECTIVES
 __all__ = ["RATER_PATTERN", "RatedScore", "RatedScorer", "RatingCollector", "RatingRefused", "RatingsTimedOut",
-           "check_trial", "check_value", "rating_to_unit", "summarize"]
+           "check_trial", "check_value", "rating_to_unit", "score_fields", "summarize"]
 
 
 def rating_to_unit(rating: float) -> float:
@@ -228,9 +228,9 @@ class RatedScorer:
         index = self.trial_index()
         machine = self.machine_score(not_before)
         if self.mode == "blend" and not machine.face_found:
-            return RatedScore(**_score_fields(machine))  # the loop looks again, as without people
+            return RatedScore(**score_fields(machine))  # the loop looks again, as without people
         self.collector.open(index, self.emotion, self.emotions, self.min_raters, self.timeout)
-        fields = _score_fields(machine)
+        fields = score_fields(machine)
         # People were shown the face: a rating failure is not a lost face.
         fields["face_found"] = True
         try:
@@ -264,7 +264,8 @@ class RatedScorer:
                             "face_found": bool(machine.face_found), "backend": machine.backend}}
 
 
-def _score_fields(score: Score) -> dict:
+def score_fields(score: Score) -> dict:
+    """A Score's fields, to build a scorer's own Score from the machine's."""
     return {"scores": score.scores, "face_found": score.face_found, "image": score.image,
             "backend": score.backend, "message": score.message, "capture_s": score.capture_s,
             "inference_s": score.inference_s, "frame_stamp": score.frame_stamp}
