@@ -55,6 +55,11 @@ FIELDS = {
     "backend": "the scorer backend that scored the trial",
     "stamp": "UTC time the record was written (ISO 8601)",
     "timings": "seconds spent per step (ask, move, score, log, trial, ...)",
+    # objective preference / preference_blend (compared_scorer, preference_optimizer):
+    "partner": "the earlier trial this one was shown beside, or null (the run's first trial)",
+    "comparisons": "people's answers about the pair: [{trial, other, rater, choice (trial | other | tie), time}]",
+    "preference": "the model when the trial was told: {utility (posterior mean), n_comparisons, n_trials"
+                  "[, machine, weight (preference_blend)]}",
 }
 
 
