@@ -13,6 +13,7 @@ import math
 
 RULE_CONFIRMED = "confirmed"     # best re-filmed mean among the posterior-mean top k
 RULE_OBSERVED = "observed"       # best single observed trial (no confirmation ran)
+RULE_PREFERENCE = "preference_incumbent"   # people's choices: the preference model's final incumbent
 DEFAULT_CONFIRM_TOP = 3
 
 
@@ -77,11 +78,16 @@ def choose_confirmed(confirm_trials):
     return best
 
 
-def best_rule_record(rule, k=0, refilmed_mean=None, n_frames=0):
-    """What best.yaml and the expression library record about how the best was chosen."""
-    if rule not in (RULE_CONFIRMED, RULE_OBSERVED):
+def best_rule_record(rule, k=0, refilmed_mean=None, n_frames=0, incumbent=None):
+    """What best.yaml and the expression library record about how the best was chosen;
+    RULE_PREFERENCE's `incumbent` is PreferenceProposer.incumbent() (its value refitted to every answer)."""
+    if rule not in (RULE_CONFIRMED, RULE_OBSERVED, RULE_PREFERENCE):
         raise ValueError("unknown best rule %r" % (rule,))
     out = {"rule": rule}
+    if rule == RULE_PREFERENCE:
+        out.update(refitted_objective=float(incumbent["objective"]), utility=float(incumbent["utility"]),
+                   n_comparisons=int(incumbent["n_comparisons"]),
+                   trial_comparisons=int(incumbent["trial_comparisons"]))
     if rule == RULE_CONFIRMED:
         if refilmed_mean is None or not math.isfinite(float(refilmed_mean)):
             raise ValueError("a confirmed best needs its re-filmed mean")

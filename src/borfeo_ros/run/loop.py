@@ -39,7 +39,7 @@ from ..emotions import EMOTIONS
 from .babble import MODE_BABBLE, babble_objective, strongest_emotion
 from .camera_check import camera_saw_move
 from .config import RunConfig
-from .confirm import RULE_CONFIRMED, best_rule_record, choose_confirmed, confirm_candidates
+from .confirm import RULE_CONFIRMED, RULE_PREFERENCE, best_rule_record, choose_confirmed, confirm_candidates
 from .objective import PREFERENCE_OBJECTIVES, RATED_OBJECTIVES, VECTOR_OBJECTIVES, objective_value
 from .ports import (
     Arrival,
@@ -413,6 +413,15 @@ class OptimizationRun:
         params, mean, n = chosen
         record = [t for t in refilms if t["params"] == params and t.get("status") == "ok"][-1]
         return record, best_rule_record(RULE_CONFIRMED, int(self.settings.confirm_top), mean, n)
+
+    def preference_best(self):
+        """(trial record, rule record) of a preference run's best: the proposer's incumbent, refitted to
+        every answer (the compared trial of the highest posterior utility, or blend); None before any answer."""
+        incumbent = self.optimizer.incumbent()
+        if incumbent is None:
+            return None
+        return (self.state.trials_by_index()[incumbent["trial"]],
+                best_rule_record(RULE_PREFERENCE, incumbent=incumbent))
 
     def _spend_budget(self):
         while len(self.state.trials) < self.settings.n_trials:

@@ -13,7 +13,7 @@ import collections
 import numpy as np
 
 from ..emotions import EMOTIONS
-from .confirm import RULE_CONFIRMED, RULE_OBSERVED, best_rule_record
+from .confirm import RULE_CONFIRMED, RULE_OBSERVED, RULE_PREFERENCE, best_rule_record
 from .trial_record import DEFAULT_MIN_DISTANCE, DEFAULT_TOP_K, is_ok, prototype_trial, select_dissimilar
 
 
@@ -36,7 +36,8 @@ def best_record(trials, emotion, top_k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_D
     if not top:
         return None
     best = top[0]
-    objective = float(rule["refilmed_mean"]) if "refilmed_mean" in rule else best["objective"]
+    # the confirm phase's re-filmed mean, or a preference model's value refitted to every answer
+    objective = float(rule.get("refilmed_mean", rule.get("refitted_objective", best["objective"])))
     record = {
         "emotion": emotion, "index": best["index"], "values": best["values"],
         "objective": objective, "scores": best["scores"], "image": best.get("image"),
@@ -71,6 +72,9 @@ def earned_problem(record):
     proposed the best's pose, and the confirm phase re-filmed it; else why not."""
     if not record.get("model_trials"):
         return "the model proposed none of the run's trials (a random search)"
+    if (record.get("rule") or {}).get("rule") == RULE_PREFERENCE:
+        return ("a preference run's value is a utility of its own model of people's choices, comparable "
+                "with no saved entry")
     if (record.get("rule") or {}).get("rule") != RULE_CONFIRMED:
         return "the best was not confirmed by re-filming (confirm_top 0, or a budget too short for the confirm phase)"
     came = record.get("origin") or {}
