@@ -42,6 +42,7 @@ import pandas as pd  # noqa: E402
 import yaml  # noqa: E402
 
 from borfeo_ros.emotions import EMOTIONS  # noqa: E402
+from borfeo_ros.simface import topology as T  # noqa: E402
 
 TARGET = "fear"
 BROW_WEIGHT = 0.8          # the panel's fear impression: 0.8 brows, 0.2 the scorer's fear score
@@ -52,31 +53,70 @@ RATER_SD, NOISE_SD = 0.4, 0.8
 SCORE_FRAMES = 3
 
 
+def _brow(lm):
+    """How far the brows sit above the upper lids."""
+    return ((lm[RIGHT_LID, 1] - lm[RIGHT_BROW, 1].mean()) + (lm[LEFT_LID, 1] - lm[LEFT_BROW, 1].mean())) / 2
+
+
+def _corner_lift(lm):
+    """How high the outer lip corners sit, measured from the eyes' outer corners (image y grows downwards)."""
+    corners = (lm[T.OUTER_LIP_CORNER_RIGHT, 1] + lm[T.OUTER_LIP_CORNER_LEFT, 1]) / 2
+    return (lm[33, 1] + lm[263, 1]) / 2 - corners
+
+
+def _corner_drop(lm):
+    """How far the outer lip corners sit below the lips' middle (an open jaw lowers both alike)."""
+    corners = (lm[T.OUTER_LIP_CORNER_RIGHT, 1] + lm[T.OUTER_LIP_CORNER_LEFT, 1]) / 2
+    return corners - (lm[13, 1] + lm[14, 1]) / 2
+
+
+def _mouth_opening(lm):
+    """The gap between the inner lips' middles."""
+    return lm[14, 1] - lm[13, 1]
+
+
+# What a panel can read an emotion from on the face's landmarks, each in units of the eyes' distance;
+# Panel scales each to 0 at the neutral face and 1 at the expression library's strongest.
+FEATURES = {"fear": _brow, "happiness": _corner_lift, "sadness": _corner_drop, "surprise": _mouth_opening}
+
+
 class Panel:
-    """Simulated raters: the scorer's impression, except for fear (brows)."""
+    """Simulated raters: the scorer's impression, except where ``weights`` (emotion -> share) mix in a landmark
+    feature the scorer misses (FEATURES); by default fear alone, read 80% from the brows."""
 
-    def __init__(self, bb):
+    def __init__(self, bb, weights=None):
         self.bb = bb
-        self.neutral_brow = self._brow(list(bb.robot.neutral))
+        self.weights = dict({TARGET: BROW_WEIGHT} if weights is None else weights)
+        unknown = sorted(set(self.weights) - set(FEATURES))
+        if unknown:
+            raise ValueError("no landmark feature for %s (there are: %s)" % (", ".join(unknown), ", ".join(FEATURES)))
+        self.neutral = self._raw(list(bb.robot.neutral))
         lib = common.expression_library(bb.robot)
-        # the brow raise of the most raised library expression is "fully raised"
-        self.full = max(self._brow(lib.get(n)) - self.neutral_brow for n in lib.names()) or 1.0
+        library = [self._raw(lib.get(n)) for n in lib.names()]
+        # the most pronounced library expression of each feature is "fully" there
+        self.full = {e: max(r[e] - self.neutral[e] for r in library) or 1.0 for e in self.weights}
 
-    def _brow(self, values):
+    def _raw(self, values):
         lm = self.bb.face.landmarks(values)
         eyes = np.hypot(*(lm[263] - lm[33]))
-        up = ((lm[RIGHT_LID, 1] - lm[RIGHT_BROW, 1].mean()) + (lm[LEFT_LID, 1] - lm[LEFT_BROW, 1].mean())) / 2
-        return float(up / eyes)
+        return {e: float(FEATURES[e](lm) / eyes) for e in self.weights}
+
+    def features(self, values):
+        """{emotion: 0 at the neutral face, 1 at the library's most pronounced (clipped to 0..1)} of the weighted
+        emotions."""
+        raw = self._raw(values)
+        return {e: float(np.clip((raw[e] - self.neutral[e]) / self.full[e], 0.0, 1.0)) for e in self.weights}
 
     def brow_raise(self, values):
         """0 at the neutral face, 1 at the library's most raised brows (clipped to 0..1)."""
-        return float(np.clip((self._brow(values) - self.neutral_brow) / self.full, 0.0, 1.0))
+        return self.features(values)[TARGET]
 
     def impressions(self, values, scores):
         """The panel's seven impressions (0..1) of a face whose mean scores are ``scores``."""
         p = np.asarray(scores, float).copy()
-        k = EMOTIONS.index(TARGET)
-        p[k] = BROW_WEIGHT * self.brow_raise(values) + (1 - BROW_WEIGHT) * p[k]
+        for e, f in self.features(values).items():
+            k = EMOTIONS.index(e)
+            p[k] = self.weights[e] * f + (1 - self.weights[e]) * p[k]
         return p
 
     def rate(self, impressions, n_raters, rng):
