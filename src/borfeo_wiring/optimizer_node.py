@@ -31,6 +31,7 @@ from borfeo_wiring.clients import BridgeClient, ScorerClient
 from borfeo_wiring.launch_check import roslaunch_argv
 from borfeo_wiring.params import load_library, load_robot_param, runs_root
 from borfeo_wiring.run_state import RunStatus
+from borfeo_wiring.web_comparisons import ComparisonService
 from borfeo_wiring.web_ratings import RatingService
 
 
@@ -107,6 +108,7 @@ class OptimizerNode:
         self.scorer = ScorerClient(base.n_frames, base.score_timeout)
         self.trials_pub = rospy.Publisher("borfeo/trials", Trial, queue_size=100)
         self.ratings = RatingService()
+        self.comparisons = ComparisonService()      # objective preference / preference_blend
         self.status = RunStatus()     # borfeo/run_state and borfeo/cancel_run
         self.server = None
 
@@ -165,7 +167,8 @@ class OptimizerNode:
                 self.scorer.n_frames = cfg.n_frames          # a resumed run's own
                 return self.runner.run(plan, self.bridge, self.scorer, lambda: should_stop() or cancel.is_set(),
                                        on_trial, events=self.status, face_box=face_box,
-                                       ratings=self.ratings.collector, scorer=scorer_identity(),
+                                       ratings=self.ratings.collector, comparisons=self.comparisons.collector,
+                                       scorer=scorer_identity(),
                                        report=self._report)
             finally:
                 self.scorer.release_face_lock()

@@ -4,7 +4,8 @@ optimizer_node (objective human or blend) creates one RatingService: raters'
 tools call `borfeo/submit_rating` (SubmitRating), and `borfeo/rating_request`
 (RatingRequest, latched) says which trial awaits ratings. The collector is
 the one place that decides whether a rating counts; the web console and a
-lab's own scripts are just callers.
+lab's own scripts are just callers. `AnswerService` is what it shares with
+web_comparisons.ComparisonService (objective preference).
 """
 
 import rospy
@@ -41,12 +42,30 @@ def snapshot_from_msg(msg):
     return snapshot
 
 
-class RatingService:
+class AnswerService:
+    """A collector of people's answers over ROS: its snapshot latched on `topic` whenever it changes,
+    its submit offered as `service`. `to_msg(snapshot)` is the topic's message; `answer(req)` the
+    service's handler, called with the collector."""
+
+    def __init__(self, collector_type, topic, msg_type, to_msg, service, srv_type):
+        self.pub = rospy.Publisher(topic, msg_type, queue_size=10, latch=True)
+        self.collector = collector_type(on_change=lambda snap: self.pub.publish(to_msg(snap)))
+        self.pub.publish(to_msg(self.collector.snapshot()))
+        self.service = rospy.Service(service, srv_type, self._submit)
+
+    def _submit(self, req):
+        raise NotImplementedError
+
+    def shutdown(self):
+        """Stop offering the service (the latched topic stays with the node)."""
+        self.service.shutdown()
+
+
+class RatingService(AnswerService):
+    """The RatingCollector as borfeo/submit_rating and the latched borfeo/rating_request."""
+
     def __init__(self):
-        self.pub = rospy.Publisher(REQUEST, RatingRequest, queue_size=10, latch=True)
-        self.collector = RatingCollector(on_change=lambda snap: self.pub.publish(request_msg(snap)))
-        self.pub.publish(request_msg(self.collector.snapshot()))
-        self.service = rospy.Service(SUBMIT, SubmitRating, self._submit)
+        super().__init__(RatingCollector, REQUEST, RatingRequest, request_msg, SUBMIT, SubmitRating)
 
     def _submit(self, req):
         if len(req.emotions) != len(req.values):
@@ -58,6 +77,3 @@ class RatingService:
             return SubmitRatingResponse(accepted=False, code=e.code, message=e.message)
         return SubmitRatingResponse(accepted=True, code="", message="rating of trial %d by %s counted" % (
             req.trial, req.rater), time=entry["time"])
-
-    def shutdown(self):
-        self.service.shutdown()
