@@ -23,17 +23,23 @@ whose latent judgment is known answers both kinds of question:
   values on the same rater's map at the same moment: "about the same" when
   they are within `TIE_BAND` points, else the higher.
 
-Two loops, each paying one judgment per trial:
+Two loops, each paying one judgment per trial, each the product's proposer driven directly (not
+`OptimizationRun`, whose robot, photos and trial log cost time here and do not change what is
+proposed):
 
 * **Likert** (``objective:=human`` with ``min_raters:=1``): the product's
   ExpressionOptimizer (RunConfig's defaults, `common.make_borfeo`) told
   ``(rating - 1) / 6`` of one rater's rating of each trial; its pick is the
   trial of highest rating (the earliest of equals, the run's observed rule).
-* **Preference**: run/preference.py's PreferenceGP, refitted after every
-  answer; each new trial is `next_pose` (EUBO) among `candidate_poses`
-  (uniform and about the incumbent) and is compared with the earlier trial
-  `choose_partner` (EUBO) picks; the first judgment compares two random
-  poses. Its pick is the incumbent (highest posterior mean).
+* **Preference** (``objective:=preference``): the product's
+  PreferenceProposer (run/preference_optimizer.py, its defaults but
+  `N_CANDIDATES` uniform and as many local candidates where the run has 300
+  and 300, for the run time here), driven by ask / partner_for /
+  tell_comparisons as the loop drives it: each new trial is compared with
+  the earlier trial EUBO picks, and the model is refitted after every answer;
+  the run's first trial has no partner, so its first judgment is its second
+  trial's. Its pick is the incumbent (the compared trial of highest posterior
+  mean utility, `PreferenceProposer.incumbent`'s rule).
 
 Measured: the latent judgment of each loop's pick after 30, 60 and 100
 judgments, the same seeds and raters for both loops (a seed draws the panel);
@@ -140,25 +146,25 @@ def likert_loop(bb, latent, raters, seed, n):
 
 def preference_loop(bb, latent, raters, seed, n):
     """The latent impression of the preference loop's incumbent after each of ``n`` judgments."""
-    from borfeo_ros.run.preference import Comparison, PreferenceGP, candidate_poses
+    from borfeo_ros.run.preference_optimizer import PreferenceProposer
     rng = np.random.default_rng([seed, 2])
-    space = bb.space
-    lo = np.array([b[0] for b in space.bounds])
-    hi = np.array([b[1] for b in space.bounds])
-    poses = [space.repaired([int(v) for v in rng.integers(lo, hi + 1)]) for _ in range(2)]
-    answers = [Comparison(1, 0, raters.compare(latent(poses[1]), latent(poses[0]), 0, rng), "R0")]
-    model = PreferenceGP(space).fit(poses, answers)
-    picks = [latent(poses[model.incumbent()])]
-    while len(answers) < n:
-        t = len(answers)
-        cands = candidate_poses(space, rng, N_CANDIDATES, [poses[model.incumbent()]], N_CANDIDATES, exclude=poses)
-        pose = [int(v) for v in cands[model.next_pose(cands, "eubo", rng=rng)]]
-        partner = model.choose_partner(pose, "eubo", among=range(len(poses)))
-        poses.append(pose)
-        answers.append(Comparison(len(poses) - 1, partner, raters.compare(latent(pose), latent(poses[partner]), t,
-                                                                          rng), "R%d" % raters.rater(t)))
-        model = PreferenceGP(space).fit(poses, answers)
-        picks.append(latent(poses[model.incumbent()]))
+    prop = PreferenceProposer(bb.space, EMOTIONS[latent.k], seed=seed, n_random=N_CANDIDATES, n_local=N_CANDIDATES)
+    picks, index = [], 0
+    while len(picks) < n:
+        pose, _ = prop.ask()
+        partner = prop.partner_for(pose)
+        answers = []
+        if partner is not None:
+            t = len(picks)
+            answers = [dict(trial=index, other=partner, rater="R%d" % raters.rater(t),
+                            choice=raters.compare(latent(pose), latent(prop.poses[prop.trials.index(partner)]), t,
+                                                  rng))]
+        prop.tell_comparisons(index, pose, answers, np.zeros(len(EMOTIONS)))
+        index += 1
+        if answers:
+            # incumbent()'s rule on the fit tell_comparisons just made to every answer (it would refit the same)
+            best = max(prop.compared(), key=lambda k: (prop.value_of(k), -k))
+            picks.append(latent(prop.poses[prop.trials.index(best)]))
     return picks
 
 
