@@ -90,9 +90,11 @@ class Access:
         return url
 
     def links(self, port: Optional[int] = None) -> dict:
-        """What the console shows of itself: its URL, the rater's page's (the tablet's QR
-        code) and whether other machines can open them."""
-        return {"console": self.url(port), "rate": self.url(port, "/rate"), "reachable": self.reachable}
+        """What the console shows of itself: its URL, the raters' pages' (the tablet's QR
+        code: `rate`, or `compare` for a run that asks people to compare two faces) and
+        whether other machines can open them."""
+        return {"console": self.url(port), "rate": self.url(port, "/rate"), "compare": self.url(port, "/compare"),
+                "reachable": self.reachable}
 
 
 def resolve_access(host: str = DEFAULT_HOST, port: int = DEFAULT_PORT,

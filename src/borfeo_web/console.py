@@ -1,7 +1,8 @@
 """The console's aiohttp application: two pages, an event stream and the JSON API.
 
-Pages: `/` (the run, live) and `/rate` (the rater's page, for a tablet in
-front of the robot). Both use only the API below, documented in docs/web.md,
+Pages: `/` (the run, live), `/rate` (the rater's page, for a tablet in
+front of the robot) and `/compare` (the rater's page of a run that asks which
+of two faces looks more <emotion>). All use only the API below, documented in docs/web.md,
 so a lab's other tools can drive a run the same way:
 
     GET  /api/state              the whole picture (run, current trial, trials, best, ...)
@@ -14,6 +15,7 @@ so a lab's other tools can drive a run the same way:
     POST /api/runs/cancel        cancel the run, however it was started
     POST /api/expression         {"name": "happiness"}: /borfeo/set_expression
     POST /api/ratings            {"trial": i, "rater": "R1", "ratings": {"sadness": 5}}
+    POST /api/comparisons        {"trial": i, "other": j, "rater": "R1", "choice": "trial"}
 
 What the buttons do goes through `Controls` (the web node implements it with
 the existing ROS interfaces); nothing here talks to ROS.
@@ -29,9 +31,12 @@ from typing import Optional
 
 from aiohttp import web
 
+from borfeo_ros.run.answer_collector import AnswerRefused
+from borfeo_ros.run.comparisons_collector import ComparisonRefused
 from borfeo_ros.run.ratings_collector import RatingRefused
 from borfeo_ros.run.trial_log import IMAGES
 
+from .comparisons import COMPARISON_STATUS, check_comparison
 from .server import ServerError
 from .state import ConsoleState, shorten_lists
 
@@ -54,7 +59,9 @@ class ControlError(Exception):
 class Controls:
     """What the console's buttons do. Each method blocks (it is run in a worker
     thread), returns a message for the page, or raises ControlError;
-    `submit_rating` returns the counted entry or raises RatingRefused."""
+    `submit_rating` returns the counted entry or raises RatingRefused, and
+    `submit_comparison` (given an answer `check_comparison` has passed) the
+    counted entry or raises ComparisonRefused."""
 
     def start_run(self, emotion: str, n_trials: int, seed: Optional[int]) -> str:
         raise ControlError("this console cannot start runs", 501)
@@ -67,6 +74,9 @@ class Controls:
 
     def submit_rating(self, trial: int, rater: str, ratings: dict) -> dict:
         raise RatingRefused("not_awaiting", "no run awaits ratings")
+
+    def submit_comparison(self, trial: int, other: int, rater: str, choice: str) -> dict:
+        raise ComparisonRefused("not_awaiting", "no run awaits comparisons")
 
 
 class _Client:
@@ -162,8 +172,10 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
     async def run_blocking(fn, *args):
         return await asyncio.get_event_loop().run_in_executor(None, fn, *args)
 
+    pages = {"/rate": "rate.html", "/compare": "compare.html"}
+
     async def page(request):
-        name = "rate.html" if request.path.rstrip("/") == "/rate" else "console.html"
+        name = pages.get(request.path.rstrip("/"), "console.html")
         return web.FileResponse(os.path.join(STATIC, name), headers={"Cache-Control": "no-cache"})
 
     async def get_state(request):
@@ -237,12 +249,12 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
             index = int(request.match_info["index"])
         except ValueError:
             return error(400, "the trial index must be an integer")
-        trial, run_dir = state.trial(index), state.run_dir()
-        if trial is None:
+        image, run_dir = state.image_of(index), state.run_dir()
+        if image is False:
             return error(404, "no trial %d in this run" % index)
-        if not trial.get("image") or not run_dir:
+        if not image or not run_dir:
             return error(404, "trial %d has no saved image (yet)" % index)
-        path = _file_within(os.path.join(run_dir, IMAGES), os.path.relpath(trial["image"], IMAGES))
+        path = _file_within(os.path.join(run_dir, IMAGES), os.path.relpath(image, IMAGES))
         if path is None:
             return error(404, "trial %d's image is not in the run directory" % index)
         return web.FileResponse(path, headers={"Cache-Control": "max-age=3600"})
@@ -291,20 +303,32 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
             return error(e.status, shorten_lists(str(e)))
         return web.json_response({"ok": True, "message": message}, status=status)
 
+    async def _submit(fn, args, statuses, name):
+        """Hand a checked submission on; its refusal as a 4xx naming its code, the counted entry as 201."""
+        try:
+            entry = await run_blocking(fn, *args)
+        except AnswerRefused as e:    # RatingRefused, ComparisonRefused
+            return error(statuses.get(e.code, 400), e.message, code=e.code)
+        except ControlError as e:
+            return error(e.status, str(e), code="unavailable")
+        return web.json_response({"ok": True, name: entry}, status=201)
+
     async def post_rating(request):
         body = await _json_body(request)
         unknown = sorted(set(body) - {"trial", "rater", "ratings"})
         if unknown:
             return error(400, "unknown field(s) %s; expected trial, rater, ratings" % ", ".join(unknown),
                          code="bad_request")
+        return await _submit(controls.submit_rating, (body.get("trial"), body.get("rater"), body.get("ratings")),
+                             RATING_STATUS, "rating")
+
+    async def post_comparison(request):
+        body = await _json_body(request)
         try:
-            entry = await run_blocking(controls.submit_rating, body.get("trial"), body.get("rater"),
-                                       body.get("ratings"))
-        except RatingRefused as e:
-            return error(RATING_STATUS.get(e.code, 400), e.message, code=e.code)
-        except ControlError as e:
-            return error(e.status, str(e), code="unavailable")
-        return web.json_response({"ok": True, "rating": entry}, status=201)
+            answer = check_comparison(body)
+        except ComparisonRefused as e:
+            return error(COMPARISON_STATUS[e.code], e.message, code=e.code)
+        return await _submit(controls.submit_comparison, answer, COMPARISON_STATUS, "comparison")
 
     async def on_shutdown(app):
         hub.close()
@@ -312,6 +336,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
     app.on_shutdown.append(on_shutdown)
     app.router.add_get("/", page)
     app.router.add_get("/rate", page)
+    app.router.add_get("/compare", page)
     app.router.add_static("/static/", STATIC, append_version=False)
     app.router.add_get("/api/state", get_state)
     app.router.add_get("/api/events", events)
@@ -323,6 +348,7 @@ def make_console_app(state: ConsoleState, controls: Controls, hub: Optional[Even
     app.router.add_post("/api/runs/cancel", cancel_run)
     app.router.add_post("/api/expression", set_expression)
     app.router.add_post("/api/ratings", post_rating)
+    app.router.add_post("/api/comparisons", post_comparison)
     return app
 
 

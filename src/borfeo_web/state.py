@@ -1,7 +1,7 @@
 """What the console shows: one thread-safe picture of the run, fed from ROS callbacks.
 
 The web node's subscribers (trials, actuator state, scores, camera, the
-run's state, the rating request) write into a ConsoleState;
+run's state, the rating request, the comparison request) write into a ConsoleState;
 the pages read it through `snapshot()` (GET /api/state, and the first event
 of every event stream) and `live()` plus `trials_since()` (the later events).
 Every write calls `on_change(kind)`; the server coalesces those into events.
@@ -68,6 +68,9 @@ class ConsoleState:
         self._actuator: Optional[dict] = None
         self._scores: Optional[dict] = None
         self._ratings: dict = {"awaiting": False, "trial": None}
+        self._comparison: dict = {"awaiting": False}
+        self._comparison_deadline: Optional[float] = None
+        self._rater_page: Optional[str] = None   # what the run asks raters for: /rate, /compare
         self._error: Optional[dict] = None
         self._robot_error = ""    # the bridge's last_error as last seen: a new one is an event
         self._rating_deadline: Optional[float] = None
@@ -93,6 +96,7 @@ class ConsoleState:
         self._trials, self._by_index, self._heard, self._arrivals = [], {}, set(), []
         self._best, self._best_objectives, self._best_seen = [], {}, None
         self._error = None
+        self._rater_page = None
         self._generation += 1
 
     def run_update(self, status: str, **fields) -> None:
@@ -251,16 +255,35 @@ class ConsoleState:
                             "face_found": bool(face_found), "time": self._clock()}
         self._changed("scores")
 
+    def _deadline(self, snapshot):
+        """When an open window (a rating's or a comparison's) closes: None without a timeout."""
+        timeout = snapshot.get("timeout_s") if snapshot.get("awaiting") else None
+        return None if not timeout else self._clock() + float(timeout) - float(snapshot.get("waiting_s") or 0.0)
+
+    def _follow_asking(self, snapshot, page):
+        """A run this console did not see start that awaits people is followed from now on."""
+        if snapshot.get("awaiting") and self._run["status"] not in ACTIVE:
+            self._start(snapshot.get("emotion"), None, "observed", "running")
+        if snapshot.get("awaiting") or snapshot.get("last_trial") is not None:
+            self._rater_page = page
+
     def set_ratings(self, snapshot: dict) -> None:
+        """What borfeo/rating_request says (web_ratings.snapshot_from_msg)."""
         with self._lock:
-            if snapshot.get("awaiting") and self._run["status"] not in ACTIVE:
-                # The first trial of a run this console did not see start awaits ratings.
-                self._start(snapshot.get("emotion"), None, "observed", "running")
+            self._follow_asking(snapshot, "/rate")
             self._ratings = dict(snapshot)
-            timeout = snapshot.get("timeout_s") if snapshot.get("awaiting") else None
-            self._rating_deadline = (None if not timeout else
-                                     self._clock() + float(timeout) - float(snapshot.get("waiting_s") or 0.0))
+            self._rating_deadline = self._deadline(snapshot)
         self._changed("ratings")
+
+    def set_comparison(self, snapshot: dict) -> None:
+        """What borfeo/comparison_request says (web_comparisons_msg.snapshot_from_msg): awaiting,
+        trial, other, emotion, trial_image and other_image (relative to the run directory),
+        min_raters, raters, waiting_s, timeout_s, last_trial, last_outcome."""
+        with self._lock:
+            self._follow_asking(snapshot, "/compare")
+            self._comparison = dict(snapshot)
+            self._comparison_deadline = self._deadline(snapshot)
+        self._changed("comparison")
 
     def set_error(self, message: str, source: str) -> None:
         with self._lock:
@@ -299,6 +322,19 @@ class ConsoleState:
         with self._lock:
             return self._generation
 
+    def image_of(self, index: int):
+        """Trial `index`'s saved frame (relative to the run directory): the trial's own, or for
+        a trial that awaits comparison (not written yet) the one the raters are shown; None
+        when it has none (yet); False when this run has no trial `index`."""
+        with self._lock:
+            c = self._comparison
+            shown = {c.get("trial"): c.get("trial_image"), c.get("other"): c.get("other_image")} \
+                if c.get("awaiting") else {}
+            place = self._by_index.get(index)
+            if place is None:
+                return shown.get(index) or (None if index in shown else False)
+            return self._trials[place].get("image") or shown.get(index)
+
     def run_dir(self) -> Optional[str]:
         with self._lock:
             return self._run["run_dir"]
@@ -327,6 +363,12 @@ class ConsoleState:
             state["trials"] = [dict(t) for t in self._trials]
         return state
 
+    @staticmethod
+    def _window(asking, deadline, now):
+        """How many more raters an open window needs, and its seconds left (None: no timeout)."""
+        return {"needed": max(0, int(asking.get("min_raters") or 0) - len(asking.get("raters") or [])),
+                "remaining_s": None if deadline is None else round(max(0.0, deadline - now), 1)}
+
     def _live(self):
         now = self._clock()
         run = dict(self._run)
@@ -343,16 +385,24 @@ class ConsoleState:
         last = self._trials[-1] if self._trials else None
         current = None
         awaiting = bool(self._ratings.get("awaiting"))
-        if run["status"] in ("running", "cancelling") and (awaiting or not run["n_trials"]
+        comparing = bool(self._comparison.get("awaiting"))
+        if run["status"] in ("running", "cancelling") and (awaiting or comparing or not run["n_trials"]
                                                            or done < run["n_trials"]):
-            index = self._ratings["trial"] if awaiting else done
+            index = self._ratings["trial"] if awaiting else self._comparison["trial"] if comparing else done
             current = {"index": index, "awaiting_ratings": awaiting,
-                       "phase": "rating" if awaiting else "measuring"}
+                       "phase": "rating" if awaiting else "comparing" if comparing else "measuring"}
+        run["rater_page"] = self._rater_page
         ratings = dict(self._ratings)
         if awaiting:
-            ratings["needed"] = max(0, int(ratings.get("min_raters") or 0) - len(ratings.get("raters") or []))
-            ratings["remaining_s"] = (None if self._rating_deadline is None
-                                      else round(max(0.0, self._rating_deadline - now), 1))
+            ratings.update(self._window(ratings, self._rating_deadline, now))
+        comparison = None
+        if comparing:
+            c = self._comparison
+            comparison = {"trial": c["trial"], "other": c["other"],
+                          "images": ["/api/trials/%d/image" % c["trial"], "/api/trials/%d/image" % c["other"]],
+                          "emotion": c.get("emotion"), "min_raters": int(c.get("min_raters") or 0),
+                          "raters": list(c.get("raters") or [])}
+            comparison.update(self._window(comparison, self._comparison_deadline, now))
         best = self._best
         return {
             "server_time": now, "generation": self._generation, "run": run, "current_trial": current,
@@ -360,7 +410,7 @@ class ConsoleState:
             "best": [{"index": t["index"], "objective": t["objective"], "phase": t.get("phase"),
                       "values": t.get("values"), "image": "/api/trials/%d/image" % t["index"]
                       if t.get("image") else None} for t in best],
-            "actuator": self._actuator, "scores": self._scores, "ratings": ratings,
+            "actuator": self._actuator, "scores": self._scores, "ratings": ratings, "comparison": comparison,
             "last_error": dict(self._error, age_s=round(now - self._error["time"], 1)) if self._error else None,
             "links": dict(self._links),
             "camera": {"seq": self._camera["seq"], "stamp": self._camera["stamp"],

@@ -27,8 +27,25 @@ from actionlib_msgs.msg import GoalStatus, GoalStatusArray
 from sensor_msgs.msg import Image
 from std_srvs.srv import Trigger
 
-from borfeo.msg import ActuatorState, EmotionScores, OptimizeAction, OptimizeGoal, RatingRequest, RunState, Trial
-from borfeo.srv import SetExpression, SetExpressionRequest, SubmitRating, SubmitRatingRequest
+from borfeo.msg import (
+    ActuatorState,
+    ComparisonRequest,
+    EmotionScores,
+    OptimizeAction,
+    OptimizeGoal,
+    RatingRequest,
+    RunState,
+    Trial,
+)
+from borfeo.srv import (
+    SetExpression,
+    SetExpressionRequest,
+    SubmitComparison,
+    SubmitComparisonRequest,
+    SubmitRating,
+    SubmitRatingRequest,
+)
+from borfeo_ros.run.comparisons_collector import ComparisonRefused
 from borfeo_ros.run.ratings_collector import RatingRefused, check_trial, check_value
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
 from borfeo_web.access import TOKEN_FILE, reachable_address, resolve_access
@@ -39,6 +56,9 @@ from borfeo_web.state import ACTIVE, ConsoleState
 from borfeo_wiring.params import runs_root
 from borfeo_wiring.run_state import CANCEL
 from borfeo_wiring.run_state import TOPIC as RUN_STATE
+from borfeo_wiring.web_comparisons_msg import REQUEST as COMPARISON_REQUEST
+from borfeo_wiring.web_comparisons_msg import SUBMIT as SUBMIT_COMPARISON
+from borfeo_wiring.web_comparisons_msg import snapshot_from_msg as comparison_from_msg
 from borfeo_wiring.web_ratings import REQUEST, SUBMIT, snapshot_from_msg
 
 ACTION = "borfeo/optimize"
@@ -116,18 +136,32 @@ class RosControls(Controls):
         if not isinstance(rater, str):
             raise RatingRefused("bad_rater", "rater must be a string id, got %r" % (rater,))
         values = {e: check_value(e, v) for e, v in ratings.items()}
-        try:
-            rospy.wait_for_service(SUBMIT, 1.0)
-            answer = rospy.ServiceProxy(SUBMIT, SubmitRating)(SubmitRatingRequest(
-                trial=trial, rater=rater, emotions=list(values), values=list(values.values())))
-        except rospy.ROSException:
-            raise RatingRefused("not_awaiting", "no run awaits ratings (the optimizer offers no %s: "
-                                "is its objective human or blend?)" % rospy.resolve_name(SUBMIT))
-        except rospy.ServiceException as e:
-            raise ControlError("%s failed: %s" % (rospy.resolve_name(SUBMIT), e), 503)
-        if not answer.accepted:
-            raise RatingRefused(answer.code, answer.message)
+        answer = _submit(SUBMIT, SubmitRating, SubmitRatingRequest(
+            trial=trial, rater=rater, emotions=list(values), values=list(values.values())),
+            RatingRefused, "ratings", "human or blend")
         return {"rater": rater, "ratings": values, "time": answer.time}
+
+    def submit_comparison(self, trial, other, rater, choice):
+        """An answer the console has checked (borfeo_web.comparisons), to the optimizer's service."""
+        answer = _submit(SUBMIT_COMPARISON, SubmitComparison, SubmitComparisonRequest(
+            trial=trial, other=other, rater=rater, choice=choice), ComparisonRefused, "comparisons", "preference")
+        return {"trial": trial, "other": other, "rater": rater, "choice": choice, "time": answer.time}
+
+
+def _submit(name, service_type, request, refusal, what, objectives):
+    """The optimizer's answer to people's answer `request` on service `name`, once accepted;
+    `refusal(code, message)` when it is refused or no run asks for `what` (no such service)."""
+    try:
+        rospy.wait_for_service(name, 1.0)
+        answer = rospy.ServiceProxy(name, service_type)(request)
+    except rospy.ROSException:
+        raise refusal("not_awaiting", "no run awaits %s (the optimizer offers no %s: is its objective %s?)"
+                      % (what, rospy.resolve_name(name), objectives))
+    except rospy.ServiceException as e:
+        raise ControlError("%s failed: %s" % (rospy.resolve_name(name), e), 503)
+    if not answer.accepted:
+        raise refusal(answer.code, answer.message)
+    return answer
 
 
 class WebNode:
@@ -155,6 +189,7 @@ class WebNode:
         rospy.Subscriber("borfeo/actuator_state", ActuatorState, self._on_actuator, queue_size=1)
         rospy.Subscriber("borfeo/scores", EmotionScores, self._on_scores, queue_size=1)
         rospy.Subscriber(REQUEST, RatingRequest, self._on_rating_request, queue_size=10)
+        rospy.Subscriber(COMPARISON_REQUEST, ComparisonRequest, self._on_comparison_request, queue_size=10)
         rospy.Subscriber(RUN_STATE, RunState, self._on_run_state, queue_size=10)
         rospy.Subscriber("camera/image_raw", Image, self._on_image, queue_size=1, buff_size=2 ** 24)
         links = self.access.links(self.server.port)
@@ -203,6 +238,9 @@ class WebNode:
 
     def _on_rating_request(self, msg):
         self.state.set_ratings(snapshot_from_msg(msg))
+
+    def _on_comparison_request(self, msg):
+        self.state.set_comparison(comparison_from_msg(msg))
 
     def _on_image(self, msg):
         now = time.monotonic()

@@ -1,4 +1,4 @@
-// Shared by the console and the rater's page: the event stream and JSON posts.
+// Shared by the console and the raters' pages: the event stream, JSON posts, the rater id.
 "use strict";
 window.borfeo = (function () {
   function $(id) { return document.getElementById(id); }
@@ -21,22 +21,53 @@ window.borfeo = (function () {
     return run.message.indexOf(run.status) === 0 ? run.message : label + ": " + run.message;
   }
   function ended(run) { return ENDED.indexOf(run.status) >= 0; }
-  // Seconds a rating window has left now: the server's remaining_s when the event came,
-  // counted down here between events (they come only when something changes).
+  // Seconds an open rating or comparison window has left now: the server's remaining_s when
+  // the event came, counted down here between events (they come only when something changes).
   let receivedAt = performance.now();
-  function secondsLeft(ratings) {
-    if (!ratings || !ratings.awaiting || ratings.remaining_s === null || ratings.remaining_s === undefined) return null;
-    return Math.max(0, ratings.remaining_s - (performance.now() - receivedAt) / 1000);
+  function secondsLeft(asking) {
+    if (!asking || asking.remaining_s === null || asking.remaining_s === undefined) return null;
+    return Math.max(0, asking.remaining_s - (performance.now() - receivedAt) / 1000);
   }
   function sinceEvent() { return (performance.now() - receivedAt) / 1000; }
   function plural(n, one, many) { return n + " " + (n === 1 ? one : many); }
-  // "1 more rater needed, 3 s left" (or without the time when the trial waits as long as it takes).
-  function ratingNeeds(ratings) {
+  // "1 more rater needed, 3 s left" (or without the time when the window waits as long as it
+  // takes), of an open rating or comparison window.
+  function ratingNeeds(asking) {
     const parts = [];
-    if (ratings.needed > 0) parts.push(plural(ratings.needed, "more rater", "more raters") + " needed");
-    const left = secondsLeft(ratings);
+    if (asking.needed > 0) parts.push(plural(asking.needed, "more rater", "more raters") + " needed");
+    const left = secondsLeft(asking);
     if (left !== null) parts.push(Math.ceil(left) + " s left");
     return parts.join(", ");
+  }
+  const ADJECTIVE = { anger: "angry", disgust: "disgusted", fear: "afraid", happiness: "happy",
+                      sadness: "sad", surprise: "surprised", neutral: "neutral" };
+  function adjective(emotion) { return ADJECTIVE[emotion] || emotion; }
+  // The rater id, entered once in the card #rater-card and kept by this browser (both raters'
+  // pages); `onChange()` runs when it is saved or cleared. Returns a function that gives the id ("" none).
+  const RATER_KEY = "borfeo.rater";
+  const RATER_CARD = '<h2>Your rater id</h2><form class="row" id="rater-form">' +
+    '<label>rater id (entered once, kept by this browser) <input name="rater" id="rater-id" required ' +
+    'pattern="[A-Za-z0-9][A-Za-z0-9_.@\\-]{0,39}" placeholder="e.g. R1" autocomplete="off"></label>' +
+    '<button type="submit" id="rater-save">Save</button><button type="button" id="rater-change" hidden>Change</button></form>';
+  function raterId(onChange, say) {
+    $("rater-card").innerHTML = RATER_CARD;
+    let rater = localStorage.getItem(RATER_KEY) || "";
+    function show() {
+      $("rater-id").value = rater;
+      $("rater-id").disabled = !!rater;
+      $("rater-save").hidden = !!rater;
+      $("rater-change").hidden = !rater;
+      $("who").textContent = rater ? "rater " + rater : "no rater id yet";
+    }
+    $("rater-form").addEventListener("submit", function (ev) {
+      ev.preventDefault();
+      const v = $("rater-id").value.trim();
+      if (!$("rater-id").checkValidity() || !v) { say("a rater id is letters, digits or _.@- (up to 40)"); return; }
+      rater = v; localStorage.setItem(RATER_KEY, rater); show(); onChange();
+    });
+    $("rater-change").addEventListener("click", function () { rater = ""; localStorage.removeItem(RATER_KEY); show(); onChange(); });
+    show();
+    return function () { return rater; };
   }
   async function post(url, body) {
     const r = await fetch(url, { method: "POST", headers: { "Content-Type": "application/json" },
@@ -66,5 +97,6 @@ window.borfeo = (function () {
     return es;
   }
   return { $: $, fmt: fmt, fmtTime: fmtTime, post: post, stream: stream, statusText: statusText, ended: ended,
-           secondsLeft: secondsLeft, sinceEvent: sinceEvent, ratingNeeds: ratingNeeds, plural: plural };
+           secondsLeft: secondsLeft, sinceEvent: sinceEvent, ratingNeeds: ratingNeeds, plural: plural,
+           adjective: adjective, raterId: raterId };
 })();

@@ -130,9 +130,12 @@
   // What changes with the clock between events: the rating countdown, the error's age.
   function drawTicking() {
     if (!live) return;
-    const r = live.ratings;
-    put("run-ratings", r && r.awaiting ? "trial " + r.trial + " awaits ratings: " + r.raters.length + " of " + r.min_raters +
-        " raters" + (B.ratingNeeds(r) ? ", " + B.ratingNeeds(r) : "") : "not awaiting");
+    const r = live.ratings, c = live.comparison;
+    function waiting(what, a) {
+      return what + ": " + a.raters.length + " of " + a.min_raters + " raters" + (B.ratingNeeds(a) ? ", " + B.ratingNeeds(a) : "");
+    }
+    put("run-ratings", r && r.awaiting ? waiting("trial " + r.trial + " awaits ratings", r)
+        : c ? waiting("trial " + c.trial + " and trial " + c.other + " await comparisons", c) : "not awaiting");
     const e = live.last_error;
     put("last-error", e ? e.source + (e.trial !== null && e.trial !== undefined ? ", trial " + e.trial : "") + ", " +
         B.fmtTime(e.age_s + B.sinceEvent()) + " ago: " + e.message : "none", e ? "long error" : "long");
@@ -140,17 +143,22 @@
   setInterval(drawTicking, 500);
 
   function drawLinks() {
-    const links = live.links || {}, canvas = $("rate-qr");
-    if (!links.rate || canvas.dataset.url === links.rate) return;
-    canvas.dataset.url = links.rate;
+    // A run that asks which of two faces looks more <emotion> has its raters on /compare.
+    const links = live.links || {}, canvas = $("rate-qr"), compares = live.run.rater_page === "/compare";
+    $("compare-link").hidden = !compares;
+    $("rate-link").hidden = compares;
+    put("tablet-title", compares ? "The raters' tablet: comparisons" : "The rater's tablet");
+    const url = compares ? links.compare : links.rate;
+    if (!url || canvas.dataset.url === url) return;
+    canvas.dataset.url = url;
     if (!links.reachable) {
       canvas.hidden = true;
       put("rate-url", "This console listens on this machine only, so a tablet cannot open it: start it with " +
-          "web_host:=0.0.0.0 (behind a token) for a tablet on the lab's network. Raters here: " + links.rate);
+          "web_host:=0.0.0.0 (behind a token) for a tablet on the lab's network. Raters here: " + url);
       return;
     }
     const qr = qrcode(0, "M");   // the smallest version that holds the URL
-    qr.addData(links.rate);
+    qr.addData(url);
     qr.make();
     const cells = qr.getModuleCount(), quiet = 4, scale = Math.max(3, Math.floor(240 / (cells + 2 * quiet)));
     canvas.width = canvas.height = (cells + 2 * quiet) * scale;
@@ -162,7 +170,7 @@
       for (let col = 0; col < cells; col++)
         if (qr.isDark(row, col)) g.fillRect((col + quiet) * scale, (row + quiet) * scale, scale, scale);
     canvas.hidden = false;
-    put("rate-url", "Scan on the tablet, or open: " + links.rate);
+    put("rate-url", "Scan on the tablet, or open: " + url);
   }
 
   function render() {

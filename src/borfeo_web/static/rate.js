@@ -2,31 +2,14 @@
 "use strict";
 (function () {
   const B = window.borfeo, $ = B.$;
-  const ADJECTIVE = { anger: "angry", disgust: "disgusted", fear: "afraid", happiness: "happy",
-                      sadness: "sad", surprise: "surprised", neutral: "neutral" };
-  const KEY = "borfeo.rater";
-  let rater = localStorage.getItem(KEY) || "", shownTrial = null, sentTrial = null, live = null;
-
-  function showRater() {
-    $("rater-id").value = rater;
-    $("rater-id").disabled = !!rater;
-    $("rater-save").hidden = !!rater;
-    $("rater-change").hidden = !rater;
-    $("who").textContent = rater ? "rater " + rater : "no rater id yet";
-  }
-  $("rater-form").addEventListener("submit", function (ev) {
-    ev.preventDefault();
-    const v = $("rater-id").value.trim();
-    if (!$("rater-id").checkValidity() || !v) { $("rating-msg").textContent = "a rater id is letters, digits or _.@- (up to 40)"; return; }
-    rater = v; localStorage.setItem(KEY, rater); showRater(); render();
-  });
-  $("rater-change").addEventListener("click", function () { rater = ""; localStorage.removeItem(KEY); showRater(); render(); });
+  let shownTrial = null, sentTrial = null, live = null;
+  const raterOf = B.raterId(function () { render(); }, function (text) { $("rating-msg").textContent = text; });
 
   function scale(emotion) {
     const block = document.createElement("div");
     block.className = "emotion-block";
     const h = document.createElement("h3");
-    h.textContent = ADJECTIVE[emotion] || emotion;
+    h.textContent = B.adjective(emotion);
     block.appendChild(h);
     const row = document.createElement("div");
     row.className = "scale";
@@ -56,9 +39,17 @@
   }
   setInterval(drawCountdown, 250);
 
+  // A run that asks which of two faces looks more <emotion> is rated on /compare.
+  function drawComparisonNote() {
+    const asks = !!(live && live.run.rater_page === "/compare");
+    $("compare-note").hidden = !asks;
+    if (asks) $("compare-emotion").textContent = B.adjective(live.run.emotion);
+  }
+
   function render() {
-    const r = live && live.ratings, form = $("rating-form");
+    const r = live && live.ratings, form = $("rating-form"), rater = raterOf();
     drawCountdown();
+    drawComparisonNote();
     if (!r || !r.awaiting) {
       form.hidden = true; shownTrial = null;
       if (live && B.ended(live.run)) {
@@ -86,7 +77,7 @@
     if (shownTrial !== r.trial) {
       shownTrial = r.trial;
       $("question").textContent = r.emotions.length === 1
-        ? "How " + (ADJECTIVE[r.emotion] || r.emotion) + " does the robot's face look?"
+        ? "How " + B.adjective(r.emotion) + " does the robot's face look?"
         : "How much does the robot's face look like each of these?";
       const box = $("scales");
       box.innerHTML = "";
@@ -104,13 +95,12 @@
       if (c) ratings[e] = Number(c.value);
     });
     const trial = shownTrial;
-    const res = await B.post("/api/ratings", { trial: trial, rater: rater, ratings: ratings });
+    const res = await B.post("/api/ratings", { trial: trial, rater: raterOf(), ratings: ratings });
     const msg = $("rating-msg");
     if (res.ok) { sentTrial = trial; msg.textContent = "Rating for trial " + trial + " counted."; msg.className = "msg"; }
     else { msg.textContent = res.data.error; msg.className = "msg error"; if (res.data.code === "duplicate" || res.data.code === "late") sentTrial = trial; }
     render();
   });
 
-  showRater();
   B.stream({ snapshot: function (s) { live = s; render(); }, live: function (l) { live = l; render(); } });
 })();

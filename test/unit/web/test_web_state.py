@@ -118,7 +118,8 @@ def test_the_printed_address_is_one_a_tablet_can_open():
     assert reachable_address("192.168.3.9", {"ROS_IP": "10.0.0.5"}) == "192.168.3.9"
     access = resolve_access("0.0.0.0", 8080, "lab-secret-1", public_host="10.0.0.5")
     assert access.links() == {"console": "http://10.0.0.5:8080/?token=lab-secret-1",
-                              "rate": "http://10.0.0.5:8080/rate?token=lab-secret-1", "reachable": True}
+                              "rate": "http://10.0.0.5:8080/rate?token=lab-secret-1",
+                              "compare": "http://10.0.0.5:8080/compare?token=lab-secret-1", "reachable": True}
     assert "<this machine's address>" in resolve_access("0.0.0.0", 8080, "lab-secret-1").url()
 
 
