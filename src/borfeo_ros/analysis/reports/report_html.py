@@ -32,6 +32,8 @@ from borfeo_ros.analysis.reports.report_model import (
     plot_partial_dependence,
     rebuild_optimizer,
 )
+from borfeo_ros.analysis.reports.report_preference import comparison_rows, is_preference, plot_preference, refit
+from borfeo_ros.analysis.reports.report_prior import started_from_html
 from borfeo_ros.analysis.reports.report_run import confirmed_best, counted, is_babble, summary
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.babble import reached
@@ -210,6 +212,7 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
         keys = [k_ for k_ in ("move", "settle", "score", "ask", "tell", "log", "trial") if k_ in s["timing_means"]]
         body.append("<p>mean per trial: %s</p>" % _e(", ".join("%s %.2f s" % (k_, s["timing_means"][k_])
                                                               for k_ in keys)))
+    body.append(started_from_html(run.meta))
 
     body.append("<h2>Convergence</h2>")
     body.append(_img_tag(figure_png(plot_convergence(run)), "convergence"))
@@ -256,8 +259,13 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
                     "(left), and the machine scorer's value for the same frames against it (right): where they "
                     "disagree, the scorer and people do not see the same face.</p>" % _e(run.emotion))
 
+    if is_preference(run):
+        body.extend(_preference_section(run, robot_file))
     body.append("<h2>What the model learned</h2>")
-    if with_model:
+    if is_preference(run):
+        body.append("<p class=\"note\">A preference run's model is the preference GP above, fitted to "
+                    "people's choices; no GP of scores was fitted.</p>")
+    elif with_model:
         t0 = time.monotonic()
         try:
             opt, space, notes = rebuild_optimizer(run, robot_file)
@@ -291,6 +299,36 @@ def run_page(run, robot_file=None, k=DEFAULT_TOP_K, min_distance=DEFAULT_MIN_DIS
     if run.notes:
         body.append("<h2>Notes</h2><ul>%s</ul>" % "".join("<li class=\"note\">%s</li>" % _e(n) for n in run.notes))
     return _page("borfeo run %s" % run.name, "\n".join(body))
+
+
+def _preference_section(run, robot_file):
+    """People's choices: each trial's fitted utility, the comparison graph, and per trial its partner
+    and the answers (objective preference, preference_blend)."""
+    body = ["<h2>People's choices</h2>"]
+    try:
+        proposer, notes = refit(run, robot_file)
+    except Exception as e:           # this section must never take the report down
+        run.notes.append("preference model: %s" % e)
+        return body + ["<p class=\"note\">The preference model could not be refitted: %s</p>" % _e(e)]
+    run.notes.extend(notes)
+    body.append(_img_tag(figure_png(plot_preference(run, proposer)), "utilities and comparisons"))
+    best = proposer.incumbent()
+    if best is not None:
+        body.append("<p>The final incumbent, best.yaml's best: trial %d, utility %s (%s), the highest "
+                    "posterior mean%s over %s.</p>" % (
+                        best["trial"], _e(_fmt(best["utility"])), counted(best["trial_comparisons"], "comparison"),
+                        " of the blend (%s)" % _e(_fmt(best["objective"])) if proposer.objective != "preference"
+                        else "", counted(best["n_comparisons"], "answer")))
+    rows = [[str(i), str(j) if j is not None else "\u2013", _e(answers) or "none in time",
+             (_e(_fmt(told)) if told is not None else "\u2013", "num"),
+             (_e(_fmt(fitted)) if fitted is not None else "not told", "num")]
+            for i, j, answers, told, fitted in comparison_rows(run, proposer)]
+    body.append(_table(rows, header=["trial", "compared with", "answers", "utility when told", "refitted utility"]))
+    body.append("<p>Each trial was shown beside one earlier trial and people chose the one that looks more "
+                "%s (trial: the new one, other: the earlier one, tie: about the same). The utilities are the "
+                "preference GP's posterior means, in units of its prior's spread, refitted here to every "
+                "answer of the log.</p>" % _e(run.emotion))
+    return body
 
 
 def babble_page(run, links=(), landmarks=None):

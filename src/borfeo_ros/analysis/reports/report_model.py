@@ -55,19 +55,11 @@ def resolve_robot_file(meta, run_dir, override=None):
                   % (f or ("robot %r" % name if name else "no robot")))
 
 
-def rebuild_optimizer(run, robot_file=None):
-    """(ExpressionOptimizer fitted to the run's ok trials, space, notes).
-
-    Uses the run's space, antagonist encoding, kappa and seed. ``n_initial``
-    is set to 0 so the GP is fitted however few trials there are (the model
-    does not depend on it; only the choice of the next point does) and the
-    acquisition is optimized by sampling (its next point is not needed).
-    Raises ReportError with a readable reason when it cannot be rebuilt.
-    """
+def run_space(run, robot_file=None):
+    """(ParameterSpace of the run, notes): its robot file (run.yaml's, or `robot_file`), space and
+    antagonist encoding; ReportError with a readable reason when it cannot be built."""
     from borfeo_ros.robot.robot_file import RobotFileError, load_robot
     from borfeo_ros.robot.space import ParameterSpace
-    from borfeo_ros.run.config import REMOVED_SETTINGS, RunConfig, RunConfigError
-    from borfeo_ros.run.optimizer import ExpressionOptimizer
 
     notes = []
     path, note = resolve_robot_file(run.meta, run.path, robot_file)
@@ -87,6 +79,22 @@ def rebuild_optimizer(run, robot_file=None):
         space = ParameterSpace(robot, run.meta.get("space", "symmetric"), run.meta.get("antagonists", "signed"))
     except ValueError as e:
         raise ReportError("parameter space: %s" % e) from None
+    return space, notes
+
+
+def rebuild_optimizer(run, robot_file=None):
+    """(ExpressionOptimizer fitted to the run's ok trials, space, notes).
+
+    Uses the run's space, antagonist encoding, kappa and seed. ``n_initial``
+    is set to 0 so the GP is fitted however few trials there are (the model
+    does not depend on it; only the choice of the next point does) and the
+    acquisition is optimized by sampling (its next point is not needed).
+    Raises ReportError with a readable reason when it cannot be rebuilt.
+    """
+    from borfeo_ros.run.config import REMOVED_SETTINGS, RunConfig, RunConfigError
+    from borfeo_ros.run.optimizer import ExpressionOptimizer
+
+    space, notes = run_space(run, robot_file)
     xs, ys = [], []
     for t in run.trials:
         if not is_ok(t):
