@@ -12,22 +12,13 @@ from borfeo.msg import ComparisonRequest
 from borfeo.srv import SubmitComparison, SubmitComparisonResponse
 from borfeo_ros.run.comparisons_collector import ComparisonCollector, ComparisonRefused
 from borfeo_wiring.web_comparisons_msg import REQUEST, SUBMIT
-from borfeo_wiring.web_ratings import AnswerService
+from borfeo_wiring.web_ratings import AnswerService, request_fields
 
 
 def request_msg(snapshot):
-    """The collector's snapshot as a ComparisonRequest (0 and '' where no pair is open)."""
-    last = snapshot.get("last_trial")
-    return ComparisonRequest(awaiting=bool(snapshot.get("awaiting")), trial=int(snapshot.get("trial") or 0),
-                             other=int(snapshot.get("other") or 0), emotion=snapshot.get("emotion") or "",
-                             trial_image=snapshot.get("trial_image") or "",
-                             other_image=snapshot.get("other_image") or "",
-                             min_raters=int(snapshot.get("min_raters") or 0),
-                             raters=list(snapshot.get("raters") or []),
-                             waiting_seconds=float(snapshot.get("waiting_s") or 0.0),
-                             timeout_seconds=float(snapshot.get("timeout_s") or 0.0),
-                             last_trial=-1 if last is None else int(last),
-                             last_outcome=snapshot.get("last_outcome") or "")
+    """The ComparisonCollector's snapshot as a ComparisonRequest (the photos '' where no pair is open)."""
+    return ComparisonRequest(other=int(snapshot.get("other") or 0), trial_image=snapshot.get("trial_image") or "",
+                             other_image=snapshot.get("other_image") or "", **request_fields(snapshot))
 
 
 class ComparisonService(AnswerService):

@@ -18,16 +18,20 @@ SUBMIT = "borfeo/submit_rating"
 REQUEST = "borfeo/rating_request"
 
 
-def request_msg(snapshot):
+def request_fields(snapshot):
+    """The fields a RatingRequest and a ComparisonRequest share, from an answer collector's snapshot
+    (0 and '' where nothing is open; last_trial -1: none yet)."""
     last = snapshot.get("last_trial")
-    return RatingRequest(awaiting=bool(snapshot.get("awaiting")), trial=int(snapshot.get("trial") or 0),
-                         emotion=snapshot.get("emotion") or "", emotions=list(snapshot.get("emotions") or []),
-                         min_raters=int(snapshot.get("min_raters") or 0),
-                         raters=list(snapshot.get("raters") or []),
-                         waiting_seconds=float(snapshot.get("waiting_s") or 0.0),
-                         timeout_seconds=float(snapshot.get("timeout_s") or 0.0),
-                         last_trial=-1 if last is None else int(last),
-                         last_outcome=snapshot.get("last_outcome") or "")
+    return dict(awaiting=bool(snapshot.get("awaiting")), trial=int(snapshot.get("trial") or 0),
+                emotion=snapshot.get("emotion") or "", min_raters=int(snapshot.get("min_raters") or 0),
+                raters=list(snapshot.get("raters") or []), waiting_seconds=float(snapshot.get("waiting_s") or 0.0),
+                timeout_seconds=float(snapshot.get("timeout_s") or 0.0), last_trial=-1 if last is None else int(last),
+                last_outcome=snapshot.get("last_outcome") or "")
+
+
+def request_msg(snapshot):
+    """The RatingCollector's snapshot as a RatingRequest."""
+    return RatingRequest(emotions=list(snapshot.get("emotions") or []), **request_fields(snapshot))
 
 
 def snapshot_from_msg(msg):

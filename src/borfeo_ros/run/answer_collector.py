@@ -63,6 +63,16 @@ def check_rater(rater, refusal=AnswerRefused) -> str:
     return rater
 
 
+def check_wait(min_raters, timeout):
+    """(min_raters, timeout) of a scorer that waits for people: at least 1 rater, a positive timeout
+    or None (wait as long as it takes); ValueError naming the setting otherwise."""
+    if int(min_raters) < 1:
+        raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
+    if timeout is not None and not float(timeout) > 0:
+        raise ValueError("rating_timeout must be positive (or unset: wait), got %r" % (timeout,))
+    return int(min_raters), None if timeout is None else float(timeout)
+
+
 @dataclass
 class Question:
     """The open question: the trial it is about, how many raters it needs, since when, for how long."""

@@ -23,6 +23,7 @@ proposer, which values the trial (preference_optimizer).
 from dataclasses import dataclass
 from typing import Callable, List, Optional, Sequence, Tuple
 
+from .answer_collector import check_wait
 from .comparisons_collector import ComparisonCollector, ComparisonsTimedOut
 from .objective import PREFERENCE, PREFERENCE_BLEND
 from .ports import Score
@@ -51,18 +52,13 @@ class ComparedScorer:
                  should_stop: Callable[[], bool] = lambda: False):
         if objective not in (PREFERENCE, PREFERENCE_BLEND):
             raise ValueError("objective must be %s or %s, got %r" % (PREFERENCE, PREFERENCE_BLEND, objective))
-        if int(min_raters) < 1:
-            raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
-        if timeout is not None and not float(timeout) > 0:
-            raise ValueError("rating_timeout must be positive (or unset: wait), got %r" % (timeout,))
+        self.min_raters, self.timeout = check_wait(min_raters, timeout)
         self.collector = collector
         self.machine_score = machine_score
         self.proposer = proposer
         self.log = log
         self.emotion = emotion
         self.objective = objective
-        self.min_raters = int(min_raters)
-        self.timeout = None if timeout is None else float(timeout)
         self.trial = trial
         self.images = images
         self.should_stop = should_stop

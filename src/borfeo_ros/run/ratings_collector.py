@@ -46,6 +46,7 @@ from .answer_collector import (
     Question,
     check_index,
     check_rater,
+    check_wait,
 )
 from .objective import OBJECTIVES, RATED_OBJECTIVES
 from .ports import Score
@@ -203,22 +204,17 @@ class RatedScorer:
         emotion_index(emotion)
         if not 0.0 <= float(human_weight) <= 1.0:
             raise ValueError("human_weight must be in 0..1, got %r" % (human_weight,))
-        if int(min_raters) < 1:
-            raise ValueError("min_raters must be at least 1, got %r" % (min_raters,))
+        self.min_raters, self.timeout = check_wait(min_raters, timeout)
         if objective not in OBJECTIVES:
             raise ValueError("human_objective must be one of %s, got %r" % (", ".join(OBJECTIVES), objective))
         if objective != "target" and not rate_all_emotions:
             raise ValueError("human_objective %s compares the target with the other emotions: it needs "
                              "rate_all_emotions" % objective)
-        if timeout is not None and not float(timeout) > 0:
-            raise ValueError("rating_timeout must be positive (or unset: wait), got %r" % (timeout,))
         self.collector = collector
         self.machine_score = machine_score
         self.emotion = emotion
         self.mode = mode
         self.human_weight = float(human_weight)
-        self.min_raters = int(min_raters)
-        self.timeout = None if timeout is None else float(timeout)
         self.emotions = list(EMOTIONS) if rate_all_emotions else [emotion]
         self.trial_index = trial_index
         self.should_stop = should_stop
