@@ -2,8 +2,9 @@
 
 Every Trial message names its run directory and its image (msg/Trial.msg),
 so the console never guesses which run a trial belongs to. The record in
-trials.jsonl carries more (ratings, the machine and human parts, every
-timing); the loop writes and fsyncs it before publishing the message, so
+trials.jsonl carries more (ratings; a compared trial's partner, people's
+choices and the preference model's utility; the machine and human parts,
+every timing); the loop writes and fsyncs it before publishing the message, so
 when a message arrives its record is on disk. `TrialsTail` reads a run's
 trials.jsonl from where its last read stopped: each trial costs one short
 read, however long the run (the console re-read the whole file per trial
@@ -24,7 +25,8 @@ from borfeo_ros.run.trial_log import TRIALS
 from .state import ConsoleState
 
 # What the console takes from a record beyond the Trial message.
-RECORD_FIELDS = ("image", "status", "failure", "failure_cause", "ratings", "human", "machine", "timings")
+RECORD_FIELDS = ("image", "status", "failure", "failure_cause", "ratings", "partner", "comparisons", "preference",
+                 "human", "machine", "timings")
 # ... and what it takes of a trial it has no message for (read when it follows a run
 # that had trials before it; best_objective and best_index it works out itself).
 CATCH_UP_FIELDS = ("index", "emotion", "phase", "objective", "scores", "values", "face_found") + RECORD_FIELDS

@@ -99,7 +99,10 @@ class WebServer:
         """Run `fn(*args)` on the server's loop, from any thread (fire and forget)."""
         if not self.running:
             raise ServerError("the web server is not running")
-        self._loop.call_soon_threadsafe(fn, *args)
+        try:
+            self._loop.call_soon_threadsafe(fn, *args)
+        except RuntimeError:    # the loop closed since the check: the server is stopping
+            raise ServerError("the web server is not running") from None
 
     def run_coroutine(self, coro: Coroutine) -> concurrent.futures.Future:
         """Schedule a coroutine on the server's loop from another thread."""

@@ -83,13 +83,13 @@ def wait_for_subscribers(pub, n=1, timeout=10.0):
     return pub.get_num_connections() >= n
 
 
-def optimize_client():
-    """The optimizer's action client, once its server is up (within 60 s)."""
+def optimize_client(action="/borfeo/optimize"):
+    """The action client of the optimizer on `action`, once its server is up (within 60 s)."""
     import actionlib
 
     from borfeo.msg import OptimizeAction
-    client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
-    assert client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize server"
+    client = actionlib.SimpleActionClient(action, OptimizeAction)
+    assert client.wait_for_server(rospy.Duration(60)), "no %s server" % action
     return client
 
 

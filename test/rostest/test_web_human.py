@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""objective human: a scripted rater rates every trial through the /rate page's form.
+"""People in the loop: objective human, a scripted rater rates every trial through the /rate
+page's form; and objective preference (test_web_preference.py), in the same launch.
 
 min_raters is 2: R1 rates on the page, R2 through the API. Around them the
 API refuses what it must (no trial awaiting, wrong trial, out of range,
@@ -10,8 +11,6 @@ end trials.jsonl holds exactly those ratings and objectives.
 import json
 import os
 import unittest
-import urllib.error
-import urllib.request
 
 import actionlib
 import rospy
@@ -20,7 +19,8 @@ from actionlib_msgs.msg import GoalStatus
 
 from borfeo.msg import OptimizeAction, OptimizeGoal, RatingRequest
 from rostest_utils import Latest
-from web_helpers import console_url, open_page, text, wait_for
+from test_web_preference import PreferenceObjective
+from web_helpers import call_json, open_page, text, wait_for
 
 N_TRIALS = 3
 PAGE_VALUES = [2, 7, 4]     # R1, through the form
@@ -28,14 +28,7 @@ API_VALUES = [3, 6, 1]      # R2, through POST /api/ratings
 
 
 def post_rating(trial, rater, ratings):
-    body = json.dumps({"trial": trial, "rater": rater, "ratings": ratings}).encode()
-    request = urllib.request.Request(console_url("/api/ratings"), data=body,
-                                     headers={"Content-Type": "application/json"})
-    try:
-        with urllib.request.urlopen(request, timeout=10) as r:
-            return r.status, json.loads(r.read())
-    except urllib.error.HTTPError as e:
-        return e.code, json.loads(e.read())
+    return call_json("/api/ratings", {"trial": trial, "rater": rater, "ratings": ratings})
 
 
 class HumanObjective(unittest.TestCase):
@@ -46,7 +39,6 @@ class HumanObjective(unittest.TestCase):
         return body["error"]
 
     def test_a_rated_run(self):
-        rospy.init_node("test_web_human")
         requests = Latest("/borfeo/rating_request", RatingRequest)
         client = actionlib.SimpleActionClient("/borfeo/optimize", OptimizeAction)
         self.assertTrue(client.wait_for_server(rospy.Duration(60)), "no /borfeo/optimize")
@@ -93,8 +85,7 @@ class HumanObjective(unittest.TestCase):
                 self.assertEqual(set(t["machine"]["scores"]), set(t["scores"]))
                 self.assertEqual(t["status"], "ok")
             # The console shows the same objectives.
-            with urllib.request.urlopen(console_url("/api/state"), timeout=10) as r:
-                shown = json.loads(r.read())["trials"]
+            shown = call_json("/api/state")[1]["trials"]
             self.assertEqual([round(s["objective"], 5) for s in shown], [round(t["objective"], 5) for t in trials])
             self.assertEqual([len(s["ratings"]) for s in shown], [2] * N_TRIALS)
         finally:
@@ -102,5 +93,13 @@ class HumanObjective(unittest.TestCase):
             console.quit()
 
 
+class PeopleInTheLoop(HumanObjective, PreferenceObjective):
+    """Both runs, one after the other, on web_human.test's one simulated face."""
+
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_web_human")
+
+
 if __name__ == "__main__":
-    rostest.rosrun("borfeo", "test_web_human", HumanObjective)
+    rostest.rosrun("borfeo", "test_web_human", PeopleInTheLoop)

@@ -1,27 +1,42 @@
 """Shared by the web rostests: the console's URL, a browser on it, the page's text."""
 
+import json
 import os
 import sys
 import time
+import urllib.error
+import urllib.request
 
 import rospy
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "unit"))
 from web_browser import new_browser, shows, text, wait_for  # noqa: E402  (test/unit/web_browser.py)
 
-__all__ = ["console_url", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
+__all__ = ["call_json", "console_url", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
 
 
-def console_url(path="/", timeout=60.0, token=None):
-    """web_node's URL once it listens (it is started on port 0 and says where); with
-    `token`, the URL a browser opens first behind it."""
+def console_url(path="/", timeout=60.0, token=None, node="/web_node"):
+    """The URL of web_node (`node`: its name) once it listens (it is started on port 0 and
+    says where); with `token`, the URL a browser opens first behind it."""
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline and not rospy.is_shutdown():
-        port = rospy.get_param("/web_node/bound_port", None)
+        port = rospy.get_param(node + "/bound_port", None)
         if port:
             return "http://127.0.0.1:%d%s%s" % (port, path, "?token=" + token if token else "")
         time.sleep(0.2)
-    raise AssertionError("web_node did not report its port within %.0f s" % timeout)
+    raise AssertionError("%s did not report its port within %.0f s" % (node, timeout))
+
+
+def call_json(path, body=None, node="/web_node"):
+    """(status, the JSON reply) of GET `path` (body None) or POST `body` to the console's API."""
+    data = None if body is None else json.dumps(body).encode()
+    request = urllib.request.Request(console_url(path, node=node), data=data,
+                                     headers={"Content-Type": "application/json"})
+    try:
+        with urllib.request.urlopen(request, timeout=10) as r:
+            return r.status, json.loads(r.read())
+    except urllib.error.HTTPError as e:
+        return e.code, json.loads(e.read())
 
 
 def open_page(path="/", token=None):

@@ -186,3 +186,9 @@ def test_work_is_handed_to_the_loop_from_other_threads(served):
     server.stop()
     with pytest.raises(ServerError, match="not running"):
         server.call_soon(on_loop, 8)
+    # A callback while the server stops: its loop closes after the check that it runs.
+    stopped, server._thread = server._thread, threading.current_thread()
+    with pytest.raises(ServerError, match="not running"):
+        server.call_soon(on_loop, 9)
+    server._thread = stopped
+    assert seen == [(7, "borfeo-web")]

@@ -17,10 +17,12 @@ def run_dir(tmp_path, name):
 
 
 def record(index, objective, rater="R1", status="ok"):
-    """A trials.jsonl line with what only the record has (the ratings)."""
+    """A trials.jsonl line with what only the record has (the ratings, people's choices)."""
     return {"index": index, "emotion": "sadness", "phase": "initial", "objective": objective,
             "status": status, "scores": {"sadness": objective or 0.0}, "values": [128] * 3,
-            "image": "images/trial_%04d.png" % index, "ratings": [{"rater": rater, "ratings": {"sadness": 4}}]}
+            "image": "images/trial_%04d.png" % index, "ratings": [{"rater": rater, "ratings": {"sadness": 4}}],
+            "partner": index - 1, "comparisons": [{"trial": index, "other": index - 1, "rater": rater,
+                                                   "choice": "tie"}]}
 
 
 def message(index, objective, directory):
@@ -94,6 +96,8 @@ def test_each_trial_is_appended_and_reads_only_the_lines_written_since(tmp_path,
     assert read == [1] * 40                     # each trial read its own line, and only it
     assert state.trial_count() == 40 and [t["index"] for t in state.trials_since(38)] == [38, 39]
     assert state.trial(7)["ratings"] == [{"rater": "R1", "ratings": {"sadness": 4}}]
+    assert (state.trial(7)["partner"], state.trial(7)["comparisons"]) == (
+        6, [{"trial": 7, "other": 6, "rater": "R1", "choice": "tie"}])
     assert [b["index"] for b in state.live()["best"]] == [39, 38, 37]
     assert "trial" in changes
 
