@@ -99,3 +99,12 @@ def test_pairwise_fit_refuses_a_study_without_comparisons(tmp_path, capsys):
     assert F.main([export, "-o", out]) == 2                    # auto, and neither kind of answer
     assert "neither responses/ratings.csv" in capsys.readouterr().err
     assert not os.path.exists(out)
+
+
+def test_pairwise_fit_refuses_a_manifest_without_the_seven_scores(tmp_path, capsys):
+    export = pair_export(tmp_path, n_per_target=8, n_participants=2)
+    path = os.path.join(export, "manifest.csv")
+    manifest = pd.read_csv(path)
+    manifest.drop(columns=["score_fear", "score_neutral"]).to_csv(path, index=False)
+    assert F.main([export, "-o", str(tmp_path / "model.json")]) == 2
+    assert "the manifest has no score_fear, score_neutral" in capsys.readouterr().err

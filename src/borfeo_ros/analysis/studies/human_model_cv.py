@@ -6,7 +6,7 @@ import datetime
 import numpy as np
 
 from borfeo_ros.analysis.studies.scores import SCORE_COLUMNS
-from borfeo_ros.run.human_model import HumanModel
+from borfeo_ros.run.human_model import HumanModel, HumanModelError
 
 ALPHAS = tuple(float(a) for a in np.logspace(-3, 3, 13))
 DEFAULT_FOLDS = 5
@@ -18,6 +18,14 @@ def stimulus_folds(n, k, seed):
     k = int(max(2, min(k, n)))
     perm = np.random.default_rng(seed).permutation(n)
     return [perm[i::k] for i in range(k)]
+
+
+def require_scores(manifest):
+    """HumanModelError unless the manifest has the seven score columns (the features)."""
+    missing = [c for c in SCORE_COLUMNS if c not in manifest.columns]
+    if missing:
+        raise HumanModelError("the manifest has no %s: export the study with this borfeo (export_stimuli "
+                              "writes the seven scores of every stimulus)" % ", ".join(missing))
 
 
 def fitted_model(scorer, study, models):

@@ -40,6 +40,7 @@ from borfeo_ros.analysis.studies.human_model_cv import (
     DEFAULT_FOLDS,
     HELPS_MARGIN,
     fitted_model,
+    require_scores,
     stimulus_folds,
     verdict_lines,
 )
@@ -71,10 +72,7 @@ def study_scorer(export_dir):
 def training_table(ratings, manifest):
     """One row per stimulus: the seven scores (features) and the seven mean ratings (rating_<emotion>)."""
     means = ratings.pivot_table(index="stimulus", columns="rated", values="rating", aggfunc="mean")
-    missing = [c for c in SCORE_COLUMNS if c not in manifest.columns]
-    if missing:
-        raise HumanModelError("the manifest has no %s: export the study with this borfeo (export_stimuli "
-                              "writes the seven scores of every stimulus)" % ", ".join(missing))
+    require_scores(manifest)
     m = manifest.set_index("stimulus")
     t = pd.DataFrame({c: pd.to_numeric(m[c], errors="coerce") for c in SCORE_COLUMNS})
     for e in EMOTIONS:

@@ -43,6 +43,7 @@ from borfeo_ros.analysis.studies.human_model_cv import (
     DEFAULT_FOLDS,
     HELPS_MARGIN,
     fitted_model,
+    require_scores,
     stimulus_folds,
     verdict_lines,
 )
@@ -137,8 +138,9 @@ def _best_alpha(c, train, cols, folds, seed):
     return float(ALPHAS[int(np.argmax(totals))])
 
 
-def emotion_comparisons(comparisons, manifest, emotion):
-    """The :class:`_Comparisons` asked about ``emotion`` among stimuli with machine scores, or None if none."""
+def emotion_comparisons(comparisons, manifest, emotion, notes=None):
+    """The :class:`_Comparisons` asked about ``emotion`` among stimuli with machine scores, or None if none;
+    the stimuli left out for want of scores are said in ``notes``."""
     g = comparisons[comparisons["target"] == emotion]
     if g.empty:
         return None
@@ -146,6 +148,9 @@ def emotion_comparisons(comparisons, manifest, emotion):
     stimuli = sorted(set(g["stimulus_a"]) | set(g["stimulus_b"]))
     x = np.array([[pd.to_numeric(m.at[s, c], errors="coerce") for c in SCORE_COLUMNS] for s in stimuli], float)
     ok = np.isfinite(x).all(axis=1)
+    if notes is not None and (~ok).any():
+        notes.append("%s: %d stimuli without machine scores left out with their comparisons: %s"
+                     % (emotion, int((~ok).sum()), ", ".join(s for s, k in zip(stimuli, ok) if not k)))
     stimuli = [s for s, k in zip(stimuli, ok) if k]
     index = {s: k for k, s in enumerate(stimuli)}
     g = g[g["stimulus_a"].isin(index) & g["stimulus_b"].isin(index)]
@@ -174,10 +179,11 @@ def _cross_validate(c, cols, folds, seed):
 
 def fit_pairwise_model(comparisons, manifest, scorer, folds=DEFAULT_FOLDS, seed=0, study=None, emotions=None):
     """(HumanModel, per-emotion report table, notes) from checked comparisons and the manifest."""
+    require_scores(manifest)
     rows, models, notes = [], {}, []
     all_cols = list(range(len(SCORE_COLUMNS)))
     for e in emotions or EMOTIONS:
-        c = emotion_comparisons(comparisons, manifest, e)
+        c = emotion_comparisons(comparisons, manifest, e, notes)
         if c is None:
             continue
         if len(c.stimuli) < MIN_STIMULI or len(c.y) == 0:
