@@ -2,7 +2,7 @@
 
 A test case of web_human.test (test_web_human.py runs it beside the rated run:
 one launch, one simulated face for both). The optimizer and console of the
-namespace pref run on the simulated Nikola with min_raters 2 and rating_timeout 6. Each trial after the
+namespace pref run on the simulated Nikola with min_raters 2 and rating_timeout 4. Each trial after the
 first is shown beside an earlier one; R1 and R2 answer by the scorer's score
 of the target emotion (the face holds the new pose while its pair waits; the
 earlier trial's score is in the console's trial list), as a person would by

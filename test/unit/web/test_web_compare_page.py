@@ -52,9 +52,16 @@ def tablet_size(driver, name):
                            {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": True})
 
 
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """A run directory with the trials' photos (rendered once for the module's tests)."""
+    folder = str(tmp_path_factory.mktemp("run"))
+    face_photos(folder, N_TRIALS)
+    return folder
+
+
 @pytest.fixture
-def site(tmp_path):
-    face_photos(str(tmp_path), N_TRIALS)
+def site(run_dir):
     state = ConsoleState()
     controls = PairControls(state)
     hub = EventHub(interval=0.05)
@@ -62,7 +69,7 @@ def site(tmp_path):
                        shutdown_timeout=0.5).start()
     connect(state, server, hub)
     state.run_started("sadness", N_TRIALS, "action")
-    state.set_run_dir(str(tmp_path))
+    state.set_run_dir(run_dir)
     browser = new_browser()
     yield server, state, controls, browser
     browser.quit()
