@@ -415,13 +415,16 @@ class OptimizationRun:
         return record, best_rule_record(RULE_CONFIRMED, int(self.settings.confirm_top), mean, n)
 
     def preference_best(self):
-        """(trial record, rule record) of a preference run's best: the proposer's incumbent, refitted to
-        every answer (the compared trial of the highest posterior utility, or blend); None before any answer."""
-        incumbent = self.optimizer.incumbent()
+        """(trials, best): a preference run's trials with each told one's objective refitted to every
+        answer (the rest as logged), and (trial record, rule record) of the proposer's incumbent (the
+        compared trial of the highest posterior utility, or blend), None before any answer."""
+        incumbent = self.optimizer.incumbent()       # refits
+        values = {i: self.optimizer.value_of(i) for i in self.optimizer.trials}
+        trials = [dict(t, objective=values[t["index"]]) if t["index"] in values else t for t in self.state.trials]
         if incumbent is None:
-            return None
-        return (self.state.trials_by_index()[incumbent["trial"]],
-                best_rule_record(RULE_PREFERENCE, incumbent=incumbent))
+            return trials, None
+        record = next(t for t in trials if t["index"] == incumbent["trial"])
+        return trials, (record, best_rule_record(RULE_PREFERENCE, incumbent=incumbent))
 
     def _spend_budget(self):
         while len(self.state.trials) < self.settings.n_trials:
