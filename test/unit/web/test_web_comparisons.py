@@ -12,7 +12,7 @@ import pytest
 
 from borfeo_web.access import resolve_access
 from borfeo_web.comparisons import COMPARISON_STATUS, check_comparison
-from borfeo_web.console import EventHub, connect, make_console_app
+from borfeo_web.console import ControlError, Controls, EventHub, connect, make_console_app
 from borfeo_web.server import WebServer
 from borfeo_web.state import ConsoleState
 from pair_controls import PairControls
@@ -144,3 +144,20 @@ def test_a_run_that_asks_for_ratings_points_raters_to_rate():
 
 def test_check_comparison_returns_the_answer_it_passes():
     assert check_comparison(answer(4, 2, rater="P07@lab", choice="tie")) == (4, 2, "P07@lab", "tie")
+
+
+class Unreachable(Controls):
+    def submit_comparison(self, trial, other, rater, choice):
+        raise ControlError("borfeo/submit_comparison failed: the optimizer died", 503)
+
+
+@pytest.mark.parametrize("controls, status, code", [(Controls(), 409, "not_awaiting"),
+                                                    (Unreachable(), 503, "unavailable")])
+def test_a_console_without_a_run_that_asks_says_so(controls, status, code):
+    server = WebServer(make_console_app(ConsoleState(), controls), resolve_access("127.0.0.1", 0),
+                       shutdown_timeout=0.5).start()
+    try:
+        got, reply = call(server, "/api/comparisons", answer(1, 0))
+        assert (got, reply["code"]) == (status, code) and reply["error"]
+    finally:
+        server.stop()
