@@ -30,7 +30,9 @@
     if (!chart) {
       chart = new uPlot({
         width: width, height: 260,
-        scales: { x: { time: false }, y: { range: [0, 1] } },
+        // 0..1 for the scores; a preference run's utility can leave it, and is shown whole
+        scales: { x: { time: false }, y: { range: function (u, lo, hi) {
+          return [lo === null ? 0 : Math.min(0, lo), hi === null ? 1 : Math.max(1, hi)]; } } },
         axes: [{ label: "trial", incrs: [1, 2, 5, 10, 20, 50, 100, 200, 500] }, { label: "objective" }],
         series: [{ label: "trial" },
                  { label: "objective", stroke: "#2f6fdf", width: 0, points: { show: true, size: 7, fill: "#2f6fdf" } },

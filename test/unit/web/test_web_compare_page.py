@@ -178,8 +178,10 @@ def test_each_answer_names_the_photo_on_the_side_chosen_and_a_reload_never_doubl
     shot(tablet, tmp_path, "web_compare_refused.png")
 
 
-def test_the_rating_page_and_the_console_point_raters_to_compare(site):
+def test_the_rating_page_and_the_console_point_raters_to_compare(site, tmp_path):
     server, state, controls, browser = site
+    state.set_links(server.access.links(server.port))
+    state.add_trial(dict(trial(0, -0.35), image="images/trial_000.png"))   # a utility below 0
     controls.open(1, 0)
     browser.get(server.local_url("/rate"))
     wait_for(browser, lambda d: d.find_element("id", "compare-note").is_displayed())
@@ -192,3 +194,5 @@ def test_the_rating_page_and_the_console_point_raters_to_compare(site):
     wait_for(browser, lambda d: text(d, "run-ratings").startswith(
         "trial 1 and trial 0 await comparisons: 0 of 1 raters"), message=text(browser, "run-ratings"))
     assert text(browser, "tablet-title") == "The raters' tablet: comparisons"
+    assert text(browser, "rate-url").endswith("/compare")
+    shot(browser, tmp_path, "web_console_compare.png")
