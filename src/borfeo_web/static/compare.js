@@ -29,7 +29,8 @@
   setInterval(drawCountdown, 250);
 
   function showPair(c) {
-    const onLeft = trialOnLeft(c.trial, c.other), query = "?run=" + live.generation;
+    // The photos are cached for an hour: a query naming the run keeps another run's trial i out.
+    const onLeft = trialOnLeft(c.trial, c.other), query = "?run=" + encodeURIComponent(live.run.run_dir || live.generation);
     const placed = onLeft ? [["trial", c.images[0]], ["other", c.images[1]]]
                           : [["other", c.images[1]], ["trial", c.images[0]]];
     SIDES.forEach(function (side, n) {
