@@ -262,6 +262,7 @@ def main(argv=None):
     ap.add_argument("--budgets", default=",".join(map(str, BUDGETS)), help="judgments at which picks are compared")
     ap.add_argument("--resume", action="store_true", help="keep the runs already in <out>/runs.jsonl")
     ap.add_argument("--quick", action="store_true", help="1 seed, fear, 20 judgments (budgets 10,20)")
+    ap.add_argument("--report-only", action="store_true", help="print the figures of <out>/runs.jsonl, run nothing")
     args = ap.parse_args(argv)
     if args.quick:
         args.emotions, args.seeds, args.budgets = "fear", 1, "10,20"
@@ -274,13 +275,15 @@ def main(argv=None):
     os.makedirs(args.out, exist_ok=True)
     path = os.path.join(args.out, "runs.jsonl")
     records = []
-    if args.resume and os.path.isfile(path):
+    if (args.resume or args.report_only) and os.path.isfile(path):
         with open(path) as f:
             records = [r for r in map(json.loads, f) if len(r["picks"]) >= n]
     elif os.path.exists(path):
         os.remove(path)
     done = {(r["emotion"], r["loop"], r["seed"]) for r in records}
     t0 = time.time()
+    if args.report_only:
+        return report(records, budgets, args, t0)
     bb = common.BlackBox(lock_face_box=True)
     panel = human_model.Panel(bb, weights={e: WEIGHTS[e] for e in emotions})
     loops = {"likert": likert_loop, "preference": preference_loop}
@@ -308,6 +311,11 @@ def main(argv=None):
                 print("%-9s seed %2d %-10s latent of the pick at %s: %s (%.0f s)"
                       % (e, seed, loop, "/".join(map(str, budgets)),
                          " ".join("%.2f" % (1 + 6 * picks[b - 1]) for b in budgets), rec["seconds"]), flush=True)
+    return report(records, budgets, args, t0)
+
+
+def report(records, budgets, args, t0):
+    """Print the figures of ``records`` and write <out>/summary.json; returns 0."""
     table, reach = summarize(records, budgets)
     print("\nLatent judgment (1 + 6 u, the panel's noise-free 1..7) of each loop's pick, mean +- 95% interval:\n")
     print_tables(table, reach)
