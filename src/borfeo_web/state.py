@@ -411,6 +411,8 @@ class ConsoleState:
                       "values": t.get("values"), "image": "/api/trials/%d/image" % t["index"]
                       if t.get("image") else None} for t in best],
             "actuator": self._actuator, "scores": self._scores, "ratings": ratings, "comparison": comparison,
+            "comparison_last": None if self._comparison.get("last_trial") is None else {
+                "trial": self._comparison["last_trial"], "outcome": self._comparison.get("last_outcome")},
             "last_error": dict(self._error, age_s=round(now - self._error["time"], 1)) if self._error else None,
             "links": dict(self._links),
             "camera": {"seq": self._camera["seq"], "stamp": self._camera["stamp"],

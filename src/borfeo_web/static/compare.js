@@ -53,6 +53,10 @@
     if (!c) {
       $("pair").hidden = true;
       shownKey = null;
+      const last = live && live.comparison_last;
+      if (last && last.outcome === "timed out") {
+        say("Trial " + last.trial + "'s pair closed before enough raters had answered: it is not counted.", true);
+      }
       if (live && B.ended(live.run)) {
         $("pair-title").textContent = "The run is over";
         $("question").textContent = OVER[live.run.status] + " Thank you for comparing!";

@@ -13,6 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
+from borfeo_ros.run.comparisons_collector import ComparisonsTimedOut
 from borfeo_web.access import resolve_access
 from borfeo_web.console import EventHub, connect, make_console_app
 from borfeo_web.server import WebServer
@@ -22,7 +23,7 @@ from test_web_api import trial
 from web_browser import new_browser, text, wait_for
 
 SHOTS = os.environ.get("BORFEO_SHOTS")      # a folder: keep the screenshots there (docs/images takes them)
-N_TRIALS = 9
+N_TRIALS = 10
 TABLET = {"portrait": (768, 1024), "landscape": (1024, 768)}
 PROTOTYPES = ("sadness", "happiness", "surprise", "anger", "fear", "disgust")
 
@@ -176,6 +177,16 @@ def test_each_answer_names_the_photo_on_the_side_chosen_and_a_reload_never_doubl
     assert "finished" in text(tablet, "pair-msg") and not any(buttons_enabled(tablet))
     assert [c for c in controls.counted if c[2] == "R2"] == []
     shot(tablet, tmp_path, "web_compare_refused.png")
+
+    # A pair too few raters answered in time: the page says it is not counted.
+    controls.publish = True
+    controls.open(9, 5, timeout_s=0.2)
+    shows_pair(tablet, 9, 5)
+    with pytest.raises(ComparisonsTimedOut):
+        controls.collector.wait_for(9)
+    wait_for(tablet, lambda d: "Trial 9's pair closed before enough raters had answered" in text(d, "pair-msg"),
+             message=text(tablet, "pair-msg"))
+    assert not tablet.find_element("id", "pair").is_displayed()
 
 
 def test_the_rating_page_and_the_console_point_raters_to_compare(site, tmp_path):

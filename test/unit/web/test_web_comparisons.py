@@ -96,6 +96,7 @@ def test_every_refusal_of_the_run_keeps_its_code_and_the_pair_goes_on(site):
 def test_the_state_carries_the_pair_its_photos_raters_needed_and_time_left(site, tmp_path):
     server, state, controls, clock = site
     assert call(server, "/api/state")[1]["comparison"] is None
+    assert call(server, "/api/state")[1]["comparison_last"] is None
     state.run_started("fear", 5, "action")
     os.makedirs(str(tmp_path / "images"))
     for i in (0, 2):
@@ -126,6 +127,7 @@ def test_the_state_carries_the_pair_its_photos_raters_needed_and_time_left(site,
     controls.close()
     s = call(server, "/api/state")[1]
     assert s["comparison"] is None and s["run"]["rater_page"] == "/compare"
+    assert s["comparison_last"] == {"trial": 2, "outcome": "cancelled"}
     assert call(server, "/api/trials/2/image")[0] == 404     # no longer asked about, not yet written
     controls.open(3, 2)     # without a timeout it waits as long as it takes
     assert call(server, "/api/state")[1]["comparison"]["remaining_s"] is None
