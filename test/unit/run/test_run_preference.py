@@ -5,15 +5,19 @@ import threading
 import time
 
 import pytest
+import yaml
 
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.compared_scorer import ComparedScorer
 from borfeo_ros.run.comparisons_collector import ComparisonCollector
+from borfeo_ros.run.config import RunConfig
 from borfeo_ros.run.loop import OptimizationRun, RunSettings
 from borfeo_ros.run.preference_optimizer import PreferenceProposer, answers_of, blend_value, utility_unit
+from borfeo_ros.run.runner import RunEvents, Runner
 from borfeo_ros.run.trial_log import RunLog, read_trials
 from rigs import AnalyticFace, InstantRobot
 from test_run_loop import PEAK, ROBOT, SPACE
+from test_run_runner import SCORER, library_at
 
 SAD = EMOTIONS.index("sadness")
 FACE = AnalyticFace(ROBOT, SPACE, PEAK)
@@ -151,3 +155,61 @@ def test_the_proposer_refuses_a_setting_it_cannot_run():
                           ({"weight": 1.5}, "preference_weight")]:
         with pytest.raises(ValueError, match=words):
             PreferenceProposer(SPACE, "sadness", **kwargs)
+
+
+class AnswerEveryPair(threading.Thread):
+    """Rater R1 answers every pair that opens with `choose(snapshot)`."""
+
+    def __init__(self, collector, choose):
+        super().__init__(daemon=True)
+        self.collector, self.choose = collector, choose
+        self.stop = threading.Event()
+
+    def run(self):
+        while not self.stop.is_set():
+            snap = self.collector.snapshot()
+            if snap["awaiting"] and not snap["raters"]:
+                assert os.path.isfile(os.path.join(self.run_dir, snap["trial_image"]))
+                assert os.path.isfile(os.path.join(self.run_dir, snap["other_image"]))
+                self.collector.submit(snap["trial"], snap["other"], "R1", self.choose(snap))
+            time.sleep(0.002)
+
+
+def runner_preference_run(root, n_trials, choose, **settings):
+    """A Runner's preference run of `n_trials` on the analytic face, every pair answered by R1 with
+    `choose(snapshot)`; its RunResult."""
+    runner = Runner(RunConfig(settle=0.0, robot_retry_wait=0.0, n_trials=n_trials, objective="preference",
+                              **settings), ROBOT, str(root), library_at)
+    plan = runner.prepare("sadness")
+    assert plan.cfg.confirm_trials == 0 and not plan.prior
+    collector = ComparisonCollector()
+    rater = AnswerEveryPair(collector, choose)
+    events = RunEvents()
+
+    def running(run_dir, trials_done=0):
+        rater.run_dir = run_dir
+        rater.start()
+
+    events.running = running
+    robot = InstantRobot(ROBOT.neutral)
+    try:
+        return runner.run(plan, robot, FACE(robot), comparisons=collector, scorer=SCORER, events=events)
+    finally:
+        rater.stop.set()
+
+
+def test_a_runner_s_preference_run_keeps_the_final_incumbent_as_its_best(tmp_path):
+    result = runner_preference_run(tmp_path, 5, lambda snap: "other")   # the earlier face always looks sadder
+    assert result.outcome == "done"
+    trials, _ = read_trials(result.run_dir)
+    assert [len(t["comparisons"]) for t in trials] == [0, 1, 1, 1, 1]
+    best = result.best
+    assert best["index"] == 0 and best["rule"]["rule"] == "preference_incumbent"
+    assert best["rule"]["n_comparisons"] == 4 and best["objective"] == best["rule"]["refitted_objective"]
+    # the runners-up are ranked by their utility refitted to every answer, not by the one logged when told
+    assert best["observed_objective"] == best["objective"] != trials[0]["objective"]
+    ranked = [t["objective"] for t in best["top_k"]]
+    assert ranked == sorted(ranked, reverse=True) and len(ranked) > 1
+    assert result.best_trial["index"] == 0 and result.saved == [] and "utility" in result.why
+    with open(os.path.join(result.run_dir, "best.yaml")) as f:
+        assert yaml.safe_load(f)["rule"]["utility"] == best["rule"]["utility"]
