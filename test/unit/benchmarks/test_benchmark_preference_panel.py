@@ -1,24 +1,14 @@
 """benchmarks/preference_panel.py: its simulated raters answer as defined, and its quick run prints every figure
 for both loops (the figures themselves are the benchmark's, not checked here)."""
-import importlib.util
 import json
 import os
 
 import numpy as np
 import pytest
 
-from helpers import REPO
+from helpers import load_benchmark
 
-
-def _benchmark():
-    path = os.path.join(REPO, "benchmarks", "preference_panel.py")
-    spec = importlib.util.spec_from_file_location("preference_panel_under_test", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-PP = _benchmark()
+PP = load_benchmark("preference_panel")
 
 
 def test_a_rater_compares_on_their_own_scale_so_bias_and_drift_cancel_and_close_faces_tie():

@@ -1,23 +1,12 @@
 """The sample-efficiency benchmark's trials-to-threshold figure and its
 bootstrap interval (benchmarks/sample_efficiency.py): the issue's targets
 are read from them, so they are checked on curves whose answer is known."""
-import importlib.util
-import os
 
 import numpy as np
 
-from helpers import REPO
+from helpers import load_benchmark
 
-
-def _benchmark():
-    path = os.path.join(REPO, "benchmarks", "sample_efficiency.py")
-    spec = importlib.util.spec_from_file_location("sample_efficiency_under_test", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-SE = _benchmark()
+SE = load_benchmark("sample_efficiency")
 
 
 def _step_curve(n, at, low=0.1, high=0.9):
