@@ -63,12 +63,14 @@ def expression_library(robot):
 class BlackBox:
     """values (35) -> simulated frame -> scorer -> scores; counts its evaluations."""
 
-    def __init__(self, camera=None, backend="minixception", space_name="symmetric", lock_face_box=False):
+    def __init__(self, camera=None, backend="minixception", space_name="symmetric", lock_face_box=False,
+                 face_config=None):
         from borfeo_ros.scoring import make_backend
         from borfeo_ros.simface import FaceRenderer
         self.camera = dict(DEFAULT_CAMERA, **(camera or {}))
         self.robot, self.space = robot_and_space(space_name)
-        self.face = FaceRenderer(self.robot, **self.camera)
+        # face_config: a face file or its dict (None: config/nikola_face.yaml), e.g. one with a twin as its base face
+        self.face = FaceRenderer(self.robot, face_config, **self.camera)
         self.backend = make_backend(backend, num_threads=1)
         self.face_box = None
         if lock_face_box:
@@ -87,13 +89,7 @@ class BlackBox:
         """A robot whose actuators wore: every actuator -> AU gain of the
         simulated face times a factor drawn uniformly from [1 - amount, 1 + amount / 2]
         (seeded; the same for every run). Returns the factors."""
-        if not 0.0 <= float(amount) < 1.0:
-            raise ValueError("wear amount must be in [0, 1), got %r" % (amount,))
-        import numpy as np
-        rng = np.random.default_rng(seed)
-        f = rng.uniform(1.0 - amount, 1.0 + amount / 2.0, size=len(self.face.actuation.terms))
-        for t, k in zip(self.face.actuation.terms, f):
-            t.gain *= float(k)
+        f = self.face.actuation.wear_out(amount, seed)
         self.wear = {"amount": float(amount), "seed": int(seed), "factors": [round(float(k), 3) for k in f]}
         return f
 

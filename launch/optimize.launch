@@ -2,7 +2,7 @@
   <!-- The whole job: roslaunch borfeo optimize.launch emotion:=sadness
        (or mode:=babble n_trials:=200: no emotion, trials for every emotion's later runs).
        The launch ends when the run ends. -->
-  <arg name="mode" default="optimize" doc="optimize: a run for emotion (or goals); babble: no emotion, the six prototypes then a seeded Sobol sequence over the space, every trial's seven scores kept for prior_runs:=auto and rosrun borfeo self_model, nothing saved to the expression library (docs/self_model.md)"/>
+  <arg name="mode" default="optimize" doc="optimize: a run for emotion (or goals); babble: no emotion, the six prototypes then a seeded Sobol sequence over the space, every trial's seven scores kept for a later run's prior:=auto and rosrun borfeo self_model, nothing saved to the expression library (docs/self_model.md)"/>
   <arg name="emotion" default="none" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; none: wait for actionlib goals on /borfeo/optimize"/>
   <arg name="n_trials" default="100" doc="trials per run, the initial ones included (100, as in the paper)"/>
   <arg name="n_initial" default="7" doc="space-filling (Latin hypercube) trials before the GP guides the search, after the prototype (the paper: 10; docs/benchmarks.md)"/>
@@ -15,14 +15,16 @@
   <arg name="extend_to" default="0" doc="with resume: lengthen the run to this many trials (0: as it was planned)"/>
   <arg name="save" default="better" doc="the expression library: better (a finished run whose best beats the saved entry, same scorer and objective) | always | never"/>
   <arg name="space" default="symmetric" doc="symmetric (the paper's) | asymmetric"/>
-  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); mix (a weighted blend of emotions, see mix) | imitate (a profile of seven scores, see profile); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model)"/>
+  <arg name="objective" default="target" doc="target | normalized | margin (machine scores); mix (a weighted blend of emotions, see mix) | imitate (a profile of seven scores, see profile); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model); preference (people choose which of two faces, the new trial and an earlier one, looks more so, on the console's /compare page) | preference_blend (that with the machine score, mixed by preference_weight)"/>
   <arg name="mix" default="none" doc="objective mix: EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4), positive weights scaled to sum to 1; the run's emotion is the highest-weighted one (leave emotion out); none: no mix"/>
   <arg name="profile" default="none" doc="objective imitate: seven scores anger,disgust,fear,happiness,sadness,surprise,neutral of a person's photo as this scorer scores it; the objective is 1 - their total variation distance to the face's; none: no profile"/>
   <arg name="human_model" default="none" doc="objective human_model: the model file of rosrun borfeo fit_human_model (made for this scorer); none: no model"/>
   <arg name="human_objective" default="target" doc="objective human/blend: target | normalized | margin of the rated emotions (normalized and margin need rate_all_emotions)"/>
   <arg name="human_weight" default="0.5" doc="objective blend: weight of the mean rating, mapped (r - 1) / 6, against the machine score"/>
-  <arg name="min_raters" default="1" doc="objective human/blend: raters per trial before the face moves on"/>
-  <arg name="rating_timeout" default="0" doc="objective human/blend: s to wait for min_raters (0: wait); a timeout is a failed trial, not told to the model"/>
+  <arg name="preference_partner" default="eubo" doc="objective preference/preference_blend: the earlier trial a new one is compared with: eubo (the one of the highest expected utility of the better of the two) | incumbent (the best so far)"/>
+  <arg name="preference_weight" default="0.5" doc="objective preference_blend: w in (1 - w) * machine score + w * Phi(utility)"/>
+  <arg name="min_raters" default="1" doc="objective human/blend/preference/preference_blend: raters per trial (or pair) before the face moves on"/>
+  <arg name="rating_timeout" default="0" doc="objective human/blend/preference/preference_blend: s to wait for min_raters (0: wait); a timeout is a failed trial, not told to the model"/>
   <arg name="rate_all_emotions" default="false" doc="objective human/blend: raters rate all seven emotions, not only the target"/>
   <arg name="web" default="false" doc="true: start the live web console (web.launch) beside the run"/>
   <arg name="web_host" default="127.0.0.1" doc="web:=true: address to bind (0.0.0.0: the LAN, behind a printed access token)"/>
@@ -38,7 +40,9 @@
   <arg name="gp_prior" default="dim_scaled" doc="dim_scaled: the GP fitted by MAP with length-scale and noise priors for the first gp_prior_until trials (docs/benchmarks.md); none: maximum likelihood throughout (the paper's)"/>
   <arg name="objective_warp" default="auto" doc="logit: the GP models the logit of the objective on its 0..1 (margin: -1..1) range, so faces that all score near 0 still differ (docs/benchmarks.md); none: the objective itself (the paper's); auto: logit for the scorer's objectives, none for people's ratings"/>
   <arg name="confirm_top" default="3" doc="the last trials of the budget re-film this many best candidates by the model's mean; the best re-filmed is the run's best (0: the best single observed trial)"/>
-  <arg name="prior_runs" default="none" doc="warm start: earlier run directories (comma separated) or auto (every run under runs_root of this robot file, space, scorer and face lock, of any emotion: each trial valued for this run from its scores) told to the model first; none: a cold start"/>
+  <arg name="prior" default="auto" doc="warm start: auto (every run under runs_root of this robot file, space, scorer and face lock, of any emotion: each trial valued for this run from its scores; a cold start when there is none) | none (a cold start) | earlier run directories (comma separated, each must match); told to the model first"/>
+  <arg name="prior_max_trials" default="300" doc="the most earlier trials told to the model: the best half for this run's objective, the rest spread over the space (a fit's cost grows with their cube: docs/benchmarks.md); 0: all of them"/>
+  <arg name="prior_check_after" default="5" doc="after this many of the run's own trials their objectives are tested against what the earlier trials predicted; a face that changed since drops them and the run goes on as from a cold start (0: never tested)"/>
   <arg name="face_lock" default="auto" doc="lock the face box found at neutral for the run (no face lost to the detector at extreme poses; every frame checked against neutral): on | off | auto (on when the robot file's head axes are all fixed)"/>
   <arg name="robot_file" default="config/nikola.yaml" doc="the robot description (axes, limits, safety rules); relative paths are taken from the borfeo package"/>
   <arg name="move_duration" default="0" doc="s per move between poses; 0: the robot file's controller.move_duration (Nikola: 0.8 s, the published 0.5-1 s)"/>
@@ -122,12 +126,16 @@
     <param name="gp_prior" value="$(arg gp_prior)"/>
     <param name="objective_warp" value="$(arg objective_warp)"/>
     <param name="confirm_top" value="$(arg confirm_top)"/>
-    <param name="prior_runs" value="$(eval '' if arg('prior_runs') in ('none', '') else arg('prior_runs'))"/>
+    <param name="prior" value="$(arg prior)"/>
+    <param name="prior_max_trials" value="$(arg prior_max_trials)"/>
+    <param name="prior_check_after" value="$(arg prior_check_after)"/>
     <param name="face_lock" value="$(arg face_lock)"/>
     <param name="robot_file" value="$(arg robot_file)"/>
     <param name="human_objective" value="$(arg human_objective)"/>
     <param name="human_weight" value="$(arg human_weight)"/>
     <param name="human_model" value="$(eval '' if arg('human_model') in ('none', '') else arg('human_model'))"/>
+    <param name="preference_partner" value="$(arg preference_partner)"/>
+    <param name="preference_weight" value="$(arg preference_weight)"/>
     <param name="min_raters" value="$(arg min_raters)"/>
     <param name="rating_timeout" value="$(arg rating_timeout)"/>
     <param name="rate_all_emotions" value="$(arg rate_all_emotions)"/>

@@ -112,7 +112,7 @@ class OptimizeRuns(unittest.TestCase):
     def test_3_resume_after_a_crash_loses_and_repeats_nothing(self):
         victim = subprocess.Popen(["rosrun", "borfeo", "optimizer_node", "__name:=victim", "_emotion:=happiness",
                                    "_n_trials:=8", "_n_initial:=3", "_settle:=0.1", "_n_frames:=2", "_report:=false",
-                                   "_runs_root:=" + self.root])
+                                   "_prior:=none", "_runs_root:=" + self.root])
         try:
             self.trials.clear()
             got = self.trials.wait_for(lambda m: m.emotion == "happiness" and m.index >= 3, 120)
@@ -231,7 +231,7 @@ class OptimizeRuns(unittest.TestCase):
 
     def test_8_a_one_run_node_writes_its_report_and_exits_with_the_outcome(self):
         proc = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=oneshot", "_emotion:=Surprise",
-                               "_n_trials:=3", "_n_initial:=1", "_settle:=0.1", "_n_frames:=2",
+                               "_n_trials:=3", "_n_initial:=1", "_settle:=0.1", "_n_frames:=2", "_prior:=none",
                                "_runs_root:=" + self.root], timeout=300)
         self.assertEqual(proc.returncode, 0)
         run_dir = max(glob.glob(os.path.join(self.root, "surprise_*")), key=os.path.getmtime)
@@ -259,7 +259,7 @@ class OptimizeRuns(unittest.TestCase):
         with open(os.path.join(other, "run.yaml"), "w") as f:
             yaml.safe_dump(stored, f)
         bad = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
-                              "_prior_runs:=" + other, "_runs_root:=" + self.root], timeout=60,
+                              "_prior:=" + other, "_runs_root:=" + self.root], timeout=60,
                              stderr=subprocess.PIPE, stdout=subprocess.PIPE)
         shutil.rmtree(os.path.dirname(other), ignore_errors=True)
         self.assertEqual(bad.returncode, 2)
@@ -267,12 +267,12 @@ class OptimizeRuns(unittest.TestCase):
         self.assertEqual(set(glob.glob(os.path.join(self.root, "*_*"))), before)
         proc = subprocess.run(["rosrun", "borfeo", "optimizer_node", "__name:=warm", "_emotion:=sadness",
                                "_n_trials:=3", "_n_initial:=2", "_settle:=0.1", "_n_frames:=2", "_report:=false",
-                               "_save:=never", "_prior_runs:=" + earlier, "_runs_root:=" + self.root], timeout=300)
+                               "_save:=never", "_prior:=" + earlier, "_runs_root:=" + self.root], timeout=300)
         self.assertEqual(proc.returncode, 0)
         run_dir = max(glob.glob(os.path.join(self.root, "sadness_*")), key=os.path.getmtime)
         with open(os.path.join(run_dir, "run.yaml")) as f:
             run = yaml.safe_load(f)
-        self.assertEqual(run["prior_runs"], earlier)
+        self.assertEqual(run["prior"], earlier)
         self.assertEqual(run["prior_trials"]["runs"][0]["dir"], earlier)
         self.assertEqual(run["prior_trials"]["trials"], n_ok)
         # With the earlier trials told, the model guides from the first new trial

@@ -19,6 +19,7 @@ from .babble import MODE_BABBLE, MODES, TARGETS
 from .objective import (
     MODEL_OBJECTIVES,
     OBJECTIVES,
+    PREFERENCE_OBJECTIVES,
     RATED_OBJECTIVES,
     VECTOR_OBJECTIVES,
     objective_range,
@@ -39,6 +40,11 @@ KAPPA_EXPLOIT_DEFAULT = 0.5
 KAPPA_EXPLOIT_FROM_DEFAULT = 30
 N_INITIAL_DEFAULT = 7
 THOMPSON_EVERY_DEFAULT = 3
+# The warm start (docs/running.md): its values besides run directories, and how many earlier trials it tells.
+PRIOR_AUTO = "auto"
+PRIOR_NONE = "none"
+PRIOR_MAX_TRIALS_DEFAULT = 300
+PRIOR_CHECK_AFTER_DEFAULT = 5
 
 
 class RunConfigError(ValueError):
@@ -58,7 +64,9 @@ def _setting(default, doc, kept=False, before=_NOT_GIVEN):
     return field(default=default, metadata=meta)
 
 
-OBJECTIVE_NAMES = OBJECTIVES + VECTOR_OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES
+OBJECTIVE_NAMES = OBJECTIVES + VECTOR_OBJECTIVES + RATED_OBJECTIVES + MODEL_OBJECTIVES + PREFERENCE_OBJECTIVES
+# objective preference: how the earlier trial a new one is compared with is chosen (preference.PARTNER_METHODS).
+PREFERENCE_PARTNERS = ("eubo", "incumbent")
 SAVE_RULES = ("better", "always", "never")
 FACE_LOCK_RULES = ("auto", "on", "off")
 # Settings a run.yaml may still have, removed from the optimizer: the value it runs,
@@ -79,8 +87,8 @@ class RunConfig:
 
     mode: str = _setting("optimize", "optimize (a run for one emotion) | babble (no emotion: the six prototypes, "
                                      "then a seeded Sobol sequence over the space; every trial keeps its seven "
-                                     "scores for prior_runs and self_model, nothing is saved to the expression "
-                                     "library; docs/self_model.md)", kept=True, before="optimize")
+                                     "scores for the warm start (prior) and self_model, nothing is saved to the "
+                                     "expression library; docs/self_model.md)", kept=True, before="optimize")
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
@@ -119,15 +127,25 @@ class RunConfig:
                                                      "candidates by posterior mean; the best re-filmed is the "
                                                      "run's best (0: the best observed trial)",
                                 kept=True, before=0)
-    prior_runs: str = _setting("", "warm start: run directories (comma separated) or auto (every run under the "
-                                   "runs root of this robot file, space, scorer and face lock, of any emotion: "
-                                   "each trial valued for this run from its scores) told to the model first",
-                               kept=True)
+    prior: str = _setting(PRIOR_AUTO, "warm start: auto (every run under the runs root of this robot file, "
+                                      "space, scorer and face lock, of any emotion: each trial valued for this "
+                                      "run from its scores; a cold start when there is none) | none | run "
+                                      "directories (comma separated); told to the model first",
+                          kept=True, before=PRIOR_NONE)
+    prior_max_trials: int = _setting(PRIOR_MAX_TRIALS_DEFAULT, "the most earlier trials told to the model: the "
+                                     "best half for this run's objective, the rest spread over the space "
+                                     "(prior_runs.subsample; 0: all of them)", kept=True, before=0)
+    prior_check_after: int = _setting(PRIOR_CHECK_AFTER_DEFAULT, "after this many of the run's own trials, "
+                                      "their objectives are tested against what the earlier trials "
+                                      "predicted; a face that changed drops the earlier trials (0: never "
+                                      "tested)", kept=True, before=0)
     face_lock: str = _setting("auto", "lock the face box found at neutral for the run: on | off | auto (on when "
                                       "the robot file says the head does not move)", kept=True, before="off")
     objective: str = _setting("target", "target | normalized | margin | mix (a weighted blend of emotions, see "
                                         "mix) | imitate (a seven-score profile, see profile) | human | blend "
-                                        "(people's ratings with the machine score) | human_model", kept=True)
+                                        "(people's ratings with the machine score) | human_model | preference (people "
+                                        "choose between the new face and an earlier one) | preference_blend "
+                                        "(that with the machine score)", kept=True)
     mix: str = _setting("", "objective mix: EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4; positive "
                             "weights, scaled to sum to 1); the objective is the weighted sum of the scores, "
                             "the run's emotion the highest-weighted one", kept=True, before="")
@@ -138,8 +156,16 @@ class RunConfig:
     human_objective: str = _setting("target", "objective human/blend: target | normalized | margin of the "
                                               "ratings", kept=True)
     human_weight: float = _setting(0.5, "objective blend: weight of the mean rating", kept=True)
-    min_raters: int = _setting(1, "objective human/blend: raters per trial", kept=True)
-    rating_timeout: float = _setting(0.0, "objective human/blend: s to wait for ratings (0: wait)")
+    preference_partner: str = _setting("eubo", "objective preference/preference_blend: the earlier trial a new "
+                                               "one is compared with: eubo (the one of the highest expected "
+                                               "utility of the better of the two) | incumbent (the best so far)",
+                                       kept=True)
+    preference_weight: float = _setting(0.5, "objective preference_blend: w in (1 - w) * machine score + w * "
+                                             "Phi(utility)", kept=True)
+    min_raters: int = _setting(1, "objective human/blend/preference/preference_blend: raters per trial (or "
+                                  "per pair)", kept=True)
+    rating_timeout: float = _setting(0.0, "objective human/blend/preference/preference_blend: s to wait for "
+                                          "ratings or choices (0: wait)")
     rate_all_emotions: bool = _setting(False, "objective human/blend: rate all seven emotions", kept=True)
     human_model: str = _setting("", "objective human_model: the model file of fit_human_model", kept=True)
     settle: float = _setting(0.5, "s to wait after the face arrives, before scoring", kept=True)
@@ -176,9 +202,9 @@ class RunConfig:
         elif self.babble:
             if self.emotion:
                 problems.append("mode babble has no target emotion, got emotion %r (leave it out)" % self.emotion)
-            if self.prior_runs:
-                problems.append("mode babble tells no model: prior_runs %r is for an emotion run" % self.prior_runs)
-            if self.objective in RATED_OBJECTIVES + MODEL_OBJECTIVES + VECTOR_OBJECTIVES:
+            if self.prior_source == "dirs":
+                problems.append("mode babble tells no model: prior %r is for an emotion run" % self.prior)
+            if self.objective in RATED_OBJECTIVES + MODEL_OBJECTIVES + VECTOR_OBJECTIVES + PREFERENCE_OBJECTIVES:
                 problems.append("mode babble logs the scorer's seven scores; objective %r is for an emotion run"
                                 % self.objective)
         if self.emotion:
@@ -191,7 +217,8 @@ class RunConfig:
             if getattr(self, name) < 1:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
-                     "confirm_top", "kappa_exploit_from", "thompson_every"):
+                     "confirm_top", "kappa_exploit_from", "thompson_every", "prior_max_trials",
+                     "prior_check_after"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):
@@ -214,6 +241,11 @@ class RunConfig:
             problems.append("objective_warp must be one of auto, %s, got %r" % (", ".join(WARPS), self.objective_warp))
         if self.on_robot_fault not in ("abort", "pause"):
             problems.append("on_robot_fault must be abort or pause, got %r" % (self.on_robot_fault,))
+        if not 0.0 <= self.preference_weight <= 1.0:
+            problems.append("preference_weight must be within 0..1, got %r" % (self.preference_weight,))
+        if self.preference_partner not in PREFERENCE_PARTNERS:
+            problems.append("preference_partner must be one of %s, got %r" % (", ".join(PREFERENCE_PARTNERS),
+                                                                              self.preference_partner))
         if not 0.0 <= self.human_weight <= 1.0:
             problems.append("human_weight must be within 0..1, got %r" % (self.human_weight,))
         if problems:
@@ -280,6 +312,15 @@ class RunConfig:
         return self.objective
 
     @property
+    def prior_source(self):
+        """Where the warm start's trials come from: none, auto (the runs root) or dirs (named runs).
+        A babble run tells no model, so its auto is none."""
+        value = (self.prior or "").strip()
+        if value in ("", PRIOR_NONE) or (self.babble and value == PRIOR_AUTO):
+            return PRIOR_NONE
+        return PRIOR_AUTO if value == PRIOR_AUTO else "dirs"
+
+    @property
     def babble(self):
         """A babble run (mode babble): no emotion, no model, nothing saved."""
         return self.mode == MODE_BABBLE
@@ -299,8 +340,8 @@ class RunConfig:
     def budget_warnings(self, n_seeds):
         """What a budget this short gives up, with `n_seeds` seed trials first."""
         warnings = []
-        if self.babble:
-            return warnings                # no model to give anything up
+        if self.babble or self.objective in PREFERENCE_OBJECTIVES:
+            return warnings                # no GP phases (a preference run has neither n_initial nor confirm)
         if self.confirm_top and not self.confirm_trials and self.n_initial < self.n_trials:
             warnings.append("confirm_top %d: no confirm phase, %d trials leave none for the model after the %d "
                             "initial ones" % (self.confirm_top, self.n_trials, self.n_initial))
@@ -338,8 +379,9 @@ class RunConfig:
     @property
     def confirm_trials(self):
         """The confirm phase's length: confirm_top, or 0 when the budget would
-        leave no model-guided trial before it (a short test run)."""
-        if self.babble:
+        leave no model-guided trial before it (a short test run). A preference run's best is the
+        preference model's incumbent, refitted to every answer: it has none."""
+        if self.babble or self.objective in PREFERENCE_OBJECTIVES:
             return 0
         k = max(0, self.confirm_top)
         return k if self.n_trials - k > self.n_initial else 0
@@ -364,6 +406,8 @@ class RunConfig:
         _refuse_removed(stored, "run.yaml: ", "; this run cannot be resumed")
         known = {f.name: f for f in dataclasses.fields(cls)}
         values = {name: f.metadata["before"] for name, f in known.items() if "before" in f.metadata}
+        if "prior" not in stored and stored.get("prior_runs"):
+            values["prior"] = stored["prior_runs"]      # the warm start's earlier name
         values.update({name: _coerce(f, stored[name]) for name, f in known.items() if name in stored})
         return cls(**values)
 

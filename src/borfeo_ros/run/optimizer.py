@@ -35,6 +35,10 @@ from skopt.space import Integer
 from .gp_prior import MaxLikelihoodFit, make_map_gp
 from .objective_warp import ObjectiveWarp
 from .optimizer_settings import OptimizerSettings
+from .prior_runs import subsample_indexes
+
+# The most earlier trials the change test's GP is fitted on (prior_residuals; benchmarks/prior_cost.py).
+PRIOR_CHECK_FIT = 150
 
 
 class ExpressionOptimizer:
@@ -54,27 +58,35 @@ class ExpressionOptimizer:
         self.warp = ObjectiveWarp(s.scale.objective_warp, *s.scale.objective_range)
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi) in zip(space.dimensions, space.bounds)]
         self.n_initial_points = max(1, s.initial.n_initial + int(n_seeds))
-        if s.gp.gp_prior == "dim_scaled":
-            # one start, warm-started from the previous fit's hyperparameters (see _tell_skopt)
-            estimator = make_map_gp(len(self.dimensions), seed=seed, noise_loc=s.gp.gp_noise_loc)
-        else:
-            estimator = "GP"
-        self._opt = Optimizer(
-            self.dimensions, base_estimator=estimator, acq_func="LCB", acq_func_kwargs={"kappa": s.ucb.kappa},
-            acq_optimizer=s.ucb.acq_optimizer,
-            acq_optimizer_kwargs={"n_restarts_optimizer": s.ucb.n_restarts_optimizer, "n_points": s.ucb.acq_points},
-            n_initial_points=self.n_initial_points,
-            initial_point_generator=s.initial.initial_point_generator, random_state=seed)
         self._seed = seed
-        if s.gp.gp_prior == "none":
-            # skopt clones this estimator at every fit, so the setting holds throughout
-            self._set_ml_fit(self._opt.base_estimator_)
+        self._opt = self._new_skopt()
         self._refit_at = 0          # observations at the last fit of the kernel's hyperparameters
         self._before_hold = None    # (kernel, optimizer) of the fit, while a held kernel stands in
         self._rng = np.random.default_rng(seed)
         self._seen = {}             # repaired point -> objective
         self._avoid = set()         # points whose evaluation failed
         self._hidden_pending = []   # face-hiding points awaiting a first real value
+        self._n_prior = 0           # observations warm_start told (the first ones)
+        self.prior_model = None     # the GP fitted on them alone (prior_residuals)
+
+    def _new_skopt(self):
+        """skopt's Optimizer for these settings, nothing told yet."""
+        s = self.settings
+        if s.gp.gp_prior == "dim_scaled":
+            # one start, warm-started from the previous fit's hyperparameters (see _tell_skopt)
+            estimator = make_map_gp(len(self.dimensions), seed=self._seed, noise_loc=s.gp.gp_noise_loc)
+        else:
+            estimator = "GP"
+        opt = Optimizer(
+            self.dimensions, base_estimator=estimator, acq_func="LCB", acq_func_kwargs={"kappa": s.ucb.kappa},
+            acq_optimizer=s.ucb.acq_optimizer,
+            acq_optimizer_kwargs={"n_restarts_optimizer": s.ucb.n_restarts_optimizer, "n_points": s.ucb.acq_points},
+            n_initial_points=self.n_initial_points,
+            initial_point_generator=s.initial.initial_point_generator, random_state=self._seed)
+        if s.gp.gp_prior == "none":
+            # skopt clones this estimator at every fit, so the setting holds throughout
+            self._set_ml_fit(opt.base_estimator_)
+        return opt
 
     @property
     def n_told(self):
@@ -223,6 +235,64 @@ class ExpressionOptimizer:
         self.tell_many(list(xs), list(objectives))
         for p in hidden:
             self.mark_face_hidden(p)
+        self._n_prior = len(self._opt.yi)
+        self.prior_model = None
+
+    @property
+    def n_prior(self):
+        """Observations warm_start told that drop_prior has not dropped."""
+        return self._n_prior
+
+    def prior_residuals(self, xs, objectives):
+        """How far this run's observations lie from what the earlier trials alone predicted:
+        (observed - predicted mean) / predictive sd (the noise included) on the scale the GP
+        is told, one per point; None without a warm start.
+
+        The prediction is the dimension-scaled MAP GP's, fitted once on the earlier
+        trials (`prior_model`): the run's maximum-likelihood GP fits them with almost no
+        noise and, on the simulated face unchanged, put the run's first proposals 3-5 of
+        its sds above what was then filmed."""
+        n = self._n_prior
+        if not n or not len(xs):
+            return None
+        if self.prior_model is None:
+            # its fit grows with the cube of its data: on PRIOR_CHECK_FIT of them at most (the best
+            # half, where the run goes first, and the rest spread out)
+            keep = subsample_indexes(self._opt.Xi[:n], [-y for y in self._opt.yi[:n]], PRIOR_CHECK_FIT,
+                                     self.space.bounds, self._seed)
+            self.prior_model = make_map_gp(len(self.dimensions), seed=self._seed,
+                                           noise_loc=self.settings.gp.gp_noise_loc)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                self.prior_model.fit(self._opt.space.transform([self._opt.Xi[i] for i in keep]),
+                                     [self._opt.yi[i] for i in keep])
+        model = self.prior_model
+        X = self._opt.space.transform([[int(v) for v in p] for p in xs])
+        mean, sd = model.predict(X, return_std=True)
+        noise = float(getattr(model, "noise_", None) or 0.0) * float(getattr(model, "y_train_std_", 1.0)) ** 2
+        told = np.array([-self.warp(y) for y in objectives])
+        return (told - mean) / np.sqrt(sd ** 2 + noise)
+
+    def drop_prior(self):
+        """Forget the observations warm_start told (the face changed since): the GP is refit
+        on this run's own observations alone, as a cold start would have them, so its
+        space-filling points resume while it has fewer than n_initial. Returns how many
+        were dropped."""
+        n = self._n_prior
+        if not n:
+            return 0
+        own_x, own_y = list(self._opt.Xi[n:]), list(self._opt.yi[n:])
+        own = {tuple(int(v) for v in x) for x in own_x}
+        for x in self._opt.Xi[:n]:
+            p = tuple(int(v) for v in x)
+            if p not in own:
+                self._seen.pop(p, None)
+        self._opt = self._new_skopt()
+        self._refit_at, self._before_hold, self._n_prior, self.prior_model = 0, None, 0, None
+        if own_x:
+            # told as they were: the objectives back from the warped, negated values
+            self._tell_skopt(own_x, [float(self.warp.inverse(-y)) for y in own_y])
+        return n
 
     def mark_failed(self, x):
         """A point whose evaluation failed for a reason outside the face (scorer

@@ -16,9 +16,13 @@ trial taught every emotion).
 
 A run named explicitly that does not match is an error naming each
 mismatch (key, that run's value, this run's); a typo should not silently
-give a cold start. A run found by scanning a runs root that does not match
-is skipped with the same note. Trials whose scores are missing or malformed
-are skipped and counted.
+give a cold start. A run found by scanning a runs root (scan_runs) that does
+not match is skipped with the same note. Trials whose scores are missing or
+malformed are skipped and counted.
+
+A GP's fit grows with the cube of its data, so at most a cap of the loaded
+trials is told (subsample): the best half for the new run's objective, the
+rest spread over the space.
 """
 
 from __future__ import annotations
@@ -27,6 +31,7 @@ import math
 import os
 from typing import Dict, List, Optional, Sequence, Tuple
 
+import numpy as np
 import yaml
 
 from ..emotions import EMOTIONS
@@ -54,13 +59,38 @@ class PriorTrials:
         self.dirs: List[str] = []
         self.hidden: List[List[int]] = []
         self.runs: List[Dict] = []
+        self.available: Optional[int] = None     # trials loaded before subsample (None: not subsampled)
 
     def __len__(self):
         return len(self.xs)
 
     def record(self):
-        """For run.yaml: which runs were told, how many trials each."""
-        return {"runs": self.runs, "trials": len(self.xs), "hidden": len(self.hidden)}
+        """For run.yaml: which runs were told, how many trials each, and how many were available."""
+        return {"runs": self.runs, "trials": len(self.xs),
+                "available": len(self.xs) if self.available is None else self.available,
+                "hidden": len(self.hidden)}
+
+    def used_runs(self) -> int:
+        """How many runs gave at least one told trial."""
+        return sum(1 for r in self.runs if r.get("told", r.get("used")))
+
+    def skipped_runs(self) -> List[Dict]:
+        """The notes of the runs left out, each with why ('skipped')."""
+        return [r for r in self.runs if r.get("skipped")]
+
+    def take(self, keep: Sequence[int]) -> "PriorTrials":
+        """A copy with the trials at indexes `keep` (in that order), the runs' notes counting
+        what each run had told ('told')."""
+        out = PriorTrials()
+        for name in ("xs", "ys", "scores", "dirs"):
+            setattr(out, name, [getattr(self, name)[i] for i in keep])
+        out.hidden = list(self.hidden)
+        out.available = len(self) if self.available is None else self.available
+        told = {}
+        for d in out.dirs:
+            told[d] = told.get(d, 0) + 1
+        out.runs = [dict(r, told=told.get(r["dir"], 0)) if r.get("used") else dict(r) for r in self.runs]
+        return out
 
 
 def _read_config(run_dir):
@@ -132,20 +162,58 @@ def mismatch(config, emotion, robot_sha256, settings):
     return describe(found) if found else None
 
 
-def find_prior_runs(runs_root, emotion, robot_sha256, settings=None, exclude=()):
-    """Run directories under runs_root (one level) that match, of any emotion; oldest name first."""
+def scan_runs(runs_root, exclude=()):
+    """The run directories (those with a run.yaml) one level under runs_root, by name; none of `exclude`."""
     if not os.path.isdir(runs_root):
         return []
     skip = {os.path.realpath(p) for p in exclude if p}
-    out = []
-    for name in sorted(os.listdir(runs_root)):
-        d = os.path.join(runs_root, name)
-        if os.path.realpath(d) in skip or not os.path.isdir(d):
-            continue
-        cfg = _read_config(d)
-        if cfg is not None and mismatch(cfg, emotion, robot_sha256, settings or {}) is None:
-            out.append(d)
-    return out
+    return [d for d in (os.path.join(runs_root, name) for name in sorted(os.listdir(runs_root)))
+            if os.path.realpath(d) not in skip and os.path.isfile(os.path.join(d, RUN))]
+
+
+def find_prior_runs(runs_root, emotion, robot_sha256, settings=None, exclude=()):
+    """Run directories under runs_root (one level) that match, of any emotion; oldest name first."""
+    return [d for d in scan_runs(runs_root, exclude)
+            if mismatch(_read_config(d) or {}, emotion, robot_sha256, settings or {}) is None]
+
+
+def subsample(prior: PriorTrials, cap: int, space, seed: int = 0) -> PriorTrials:
+    """At most `cap` of prior's trials (0, or no more than cap: all of them, as they are),
+    chosen by subsample_indexes."""
+    n = len(prior)
+    if cap <= 0 or n <= cap:
+        prior.available = n
+        return prior
+    return prior.take(subsample_indexes(prior.xs, prior.ys, cap, space.bounds, seed))
+
+
+def subsample_indexes(xs, ys, cap: int, bounds, seed: int = 0) -> List[int]:
+    """The indexes of at most `cap` of the trials (xs, ys): all of them when no more.
+
+    The best cap // 2 by their objective are kept (the region a run will
+    search), then the rest are chosen one at a time as the trial farthest from
+    every one kept so far (greedy maximin over the normalized box `bounds`), so
+    a model still sees all of the face. Deterministic: the same trials, cap and
+    seed give the same subset (the seed picks the first point only when no best
+    one is kept, cap 1)."""
+    n = len(xs)
+    if cap <= 0 or n <= cap:
+        return list(range(n))
+    order = np.argsort(-np.asarray(ys, dtype=float), kind="stable")       # best first; ties: the earlier trial
+    keep = [int(i) for i in order[:cap // 2]]
+    lo, hi = np.array(bounds, dtype=float).T
+    x = (np.asarray(xs, dtype=float) - lo) / np.where(hi > lo, hi - lo, 1.0)
+    if not keep:
+        keep = [int(np.random.default_rng(seed).integers(n))]
+    # Each trial's distance to the nearest kept one, updated as trials are kept.
+    nearest = np.min([np.linalg.norm(x - x[i], axis=1) for i in keep], axis=0)
+    nearest[keep] = -1.0
+    while len(keep) < cap:
+        i = int(np.argmax(nearest))
+        keep.append(i)
+        nearest = np.minimum(nearest, np.linalg.norm(x - x[i], axis=1))
+        nearest[keep] = -1.0
+    return keep
 
 
 def logged_scores(trial) -> Optional[List[float]]:
@@ -235,7 +303,7 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
 
 
 def split_dirs(text: Optional[str]):
-    """'~prior_runs' as given: 'DIR,DIR' or a list -> the directories."""
+    """'~prior' as given: 'DIR,DIR' or a list -> the directories."""
     if not text:
         return []
     items = text if isinstance(text, (list, tuple)) else str(text).split(",")

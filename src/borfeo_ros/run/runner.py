@@ -11,7 +11,7 @@ goals; the Runner decides everything else.
 
 `prepare` checks what needs no robot: the settings, the run to resume (under
 the runs root, its own settings kept), the earlier runs to warm start from
-(~prior_runs) and the model of people's ratings (objective human_model).
+(~prior) and the model of people's ratings (objective human_model).
 `run` opens the run directory (run.yaml), seeds and builds the optimizer,
 spends the budget through run.loop, and finishes: best.yaml, the expression
 library (changed only when the run earned it: results.library_decision),
@@ -33,13 +33,16 @@ from ..files import folder_problem, write_shared_file
 from ..robot.expressions import ExpressionError
 from ..robot.space import ParameterSpace
 from . import babble
-from .config import RunConfig, RunConfigError
+from .compared_scorer import ComparedScorer
+from .config import PRIOR_AUTO, PRIOR_NONE, RunConfig, RunConfigError
 from .human_model import HumanModelError, load_human_model, run_record
 from .loop import OptimizationRun, RunAborted, RunSettings
-from .objective import MODEL_OBJECTIVES, OBJECTIVES, RATED_OBJECTIVES, VECTOR_OBJECTIVES
+from .objective import MODEL_OBJECTIVES, OBJECTIVES, PREFERENCE_OBJECTIVES, RATED_OBJECTIVES, VECTOR_OBJECTIVES
 from .optimizer import ExpressionOptimizer
 from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInvalid
-from .prior_runs import PriorTrials, find_prior_runs, load_prior_trials, split_dirs
+from .preference_optimizer import PreferenceProposer
+from .prior_check import PRIOR_CHECK, PRIOR_DROPPED, PriorWatch
+from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
 from .ratings_collector import RatedScorer
 from .results import best_record, library_decision, save_to_library, summary_text
 from .trial_log import RUN, RunLog, read_run_config
@@ -83,7 +86,7 @@ class Plan:
     model: Any = None          # objective human_model: the loaded model
     run_dir: str = ""          # resume: the run to continue
     stored: Any = None         # resume: its run.yaml
-    prior: Any = None          # ~prior_runs: the earlier runs' trials (PriorTrials)
+    prior: Any = None          # ~prior: the earlier runs' trials (PriorTrials)
 
 
 @dataclass
@@ -200,7 +203,7 @@ class Runner:
                                        n_initial=n_initial or None, seed=seed)
         if asked.babble and not self.base.babble:
             # A babble goal to a node that serves emotion runs: the node's warm start is for those.
-            asked.prior_runs = ""
+            asked.prior = PRIOR_NONE
             if asked.objective not in OBJECTIVES:
                 asked.objective = "target"
             asked.mix = asked.profile = ""
@@ -230,26 +233,30 @@ class Runner:
 
     def prior_trials(self, cfg: RunConfig, run_dir: str = "", stored: Optional[dict] = None,
                      scorer: ScorerIdentity = ScorerIdentity(), model=None) -> PriorTrials:
-        """~prior_runs: the earlier runs' trials (of any emotion, valued for this run's), refused
-        when a named run does not match this one; the scorer is compared once it has said what it is.
-        A resumed run takes the runs it was started with (auto would find newer ones)."""
-        if not cfg.prior_runs:
+        """~prior: the earlier runs' trials (of any emotion, valued for this run's), at most
+        ~prior_max_trials of them (prior_runs.subsample); refused when a named run does not match
+        this one; the scorer is compared once it has said what it is. auto scans the runs root:
+        every compatible run, a skipped one noted. A resumed run takes the runs it was started
+        with (auto would find newer ones), and none once the run dropped them (a changed face)."""
+        source = cfg.prior_source
+        # people's answers are the model of a preference run, and no earlier run has this run's
+        if cfg.objective in PREFERENCE_OBJECTIVES or source == PRIOR_NONE or (stored or {}).get(PRIOR_DROPPED):
             return PriorTrials()
         settings = prior_settings(cfg, scorer)
         told = ((stored or {}).get("prior_trials") or {}).get("runs")
         if run_dir and told is not None:
             dirs, strict = [r["dir"] for r in told if r.get("used")], False
-        elif cfg.prior_runs == "auto":
-            dirs, strict = find_prior_runs(self.runs_root, cfg.emotion, self.robot.sha256, settings,
-                                           exclude=[run_dir]), False
+        elif source == PRIOR_AUTO:
+            dirs, strict = scan_runs(self.runs_root, exclude=[run_dir]), False
         else:
-            dirs, strict = split_dirs(cfg.prior_runs), True
+            dirs, strict = split_dirs(cfg.prior), True
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
         try:
-            return load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict,
-                                     model=model)
+            prior = load_prior_trials(dirs, cfg.emotion, self.robot.sha256, space, settings, strict=strict,
+                                      model=model)
         except ValueError as e:
-            raise RunConfigError("~prior_runs: %s" % e) from None
+            raise RunConfigError("~prior: %s" % e) from None
+        return subsample(prior, cfg.prior_max_trials, space, seed=cfg.seed)
 
     @staticmethod
     def human_model(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()):
@@ -268,13 +275,14 @@ class Runner:
     # ---- a run ------------------------------------------------------------------
     def run(self, plan: Plan, robot, score, should_stop: Callable[[], bool] = lambda: False,
             on_trial: Callable[[dict, Any], None] = lambda record, state: None, events: RunEvents = RunEvents(),
-            face_box=None, ratings=None, scorer: ScorerIdentity = ScorerIdentity(),
+            face_box=None, ratings=None, comparisons=None, scorer: ScorerIdentity = ScorerIdentity(),
             report: Callable[[str], str] = lambda run_dir: "") -> RunResult:
         """Run `plan` on `robot` (ports.Robot) scored by `score` (ports.Scorer) until its budget
         is spent, `should_stop()` or a failure; then finish it (RunResult, outcome.yaml).
 
         `face_box` is the box the scorer locked at the pre-flight (run.yaml keeps it);
         `ratings` the RatingCollector people rate through (objective human or blend);
+        `comparisons` the ComparisonCollector people choose through (objective preference or preference_blend);
         `report(run_dir)` writes the report and returns its path ('' when not written)."""
         cfg = plan.cfg
         log, earlier = self._open_log(plan, face_box, scorer)
@@ -288,25 +296,30 @@ class Runner:
                 self.logger.warning("optimizer: %s", w)
         if cfg.babble:
             optimizer = babble.BabbleProposer(space, seed=cfg.seed)
+        elif cfg.objective in PREFERENCE_OBJECTIVES:
+            optimizer = PreferenceProposer(space, cfg.emotion, cfg.objective, cfg.preference_partner,
+                                           cfg.preference_weight, seed=cfg.seed)
         else:
             optimizer = ExpressionOptimizer(space, seed=cfg.seed, n_seeds=len(seeds), **cfg.optimizer_options())
-        if plan.prior is not None and len(plan.prior):
-            optimizer.warm_start(plan.prior.xs, plan.prior.ys, plan.prior.hidden)
-            self.logger.info("warm start: %d trials of %d earlier runs told to the model first",
-                             len(plan.prior), sum(1 for r in plan.prior.runs if r.get("used")))
-            if len(plan.prior) > SLOW_PRIOR_TRIALS:
-                self.logger.warning("warm start: %d earlier trials make every model fit slow (measured on 2 "
-                                    "shared cores: 300 trials 0.6-0.8 s a trial, 1,000 trials 6-8 s); name "
-                                    "fewer runs in ~prior_runs", len(plan.prior))
+        watch = self._warm_start(plan, optimizer, log)
+        if watch is not None:
+            on_trial = self._checked(watch, on_trial)
         if cfg.objective in RATED_OBJECTIVES:
             score = RatedScorer(ratings, score, cfg.emotion, cfg.objective, cfg.human_weight, cfg.min_raters,
                                 cfg.rating_timeout or None, cfg.rate_all_emotions, objective=cfg.human_objective,
                                 trial_index=lambda: len(loop.state.trials), should_stop=should_stop)
+        elif cfg.objective in PREFERENCE_OBJECTIVES:
+            score = ComparedScorer(comparisons, score, optimizer, log, cfg.emotion, cfg.objective, cfg.min_raters,
+                                   cfg.rating_timeout or None, trial=lambda: loop.trial_in_progress,
+                                   images=lambda j: loop.state.trials_by_index()[j].get("image") or "",
+                                   should_stop=should_stop)
         loop = OptimizationRun(RunSettings.from_config(cfg, plan.model), space, optimizer, robot, score, log,
                                self.robot.neutral, seeds=seeds, logger=self.logger, should_stop=should_stop,
                                on_trial=on_trial)
         if earlier:
             loop.restore(earlier)
+            for t in earlier if watch is not None else ():
+                watch.observe(t)
             self.logger.info("resume: %d earlier trials told to the optimizer in one fit; %d to go",
                              len(earlier), max(0, cfg.n_trials - len(earlier)))
         if cfg.babble:
@@ -330,6 +343,47 @@ class Runner:
         return self._finish(loop, log, library, cfg, time.monotonic() - started, outcome, message, events,
                             scorer, report)
 
+    def _warm_start(self, plan, optimizer, log) -> Optional[PriorWatch]:
+        """Tell the earlier runs' trials first and say what the run starts from; the PriorWatch
+        that tests them against the run's own first trials (None: nothing told, or no test)."""
+        prior, cfg = plan.prior, plan.cfg
+        for r in (prior.skipped_runs() if prior is not None else ()):
+            self.logger.info("warm start: skipped %s: %s", r["dir"], r["skipped"])
+        if prior is None or not len(prior):
+            if cfg.prior_source != PRIOR_NONE and not (plan.stored or {}).get(PRIOR_DROPPED):
+                self.logger.info("cold start: no compatible earlier run")
+            return None
+        optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
+        available = prior.record()["available"]
+        self.logger.info("warm start: %d trials of %d earlier runs told to the model first%s", len(prior),
+                         prior.used_runs(), "" if available == len(prior) else
+                         " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
+        if len(prior) > SLOW_PRIOR_TRIALS:
+            self.logger.warning("warm start: %d earlier trials make every model fit slow (measured on 2 "
+                                "shared cores: 300 trials 0.6-0.8 s a trial, 1,000 trials 6-8 s); a "
+                                "smaller ~prior_max_trials", len(prior))
+        if not cfg.prior_check_after or (plan.stored or {}).get(PRIOR_CHECK):
+            return None
+
+        def verdict(v, index):
+            if v.changed:
+                self.logger.warning("warm start dropped after trial %d: the face answers otherwise than the "
+                                    "earlier runs say (%s); the model goes on from this run's own trials",
+                                    index, v.describe())
+                log.update_config(**{PRIOR_CHECK: v.record(), PRIOR_DROPPED: index})
+            else:
+                self.logger.info("warm start kept: %s", v.describe())
+                log.update_config(**{PRIOR_CHECK: v.record()})
+        return PriorWatch(optimizer, cfg.prior_check_after, verdict)
+
+    @staticmethod
+    def _checked(watch, on_trial):
+        """on_trial with the warm start's test first (it may drop the earlier trials before the next ask)."""
+        def checked(record, state):
+            watch.observe(record)
+            on_trial(record, state)
+        return checked
+
     def _open_log(self, plan, face_box, scorer):
         """(RunLog, earlier trials): the resumed run's, its plan lengthened by extend_to, or a new one."""
         if plan.run_dir:
@@ -351,8 +405,8 @@ class Runner:
                              "speed_limit": min(robot.speed_limits.values())},
                       scorer=scorer.record(), versions=package_versions(),
                       started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), face_box_locked=face_box)
-        if plan.prior is not None and plan.prior.runs:
-            stored["prior_trials"] = plan.prior.record()
+        if plan.prior is not None and (plan.prior.runs or plan.cfg.prior_source != PRIOR_NONE):
+            stored["prior_trials"] = plan.prior.record()      # a cold start of prior auto too: no runs
         if plan.model is not None:
             stored["human_model_record"] = run_record(plan.model)
         return RunLog.open_new(self.runs_root, babble.MODE_BABBLE if plan.cfg.babble else plan.cfg.emotion,
@@ -363,9 +417,14 @@ class Runner:
         if cfg.babble:
             return self._finish_babble(loop, log, elapsed, outcome, message, events, scorer, report)
         trials = loop.state.trials
-        chosen = loop.confirmed_best() if cfg.confirm_trials else None
-        record = best_record(trials, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
-        result = RunResult(outcome, message, log.run_dir, len(trials), best=record, best_trial=loop.state.best)
+        if cfg.objective in PREFERENCE_OBJECTIVES:
+            # the incumbent, and the runners-up ranked by their utility refitted to every answer
+            ranked, chosen = loop.preference_best()
+        else:
+            ranked, chosen = trials, loop.confirmed_best() if cfg.confirm_trials else None
+        record = best_record(ranked, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
+        result = RunResult(outcome, message, log.run_dir, len(trials), best=record, best_trial=loop.state.best
+                           if cfg.objective not in PREFERENCE_OBJECTIVES or chosen is None else chosen[0])
         if record is not None:
             log.write_best(record)
             save, result.why = library_decision(library, record, outcome, cfg.save, scorer.label,

@@ -118,6 +118,14 @@ class RunLog:
         """Write one trial line and make it durable before returning."""
         append_trial(self.path, record)
 
+    def update_config(self, **items):
+        """Add or replace keys of run.yaml (what the run learned of itself while it ran)."""
+        path = os.path.join(self.run_dir, RUN)
+        with open(path) as f:
+            config = yaml.safe_load(f) or {}
+        config.update(items)
+        write_yaml_atomic(path, config)
+
     def write_best(self, data):
         """Replace best.yaml with `data`."""
         write_yaml_atomic(os.path.join(self.run_dir, BEST), data)

@@ -105,6 +105,18 @@ class ActuationModel:
         self.aus = list(OrderedDict.fromkeys(t.au for t in self.terms))
         assert n == len(self.neutral)
 
+    def wear_out(self, amount, seed=0):
+        """Wear the face: every term's gain times a factor drawn uniformly from
+        [1 - amount, 1 + amount / 2] (seeded), as a worn or re-assembled face answers
+        the same actuator values otherwise. Returns the factors."""
+        if not 0.0 <= float(amount) < 1.0:
+            raise ValueError("wear amount must be in [0, 1), got %r" % (amount,))
+        rng = np.random.default_rng(seed)
+        factors = rng.uniform(1.0 - amount, 1.0 + amount / 2.0, size=len(self.terms))
+        for t, k in zip(self.terms, factors):
+            t.gain *= float(k)
+        return factors
+
     def travel(self, values):
         """(up, down) normalised travel away from neutral, each 0..1 (arrays)."""
         v = np.asarray(values, dtype=np.float64)

@@ -10,7 +10,7 @@ from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.optimizer import ExpressionOptimizer
-from borfeo_ros.run.prior_runs import find_prior_runs, load_prior_trials, split_dirs
+from borfeo_ros.run.prior_runs import find_prior_runs, load_prior_trials, split_dirs, subsample
 from helpers import NIKOLA
 
 ROBOT = load_robot(NIKOLA)
@@ -204,3 +204,42 @@ def test_mix_and_imitate_are_recomputed_from_the_logged_scores_of_any_run(tmp_pa
     assert imitate.ys == pytest.approx([objective_value([s[e] for e in EMOTIONS], "happiness", "imitate",
                                                         vector=profile) for s in logged])
     assert mix.record()["runs"][0] == {"dir": d, "used": 3, "emotion": "sadness"}
+
+
+def loaded(tmp_path, n, seed=0):
+    """n fear trials of two earlier runs, loaded: objective 0..1 at random poses."""
+    rng = np.random.default_rng(seed)
+    ys = rng.random(n)
+    trials = [{"params": p, "status": "ok", "scores": scores_of(float(y))} for p, y in zip(pts(n, seed), ys)]
+    dirs = [make_run(tmp_path, "fear_a", trials=trials[:n // 2]), make_run(tmp_path, "sad_b", emotion="sadness",
+                                                                             trials=trials[n // 2:])]
+    return load_prior_trials(dirs, "fear", ROBOT.sha256, SPACE, SETTINGS)
+
+
+def test_subsample_keeps_the_best_half_and_spreads_the_rest_deterministically(tmp_path):
+    prior = loaded(tmp_path, 120)
+    best = sorted(range(120), key=lambda i: -prior.ys[i])[:20]
+    taken = subsample(prior, 40, SPACE, seed=3)
+    again = subsample(loaded(tmp_path / "again", 120), 40, SPACE, seed=3)
+    assert len(taken) == 40 and taken.xs == again.xs and taken.ys == again.ys
+    assert all(prior.xs[i] in taken.xs for i in best)               # the best half of the cap
+    # the rest lie farther apart than 20 random trials of the others do
+    rest = np.array([x for x in taken.xs if x not in [prior.xs[i] for i in best]], dtype=float)
+    others = np.array([prior.xs[i] for i in range(120) if i not in best][:20], dtype=float)
+
+    def closest(a):
+        d = np.linalg.norm(a[:, None] - a[None], axis=-1)
+        return np.min(d + np.eye(len(a)) * 1e9)
+    assert len(rest) == 20 and closest(rest) > closest(others)
+    record = taken.record()
+    assert record["trials"] == 40 and record["available"] == 120
+    assert sum(r["told"] for r in record["runs"]) == 40 and [r["used"] for r in record["runs"]] == [60, 60]
+    # scores and directories follow their trials
+    assert all(taken.ys[k] == prior.ys[prior.xs.index(x)] for k, x in enumerate(taken.xs))
+
+
+def test_subsample_of_no_more_trials_than_the_cap_or_cap_0_keeps_them_all(tmp_path):
+    prior = loaded(tmp_path, 30)
+    assert subsample(prior, 30, SPACE) is prior and prior.record()["available"] == 30
+    assert len(subsample(prior, 0, SPACE)) == 30
+    assert len(subsample(prior, 1, SPACE, seed=5)) == 1

@@ -97,10 +97,11 @@ def test_settings_of_a_babble_run():
     cfg = RunConfig(mode="babble", n_trials=20)
     assert cfg.validate() == []                      # no budget warnings: nothing is modelled
     assert cfg.planned_seeds == len(TARGETS) and cfg.confirm_trials == 0
-    for bad, says in ((dict(emotion="fear"), "no target emotion"), (dict(prior_runs="auto"), "tells no model"),
+    for bad, says in ((dict(emotion="fear"), "no target emotion"), (dict(prior="/runs/fear_1"), "tells no model"),
                       (dict(objective="human"), "is for an emotion run")):
         with pytest.raises(RunConfigError, match=says):
             RunConfig(mode="babble", **bad).validate()
+    assert RunConfig(mode="babble").prior_source == "none"     # the default auto: a babble run tells no model
     with pytest.raises(RunConfigError, match="mode must be one of optimize, babble"):
         RunConfig(mode="dream").validate()
     # a run.yaml from before the setting was an emotion run
@@ -172,7 +173,7 @@ def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
 def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
     babbled = run(make_runner(tmp_path, mode="babble", n_trials=9), make_runner(
         tmp_path, mode="babble", n_trials=9).prepare())
-    runner = make_runner(tmp_path, n_trials=9, n_initial=2, confirm_top=0, prior_runs="auto")
+    runner = make_runner(tmp_path, n_trials=9, n_initial=2, confirm_top=0, prior="auto")
     plan = runner.prepare("fear", scorer=SCORER)
     assert len(plan.prior) == 9
     babble_trials, _ = read_trials(babbled.run_dir)
@@ -195,11 +196,11 @@ def test_self_model_finds_a_babble_run(tmp_path):
 
 
 def test_a_node_that_warm_starts_its_emotion_runs_takes_a_babble_goal(tmp_path):
-    runner = make_runner(tmp_path, n_trials=9, prior_runs="auto")
+    runner = make_runner(tmp_path, n_trials=9, prior="auto")
     plan = runner.prepare(mode="babble")
-    assert plan.cfg.babble and plan.cfg.prior_runs == "" and len(plan.prior) == 0
-    assert runner.prepare("fear", mode="optimize").cfg.prior_runs == "auto"
+    assert plan.cfg.babble and plan.cfg.prior == "none" and len(plan.prior) == 0
+    assert runner.prepare("fear", mode="optimize").cfg.prior == "auto"
     with pytest.raises(RunConfigError, match="no target emotion"):
         runner.prepare("fear", mode="babble")
     with pytest.raises(RunConfigError, match="tells no model"):       # a babble launch that asks for one
-        make_runner(tmp_path, mode="babble", prior_runs="auto").prepare()
+        make_runner(tmp_path, mode="babble", prior=str(tmp_path)).prepare()

@@ -21,7 +21,8 @@ SPACE = ParameterSpace(ROBOT, "symmetric")
 PEAK = [40, 100, -150, 180, 200, 60, -200, 30, 0, 90, 50, 20]
 SCORER = ScorerIdentity("analytic", "1")
 # Short and quick: a prototype seed, 3 initial trials, 2 confirm trials; the model proposes the rest.
-FAST = dict(settle=0.0, robot_retry_wait=0.0, n_initial=3, confirm_top=2, n_trials=10)
+# No warm start unless a test asks for one (several runs share a runs root).
+FAST = dict(settle=0.0, robot_retry_wait=0.0, n_initial=3, confirm_top=2, n_trials=10, prior="none")
 
 
 def library_at(root):
@@ -105,12 +106,12 @@ def test_objective_human_model_is_refused_without_a_usable_model_file(tmp_path):
         make_runner(tmp_path, objective="human_model", human_model=str(tmp_path / "none.json")).prepare("sadness")
 
 
-def test_prior_runs_take_another_emotions_run_and_refuse_one_of_another_scorer(tmp_path, cancelled_run):
+def test_prior_takes_another_emotions_run_and_refuse_one_of_another_scorer(tmp_path, cancelled_run):
     _, earlier = cancelled_run
-    plan = make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=SCORER)
+    plan = make_runner(tmp_path, prior=earlier.run_dir).prepare("fear", scorer=SCORER)
     assert len(plan.prior) == 3 and plan.prior.runs == [{"dir": earlier.run_dir, "used": 3, "emotion": "sadness"}]
-    with pytest.raises(RunConfigError, match="~prior_runs: .*scorer.version: that run has '1', this one '2'"):
-        make_runner(tmp_path, prior_runs=earlier.run_dir).prepare("fear", scorer=ScorerIdentity("analytic", "2"))
+    with pytest.raises(RunConfigError, match="~prior: .*scorer.version: that run has '1', this one '2'"):
+        make_runner(tmp_path, prior=earlier.run_dir).prepare("fear", scorer=ScorerIdentity("analytic", "2"))
 
 
 def test_a_resume_is_refused_outside_the_runs_root_unless_allowed(tmp_path, cancelled_run):
@@ -212,7 +213,7 @@ def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_pat
     import borfeo_ros.run.runner as runner_module
     _, earlier = cancelled_run
     monkeypatch.setattr(runner_module, "SLOW_PRIOR_TRIALS", 2)
-    runner = make_runner(tmp_path, prior_runs=earlier.run_dir, n_trials=2)
+    runner = make_runner(tmp_path, prior=earlier.run_dir, n_trials=2)
     with caplog.at_level("INFO", logger="borfeo.run"):
         run(runner, plan=runner.prepare("fear"))
     said = caplog.text
@@ -246,3 +247,82 @@ def test_a_mix_run_needs_no_emotion_logs_its_weights_and_its_trials_value_the_bl
     assert result.saved[0] == "borfeo_mix_sadness_surprise" and "borfeo_sadness" not in result.saved
     entry = library_at(str(tmp_path)).entry("borfeo_mix_sadness_surprise")
     assert entry["objective_kind"] == "mix sadness:0.7,surprise:0.3"
+
+
+# ---- the warm start: prior auto by default, a changed face noticed -------------------------------
+def earlier_run(root, n_trials=10, peak=PEAK):
+    """A finished sadness run under `root` on the analytic face peaking at `peak`."""
+    runner = make_runner(root, n_trials=n_trials, confirm_top=0)
+    robot = InstantRobot(ROBOT.neutral)
+    return runner.run(runner.prepare("sadness"), robot, AnalyticFace(ROBOT, SPACE, peak)(robot), scorer=SCORER)
+
+
+def test_the_default_warm_start_takes_every_compatible_run_and_notes_one_of_another_robot_file(tmp_path, caplog):
+    assert RunConfig().prior == "auto"
+    earlier = earlier_run(tmp_path, n_trials=4)
+    other = tmp_path / "fear_other_robot"
+    other.mkdir()
+    with open(os.path.join(earlier.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    stored["robot"]["sha256"] = "0" * 64
+    with open(other / RUN, "w") as f:
+        yaml.safe_dump(stored, f)
+    runner = make_runner(tmp_path, prior=RunConfig().prior, n_trials=3, prior_check_after=0)
+    plan = runner.prepare("fear", scorer=SCORER)
+    assert len(plan.prior) == 4
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        result = run(runner, plan)
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        told = yaml.safe_load(f)["prior_trials"]
+    assert told["trials"] == told["available"] == 4
+    runs = {r["dir"]: r for r in told["runs"]}
+    assert runs[earlier.run_dir] == {"dir": earlier.run_dir, "used": 4, "emotion": "sadness"}
+    assert runs[str(other)]["used"] == 0
+    assert "robot.sha256: that run has '000000000000'" in runs[str(other)]["skipped"]
+    assert "warm start: skipped %s: robot.sha256" % other in caplog.text
+
+
+def test_a_first_run_under_a_runs_root_is_a_cold_start_that_says_so(tmp_path, caplog):
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        result = run(make_runner(tmp_path, prior="auto", n_trials=2))
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    assert stored["prior"] == "auto" and stored["prior_trials"]["trials"] == 0 and stored["prior_trials"]["runs"] == []
+    assert "cold start: no compatible earlier run" in caplog.text
+
+
+@pytest.fixture(scope="module")
+def sadness_run(tmp_path_factory):
+    """A finished 10-trial sadness run on the analytic face: the earlier trials of a warm start."""
+    return earlier_run(tmp_path_factory.mktemp("earlier"), n_trials=10)
+
+
+def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_own(tmp_path, sadness_run, caplog):
+    # the face answers otherwise: sadness peaks at the opposite corner of the box
+    moved = [lo + hi - v for v, (lo, hi) in zip(PEAK, SPACE.bounds)]
+    settings = dict(prior=sadness_run.run_dir, n_trials=7, n_initial=5, confirm_top=0, prior_check_after=3)
+    runner = make_runner(tmp_path, **settings)
+    robot = InstantRobot(ROBOT.neutral)
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        result = runner.run(runner.prepare("sadness", scorer=SCORER), robot,
+                            AnalyticFace(ROBOT, SPACE, moved)(robot), scorer=SCORER)
+    assert result.outcome == "done" and result.trials_done == 7
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    dropped = stored["prior_dropped_at"]
+    assert dropped == 2 and stored["prior_check"]["changed"]
+    assert stored["prior_check"]["p_value"] < stored["prior_check"]["alpha"]
+    assert "warm start dropped after trial 2" in caplog.text
+    trials, _ = read_trials(result.run_dir)
+    # With its own 3 trials alone the model is short of its 1 + 5 initial ones: space-filling points come
+    # next, as in a cold start, then the model.
+    assert [t["phase"] for t in trials] == ["seed", "model", "model", "initial", "initial", "initial", "model"]
+    # a resume does not tell the dropped trials again
+    assert len(make_runner(tmp_path, **settings).prepare(resume_dir=result.run_dir, scorer=SCORER).prior) == 0
+
+
+def test_a_run_on_the_same_face_keeps_the_earlier_trials(tmp_path, sadness_run):
+    result = run(make_runner(tmp_path, prior=sadness_run.run_dir, n_trials=4, confirm_top=0, prior_check_after=3))
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    assert stored["prior_check"]["changed"] is False and "prior_dropped_at" not in stored
