@@ -18,6 +18,7 @@
   <arg name="objective" default="target" doc="target | normalized | margin (machine scores); mix (a weighted blend of emotions, see mix) | imitate (a profile of seven scores, see profile); human (people rate each trial on the console's /rate page) | blend (machine and human mixed by human_weight) | human_model (the rating a model fitted on a study predicts, see human_model); preference (people choose which of two faces, the new trial and an earlier one, looks more so, on the console's /compare page) | preference_blend (that with the machine score, mixed by preference_weight)"/>
   <arg name="mix" default="none" doc="objective mix: EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4), positive weights scaled to sum to 1; the run's emotion is the highest-weighted one (leave emotion out); none: no mix"/>
   <arg name="profile" default="none" doc="objective imitate: seven scores anger,disgust,fear,happiness,sadness,surprise,neutral of a person's photo as this scorer scores it; the objective is 1 - their total variation distance to the face's; none: no profile"/>
+  <arg name="photo" default="none" doc="objective imitate: a person's photo (PNG, JPEG; an absolute path: roslaunch starts the node in ~/.ros) whose seven scores, as this run's scorer scores it before anything moves, are the profile (not with profile); run.yaml keeps the photo and its profile, a resume the stored profile; none: no photo"/>
   <arg name="human_model" default="none" doc="objective human_model: the model file of rosrun borfeo fit_human_model (made for this scorer); none: no model"/>
   <arg name="human_objective" default="target" doc="objective human/blend: target | normalized | margin of the rated emotions (normalized and margin need rate_all_emotions)"/>
   <arg name="human_weight" default="0.5" doc="objective blend: weight of the mean rating, mapped (r - 1) / 6, against the machine score"/>
@@ -116,6 +117,7 @@
     <param name="objective" value="$(arg objective)"/>
     <param name="mix" value="$(eval '' if arg('mix') in ('none', '') else arg('mix'))"/>
     <param name="profile" value="$(eval '' if arg('profile') in ('none', '') else arg('profile'))"/>
+    <param name="photo" value="$(eval '' if arg('photo') in ('none', '') else arg('photo'))"/>
     <param name="settle" value="$(arg settle)"/>
     <param name="n_frames" value="$(arg n_frames)"/>
     <param name="kappa" value="$(arg kappa)"/>

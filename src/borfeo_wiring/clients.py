@@ -9,6 +9,7 @@ down: the bridge then takes the face to neutral itself).
 
 import threading
 
+import cv2
 import numpy as np
 import rospy
 from sensor_msgs.msg import Image
@@ -28,6 +29,7 @@ from borfeo_ros.run.ports import (
 )
 from borfeo_ros.scoring.frame_buffer import FrameBuffer
 from borfeo_ros.scoring.image_codec import ImageDecodeError, decode_image
+from borfeo_wiring.images import bgr_to_image_msg
 
 
 class BridgeClient:
@@ -292,6 +294,23 @@ class ScorerClient:
         if moved:
             rospy.logwarn("look at neutral: the face box moved %.0f px; locked again at %s", moved, box)
         return True
+
+    def score_photo(self, path, timeout=30.0):
+        """The seven scores of the image file `path` by this scorer (objective imitate photo:=FILE);
+        ValueError when it cannot be read or shows no face, ScorerUnavailable when the scorer does not answer."""
+        bgr = cv2.imread(path, cv2.IMREAD_COLOR)
+        if bgr is None:
+            raise ValueError("not a readable image (PNG, JPEG)")
+        try:
+            rospy.wait_for_service(self.proxy.resolved_name, timeout)
+            resp = self.proxy(ScoreImageRequest(image=bgr_to_image_msg(bgr, rospy.Time.now(), "photo"), n_frames=1))
+        except (rospy.ROSException, rospy.ServiceException) as e:
+            raise ScorerUnavailable("scoring the photo: %s" % e)
+        if not resp.success:
+            raise ValueError(resp.message)
+        if not resp.scores.face_found:
+            raise ValueError("the scorer finds no face in it")
+        return [float(v) for v in resp.scores.scores]
 
     def __call__(self, not_before):
         req = ScoreImageRequest(n_frames=self.n_frames, not_before=rospy.Time.from_sec(not_before))

@@ -116,7 +116,7 @@ class OptimizerNode:
         """The runner's checks of a run (RunConfigError: refused); nothing moves, nothing is written.
         `mode` '' is the node's ~mode (a goal's empty mode: an emotion run)."""
         return self.runner.prepare(emotion, n_trials, n_initial, seed, resume_dir, extend_to, scorer_identity(),
-                                   mode=mode)
+                                   mode=mode, score_photo=self.scorer.score_photo)
 
     # ---- before the first trial ------------------------------------------------
     def check_setup(self, cfg):
@@ -311,7 +311,8 @@ def main():
     except RunConfigError as e:
         refuse(e)
     emotion, resume = node.runner.base.emotion, nonempty(rospy.get_param("~resume", ""))
-    if not (emotion or resume or node.runner.base.babble):     # mode:=babble is a one-run launch too
+    base = node.runner.base
+    if not (emotion or resume or base.babble or base.photo):  # mode:=babble, photo:= are one-run launches too
         node.serve()
         rospy.spin()
         return

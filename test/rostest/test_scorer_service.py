@@ -47,6 +47,20 @@ class ScorerService(unittest.TestCase):
         self.assertTrue(s.backend.startswith("minixception"))
         self.assertIsNotNone(self.published.wait_for(lambda m: m.face_found, 5))
 
+    def test_the_optimizers_photo_profile_is_the_scorers_answer_and_a_photo_without_a_face_is_refused(self):
+        from borfeo_wiring.clients import ScorerClient
+        client = ScorerClient()
+        profile = client.score_photo(os.path.join(MEDIA, "0-f15-hao-ph.jpg"))
+        self.assertEqual(len(profile), 7)
+        self.assertEqual(EMOTIONS[max(range(7), key=lambda i: profile[i])], "happiness")
+        resp = self.score(image=photo("0-f15-hao-ph.jpg"))
+        for got, want in zip(profile, resp.scores.scores):
+            self.assertAlmostEqual(got, want, places=5)
+        with self.assertRaisesRegex(ValueError, "finds no face"):
+            client.score_photo(os.path.join(MEDIA, "free-mountain-vector-01.jpg"))
+        with self.assertRaisesRegex(ValueError, "not a readable image"):
+            client.score_photo(os.path.abspath(__file__))
+
     def test_no_face_is_reported_not_an_error(self):
         resp = self.score(image=photo("free-mountain-vector-01.jpg"))
         self.assertTrue(resp.success)

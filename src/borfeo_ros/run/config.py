@@ -153,6 +153,10 @@ class RunConfig:
                                 "anger,disgust,fear,happiness,sadness,surprise,neutral (a person's photo as "
                                 "the run's scorer scores it); the objective is 1 - the total variation "
                                 "distance to it, the run's emotion its highest score", kept=True, before="")
+    photo: str = _setting("", "objective imitate: a person's photo (PNG, JPEG) whose seven scores, as the run's "
+                              "scorer scores it before anything moves, are the profile (not with profile); "
+                              "run.yaml keeps the photo and its profile, a resume the stored profile",
+                          kept=True, before="")
     human_objective: str = _setting("target", "objective human/blend: target | normalized | margin of the "
                                               "ratings", kept=True)
     human_weight: float = _setting(0.5, "objective blend: weight of the mean rating", kept=True)
@@ -256,17 +260,19 @@ class RunConfig:
         """objective mix/imitate: its target parses (the run's emotion is then the vector's);
         mix or profile without its objective is refused too."""
         problems = []
-        for name, kind in (("mix", "mix"), ("profile", "imitate")):
+        for name, kind in (("mix", "mix"), ("profile", "imitate"), ("photo", "imitate")):
             if getattr(self, name) and self.objective != kind:
                 problems.append("%s %r is for objective %s, not %s" % (name, getattr(self, name), kind,
                                                                       self.objective))
         if self.objective not in VECTOR_OBJECTIVES or self.babble:
             return problems
         name = "mix" if self.objective == "mix" else "profile"
+        if name == "profile" and self.photo and not self.profile:
+            return problems         # the photo's scores, once the scorer has scored it (Runner.prepare)
         if not getattr(self, name):
             return problems + ["objective %s needs %s:=%s" % (
                 self.objective, name, "EMOTION:WEIGHT,... (e.g. happiness:0.6,surprise:0.4)"
-                if name == "mix" else "seven scores (anger,...,neutral)")]
+                if name == "mix" else "seven scores (anger,...,neutral), or photo:=FILE")]
         try:
             own = vector_emotion(self.objective_vector)
         except ValueError as e:

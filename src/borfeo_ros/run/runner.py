@@ -24,7 +24,7 @@ import os
 import platform
 import time
 from dataclasses import dataclass, field
-from typing import Any, Callable, List, Optional
+from typing import Any, Callable, List, Optional, Sequence
 
 import yaml
 
@@ -161,6 +161,26 @@ def seeds_for(cfg: RunConfig, library) -> list:
     return seeds
 
 
+def photo_profile(cfg: RunConfig, score_photo) -> RunConfig:
+    """objective imitate photo:=FILE: `cfg` with the photo's seven scores (score_photo(path)) as its
+    profile; refused when the file is missing, unreadable or shows no face, or a profile is given too."""
+    if not cfg.photo or cfg.objective != "imitate":
+        return cfg                   # validate refuses a photo of another objective
+    path = os.path.expanduser(cfg.photo)
+    if cfg.profile:
+        raise RunConfigError("photo %r and profile %r both given: the photo's scores are the profile; give "
+                             "one of them" % (cfg.photo, cfg.profile))
+    if not os.path.isfile(path):
+        raise RunConfigError("photo %s: no such file" % path)
+    if score_photo is None:
+        raise RunConfigError("photo %s: no scorer to score it" % path)
+    try:
+        scores = [float(v) for v in score_photo(path)]
+    except ValueError as e:
+        raise RunConfigError("photo %s: %s" % (path, e)) from None
+    return cfg.with_changes(photo=path, profile=",".join("%.4f" % v for v in scores))
+
+
 def write_outcome(result: RunResult) -> None:
     """outcome.yaml in the run directory: how the run ended, for scripts and for the next person."""
     record = result.best
@@ -195,10 +215,13 @@ class Runner:
 
     # ---- before anything moves -------------------------------------------------
     def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0,
-                scorer: ScorerIdentity = ScorerIdentity(), mode="") -> Plan:
+                scorer: ScorerIdentity = ScorerIdentity(), mode="",
+                score_photo: Optional[Callable[[str], Sequence[float]]] = None) -> Plan:
         """Check the settings, the resume directory, the earlier runs and the model file
         (made for `scorer`); RunConfigError says what is refused. Nothing moves, nothing is written.
-        `mode` '' is the node's own (~mode), a goal's may name optimize or babble."""
+        `mode` '' is the node's own (~mode), a goal's may name optimize or babble. A new run of
+        objective imitate with ~photo takes its profile from `score_photo(path)` (the run's
+        scorer: seven scores; ValueError when the file cannot be read or shows no face)."""
         asked = self.base.with_changes(mode=mode or None, emotion=emotion or None, n_trials=n_trials or None,
                                        n_initial=n_initial or None, seed=seed)
         if asked.babble and not self.base.babble:
@@ -217,7 +240,7 @@ class Runner:
                                      "needs none)")
             if extend_to:
                 raise RunConfigError("extend_to lengthens a resumed run; a new run takes n_trials")
-            run_dir, stored, cfg = "", None, asked
+            run_dir, stored, cfg = "", None, photo_profile(asked, score_photo)
         warnings = cfg.validate()
         model = self.human_model(cfg, scorer)
         return Plan(cfg, warnings, model, run_dir, stored, self.prior_trials(cfg, run_dir, stored, scorer, model))
