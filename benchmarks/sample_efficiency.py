@@ -177,7 +177,7 @@ def run_borfeo(trace, n_trials, kwargs, prototype=False):
     n_prior = int(kw.pop("prior_trials", 0))
     opt = common.make_borfeo(space, n_seeds=len(seeds), **kw)
     if n_prior:
-        # What ~prior_runs does: an earlier run's trials told first (not counted here).
+        # What ~prior does: an earlier run's trials told first (not counted here).
         opt.warm_start(*prior_run(trace.emotion, trace.rep, n_prior))
     # A run with budget c and confirm_top k spends its last k trials re-filming
     # the k best candidates by posterior mean: here, after c - k trials of the

@@ -86,7 +86,7 @@ def write_runs(root, box, params, scores, source):
     for src in sorted(set(source)):
         emotion = "sadness" if src == "uniform" else src
         config = {"emotion": emotion, "space": "symmetric", "antagonists": "signed", "objective": "target",
-                  "face_lock": "auto", "prior_runs": "",
+                  "face_lock": "auto", "prior": "none",
                   "robot": {"name": robot.name, "file": robot.source, "sha256": robot.sha256},
                   "scorer": {"backend": box.backend.name, "version": str(getattr(box.backend, "version", ""))},
                   "started": time.strftime("%Y-%m-%dT%H:%M:%S%z"), "simulated": "benchmarks/self_model_cost.py"}

@@ -4,7 +4,7 @@ A babble run (``mode:=babble``) films the six prototypes of the expression
 library and then a scrambled Sobol sequence over the optimized space, through
 the same loop as any run (bridge, lease, arrival checks, camera check, trial
 log, resume). Nothing is optimized and nothing is saved to the expression
-library: the point is the trials' seven scores, from which prior_runs and
+library: the point is the trials' seven scores, from which the warm start (prior) and
 the self-model recompute any emotion's objective later.
 
 `BabbleProposer` has the optimizer's ask/tell interface, so the loop runs it
@@ -18,7 +18,7 @@ What a babble trial logs as its objective is `babble_objective`: the highest
 of the six emotions' scores (neutral left out). A trial needs a number to be
 ok (trial_record.is_ok), and the console's and the log's "best so far" then
 say the strongest expression the face has shown; no later run reads it
-(prior_runs recomputes each emotion's objective from the scores).
+(the warm start recomputes each emotion's objective from the scores).
 """
 
 from typing import List, Sequence, Tuple
@@ -164,7 +164,7 @@ def summary_text(trials, reached_by, elapsed, scorer, feedback=True) -> str:
              "- scorer: %s" % scorer,
              "- time: %.1f s (%.2f s per trial)" % (elapsed, elapsed / max(1, len(trials))),
              "- no target: nothing was saved to the expression library; the trials' seven scores are for "
-             "prior_runs and self_model", "",
+             "the warm start (prior) and self_model", "",
              "| emotion | highest score | trial | phase |", "|---|---:|---:|---|"]
     for e in EMOTIONS:
         r = reached_by.get(e)

@@ -382,9 +382,9 @@ class Runner:
                          prior.used_runs(), "" if available == len(prior) else
                          " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
         if len(prior) > SLOW_PRIOR_TRIALS:
-            self.logger.warning("warm start: %d earlier trials make every model fit slow (measured on 2 "
-                                "shared cores: 300 trials 0.6-0.8 s a trial, 1,000 trials 6-8 s); a "
-                                "smaller ~prior_max_trials", len(prior))
+            self.logger.warning("warm start: %d earlier trials make every model fit slow (its cost grows with "
+                                "their cube: docs/benchmarks.md, What the earlier trials cost); a smaller "
+                                "~prior_max_trials", len(prior))
         if not cfg.prior_check_after or (plan.stored or {}).get(PRIOR_CHECK):
             return None
 

@@ -370,7 +370,7 @@ def babble_page(run, links=(), landmarks=None):
     body.append(_table(rows, header=["emotion", "highest score", "trial", "phase", "pose (actuator values)"]))
     body.append("<p>Per emotion, the trial that scored it highest. A low highest score says this face, "
                 "camera and scorer did not reach the emotion in this run's poses; an emotion run "
-                "(<code>prior_runs:=auto</code>) starts from all of them, and <code>rosrun borfeo "
+                "(<code>prior:=auto</code>, the default) starts from all of them, and <code>rosrun borfeo "
                 "self_model</code> predicts how high each can go.</p>")
     entries = [("%s %s" % (e, _fmt(float(best[e]["scores"][e]))), best[e]) for e in EMOTIONS
                if e != "neutral" and e in best]
