@@ -31,6 +31,7 @@ keeps its machine score).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Callable, List, Optional, Sequence
@@ -261,7 +262,7 @@ class RatedScorer:
 
 
 def score_fields(score: Score) -> dict:
-    """A Score's fields, to build a scorer's own Score from the machine's."""
-    return {"scores": score.scores, "face_found": score.face_found, "image": score.image,
-            "backend": score.backend, "message": score.message, "capture_s": score.capture_s,
-            "inference_s": score.inference_s, "frame_stamp": score.frame_stamp}
+    """A Score's fields, to build a scorer's own Score from the machine's: all of them
+    (the camera's change_from_neutral too, so the loop's camera check holds when people
+    score) but the failure cause, which the people's answers decide."""
+    return {f.name: getattr(score, f.name) for f in dataclasses.fields(Score) if f.name != "failure_cause"}

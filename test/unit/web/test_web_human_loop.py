@@ -1,5 +1,6 @@
 """objective human in the real OptimizationRun (no ROS): ratings in the record, a timeout, resume."""
 
+import dataclasses
 import os
 import threading
 import time
@@ -115,3 +116,33 @@ def test_the_report_shows_the_ratings_beside_the_machine_score(tmp_path):
     assert "People's ratings" in html and "mean rating" in html
     for index, value in rater.given.items():
         assert "<td>%d</td>" % index in html and "%.2f" % value in html
+
+
+def test_a_rated_trial_the_camera_did_not_see_move_fails_and_is_not_told(tmp_path):
+    """People's ratings do not stand in for the camera's check: a frozen face (its locked
+    crop as at neutral after a large move) fails the trial however it was rated."""
+    robot = InstantRobot(ROBOT.neutral)
+    face = AnalyticFace(ROBOT, SPACE, PEAK)
+    machine = face(robot)
+    collector = RatingCollector()
+    settings = RunSettings(emotion="sadness", n_trials=2, settle=0.0, robot_retry_wait=0.0)
+    opt = ExpressionOptimizer(SPACE, n_initial=4, seed=0)
+    log = RunLog.open_new(str(tmp_path), "sadness", {"emotion": "sadness", "objective": "human"})
+    holder = {}
+    frozen = lambda not_before: dataclasses.replace(machine(not_before), change_from_neutral=0.0)  # noqa: E731
+    scorer = RatedScorer(collector, frozen, "sadness", trial_index=lambda: len(holder["run"].state.trials))
+    run = OptimizationRun(settings, SPACE, opt, robot, scorer, log, ROBOT.neutral)
+    holder["run"] = run
+    rater = ScriptedRater(collector, face, robot)
+    rater.start()
+    try:
+        run.run()
+    finally:
+        rater.stop.set()
+    trials, _ = read_trials(log.run_dir)
+    moved = [t for t in trials if sum(abs(v - n) for v, n in zip(t["values"], ROBOT.neutral)) >= 255]
+    assert moved, "no trial moved far enough for the camera check"
+    for t in moved:
+        assert (t["status"], t["failure_cause"]) == ("failed", "robot") and "camera saw no change" in t["failure"]
+        assert t["objective"] is None
+    assert run.optimizer.n_told == len(trials) - len(moved)
