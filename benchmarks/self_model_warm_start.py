@@ -321,9 +321,11 @@ def run_job(face, seed, cfg, work, profile):
 
 # ---- the cost of the model at 200, 500 and 1,000 earlier trials ---------------------------------
 def cost(sizes, trials, work):
-    """Per size: the warm start's told fit and its ask + tell per trial, the self-model's fit
-    and the prior-mean variant's ask + tell per trial (fear; seconds, medians over `trials`)."""
+    """Per size: the warm start's told fit and its ask + tell per trial (prior_cost.measure, the
+    launch's optimizer), the self-model's fit and the prior-mean variant's ask + tell per trial
+    (fear; seconds, medians over `trials`)."""
     from borfeo_ros.run.self_model import SelfModel
+    from prior_cost import measure
     box = black_box("nikola", work)
     library = common.expression_library(box.robot)
     data = babble(box, library, 0, max(sizes), 0)
@@ -332,19 +334,14 @@ def cost(sizes, trials, work):
     rows = []
     for n in sizes:
         xs, sc = data["xs"][:n], data["scores"][:n]
-        ys = [tgt.value(s) for s in sc]
-        opt = launch_optimizer(box.space, 0)
-        t0 = time.perf_counter()
-        opt.warm_start(xs, ys)
-        told_fit = time.perf_counter() - t0
-        warm = drive(box, library, opt, tgt, trials + 1, lambda t: 70_000_000 + t, rescorer)
+        told_fit, asks, tells, _ = measure(box, tgt.emotion, xs, [tgt.value(s) for s in sc], trials)
         t0 = time.perf_counter()
         model = SelfModel(xs, sc, box.space.bounds, seed=0)
         sm_fit = time.perf_counter() - t0
         pm = drive(box, library, prior_mean_optimizer(box.space, 0, model, tgt), tgt, trials + 1,
                    lambda t: 71_000_000 + t, rescorer)
         rows.append({"earlier_trials": len(xs), "warm_start_fit_s": told_fit,
-                     "warm_per_trial_s": float(np.median(warm.model_s[1:])),
+                     "warm_per_trial_s": float(np.median([a + t for a, t in zip(asks, tells)])),
                      "self_model_fit_s": sm_fit, "prior_mean_per_trial_s": float(np.median(pm.model_s[1:]))})
         print("  %5d earlier trials: warm start fit %.2f s, then %.2f s a trial; self-model fit %.2f s, "
               "prior mean %.2f s a trial" % (len(xs), told_fit, rows[-1]["warm_per_trial_s"], sm_fit,
