@@ -29,9 +29,18 @@ def utc_now():
     return datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%fZ")
 
 
+class _PlainDumper(yaml.SafeDumper):
+    """safe_dump without anchors: a list that appears twice in a record (a best's values
+    as its pose and its trial's) is written twice, as a person reading the file expects."""
+
+    def ignore_aliases(self, data):
+        return True
+
+
 def write_yaml_atomic(path, data):
     """Replace `path` with `data` as YAML, fsynced then renamed into place."""
-    write_shared_file(path, lambda f: yaml.safe_dump(data, f, sort_keys=False, default_flow_style=None))
+    write_shared_file(path, lambda f: yaml.dump(data, f, Dumper=_PlainDumper, sort_keys=False,
+                                                default_flow_style=None))
 
 
 def read_trials(run_dir):

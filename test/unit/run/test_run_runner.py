@@ -326,3 +326,16 @@ def test_a_run_on_the_same_face_keeps_the_earlier_trials(tmp_path, sadness_run):
     with open(os.path.join(result.run_dir, RUN)) as f:
         stored = yaml.safe_load(f)
     assert stored["prior_check"]["changed"] is False and "prior_dropped_at" not in stored
+
+
+def test_run_files_are_written_without_yaml_anchors(tmp_path):
+    """best.yaml and run.yaml are read by people: a list that appears twice is written twice."""
+    from borfeo_ros.run.trial_log import write_yaml_atomic
+    values = [1, 2, 3]
+    path = str(tmp_path / "best.yaml")
+    write_yaml_atomic(path, {"values": values, "trial": {"values": values}})
+    with open(path) as f:
+        text = f.read()
+    assert "&" not in text and "*" not in text
+    with open(path) as f:
+        assert yaml.safe_load(f) == {"values": values, "trial": {"values": values}}
