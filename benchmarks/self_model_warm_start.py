@@ -393,6 +393,9 @@ def summarize(jobs, cfg):
                     if len(vals) == len(tr):
                         e[m]["rescored@%d" % at] = se.q3(vals)
             e["warm_start_s"] = se.q3([t["warm"]["warm_start_s"] for t in tr])
+            verdicts = [v for t in tr for v in t["warm"].get("prior_check") or []]
+            e["prior_check"] = {"tested": len(verdicts), "dropped": sum(v["changed"] for v in verdicts),
+                                "runs": len(tr)}
             fr["targets"][name] = e
         if face != "worn":
             # robot trials: babble + each target's short run until it got there, against each from-scratch run's
@@ -445,6 +448,12 @@ def markdown(summary, cost_rows=None):
             L.append("Robot trials for the %d targets (%d seeds): babble + short runs, warm %s, prior mean %s; "
                      "from scratch %s." % (t["targets"], len(t["seeds"]), fmt_trials(t["warm"], 10 ** 6),
                                            fmt_trials(t["prior_mean"], 10 ** 6), fmt_trials(t["scratch"], 10 ** 6)))
+        checks = [e["prior_check"] for e in fr["targets"].values()]
+        if any(c["tested"] for c in checks):
+            L.append("")
+            L.append("The change test (run/prior_check.py) ran in %d of the %d warm runs and dropped the earlier "
+                     "trials in %d." % (sum(c["tested"] for c in checks), sum(c["runs"] for c in checks),
+                                        sum(c["dropped"] for c in checks)))
         L.append("")
     if cost_rows:
         L.append("| earlier trials | warm start: told fit | warm: ask + tell a trial | self-model fit "
