@@ -21,14 +21,17 @@ WEAR, WEAR_SEED = 0.95, 3
 
 
 class Face:
-    """The simulated face filmed with camera noise, scored with the face box locked at neutral."""
+    """The simulated face filmed with camera noise, scored with the face box locked at neutral
+    (one scorer for every face: the head does not move, wear changes the expressions only)."""
+    backend = None
 
     def __init__(self, wear=0.0):
         self.face = FaceRenderer(ROBOT, noise=2.0, lighting_jitter=0.02)
         if wear:
             self.face.actuation.wear_out(wear, WEAR_SEED)
-        box = make_backend("minixception", num_threads=1).score(self.face.render(list(ROBOT.neutral), seed=1))
-        self.backend = make_backend("minixception", num_threads=1, face_box=[int(v) for v in box.face_box])
+        if Face.backend is None:
+            box = make_backend("minixception", num_threads=1).score(self.face.render(list(ROBOT.neutral), seed=1))
+            Face.backend = make_backend("minixception", num_threads=1, face_box=[int(v) for v in box.face_box])
 
     def objective(self, params, seed):
         r = self.backend.score(self.face.render(SPACE.to_values(params), seed=seed))
