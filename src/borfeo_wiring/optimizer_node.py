@@ -112,11 +112,13 @@ class OptimizerNode:
         self.status = RunStatus()     # borfeo/run_state and borfeo/cancel_run
         self.server = None
 
-    def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0, mode=""):
+    def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0, mode="",
+                objective="", mix="", profile=""):
         """The runner's checks of a run (RunConfigError: refused); nothing moves, nothing is written.
-        `mode` '' is the node's ~mode (a goal's empty mode: an emotion run)."""
+        `mode` '' is the node's ~mode (a goal's empty mode: an emotion run); `objective` '' the node's."""
         return self.runner.prepare(emotion, n_trials, n_initial, seed, resume_dir, extend_to, scorer_identity(),
-                                   mode=mode, score_photo=self.scorer.score_photo)
+                                   mode=mode, score_photo=self.scorer.score_photo, objective=objective, mix=mix,
+                                   profile=profile)
 
     # ---- before the first trial ------------------------------------------------
     def check_setup(self, cfg):
@@ -219,7 +221,8 @@ class OptimizerNode:
                 raise RunConfigError("a goal needs n_trials >= 1 (0 is only for a resume: as planned)")
             # A goal's mode: babble, else an emotion run (a goal of before the field has none).
             plan = self.prepare(goal.emotion, goal.n_trials, goal.n_initial, goal.seed if goal.seed >= 0 else None,
-                                goal.resume_dir, goal.extend_to, mode=getattr(goal, "mode", "") or "optimize")
+                                goal.resume_dir, goal.extend_to, mode=getattr(goal, "mode", "") or "optimize",
+                                objective=goal.objective, mix=goal.mix, profile=goal.profile)
         except RunConfigError as e:
             gh.set_rejected(OptimizeResult(success=False, message=str(e)), str(e))
             return

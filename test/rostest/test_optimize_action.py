@@ -158,6 +158,10 @@ class OptimizeRuns(unittest.TestCase):
         for goal, words in [(dict(emotion="sadness", n_trials=0), "n_trials >= 1"),
                             (dict(emotion="", n_trials=5), "no emotion given"),
                             (dict(emotion="joy", n_trials=5), "emotion 'joy' is not one of"),
+                            # a goal's own objective reaches the run's checks
+                            (dict(objective="mix", n_trials=5), "objective mix needs mix"),
+                            (dict(objective="imitate", profile="0,0,0,1,0,0,0", emotion="fear", n_trials=5),
+                             "the run's emotion is the profile's highest-scoring happiness"),
                             (dict(resume_dir=bad_run), "expected a mapping of settings, got list"),
                             (dict(resume_dir=outside), "is not under the runs root")]:
             state, _ = self.run_goal(timeout=10, **goal)

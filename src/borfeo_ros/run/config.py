@@ -537,7 +537,8 @@ A setting *kept on resume* is part of what a run is: `resume:=DIR` continues wit
 in the run's `run.yaml`, and a value given anew that differs from it (and from the default)
 is an error naming both; `extend_to:=N` lengthens a run. The others may change between
 sessions of one run. Every setting is also a field of a goal's run where the goal has it
-(`mode`, `emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`).
+(`mode`, `emotion`, `n_trials`, `n_initial`, `seed`, `resume_dir`, `extend_to`, and `objective`
+with its `mix` and `profile`: a goal that names an objective replaces the node's with them).
 
 A *removed setting* selected an optimizer that was measured and not kept. Given the value
 the optimizer runs (as every earlier run.yaml has it) it is accepted and ignored; another

@@ -216,14 +216,20 @@ class Runner:
     # ---- before anything moves -------------------------------------------------
     def prepare(self, emotion="", n_trials=0, n_initial=0, seed=None, resume_dir="", extend_to=0,
                 scorer: ScorerIdentity = ScorerIdentity(), mode="",
-                score_photo: Optional[Callable[[str], Sequence[float]]] = None) -> Plan:
+                score_photo: Optional[Callable[[str], Sequence[float]]] = None, objective="", mix="",
+                profile="") -> Plan:
         """Check the settings, the resume directory, the earlier runs and the model file
         (made for `scorer`); RunConfigError says what is refused. Nothing moves, nothing is written.
-        `mode` '' is the node's own (~mode), a goal's may name optimize or babble. A new run of
+        `mode` '' is the node's own (~mode), a goal's may name optimize or babble; a goal's
+        `objective`, `mix` and `profile` ('' the node's) replace the node's together. A new run of
         objective imitate with ~photo takes its profile from `score_photo(path)` (the run's
         scorer: seven scores; ValueError when the file cannot be read or shows no face)."""
         asked = self.base.with_changes(mode=mode or None, emotion=emotion or None, n_trials=n_trials or None,
                                        n_initial=n_initial or None, seed=seed)
+        if objective:
+            # A goal's target is its own: the node's mix, profile or photo (and the emotion they named)
+            # belong to the node's objective.
+            asked = asked.with_changes(objective=objective, mix=mix, profile=profile, photo="", emotion=emotion)
         if asked.babble and not self.base.babble:
             # A babble goal to a node that serves emotion runs: the node's warm start is for those.
             asked.prior = PRIOR_NONE

@@ -339,3 +339,17 @@ def test_run_files_are_written_without_yaml_anchors(tmp_path):
     assert "&" not in text and "*" not in text
     with open(path) as f:
         assert yaml.safe_load(f) == {"values": values, "trial": {"values": values}}
+
+
+def test_a_goal_names_its_own_objective_and_a_resume_that_disagrees_is_refused(tmp_path, cancelled_run):
+    node = make_runner(tmp_path, objective="imitate", profile="0,0,0,0,1,0,0")
+    plan = node.prepare(objective="mix", mix="sadness:0.7,surprise:0.3")
+    assert (plan.cfg.objective, plan.cfg.emotion, plan.cfg.profile) == ("mix", "sadness", "")
+    assert node.prepare(objective="imitate", profile="0,0,0,1,0,0,0").cfg.emotion == "happiness"
+    assert node.prepare().cfg.objective == "imitate"            # no objective in the goal: the node's
+    with pytest.raises(RunConfigError, match="objective mix needs mix"):
+        node.prepare(objective="mix")
+    root, earlier = cancelled_run
+    with pytest.raises(RunConfigError, match="resume would change the run: objective: the run has 'target', "
+                                             "this launch asks 'mix'"):
+        resume_runner(root).prepare(resume_dir=earlier.run_dir, objective="mix", mix="sadness:1")
