@@ -12,7 +12,8 @@ locked), per seed:
    prototype as trial 1, as run_loop seeds it);
 3. per target a short run that starts from the babble run: the launch's warm start
    (every babble trial told, its objective recomputed from the logged scores as
-   prior_runs does: `warm`) and the variant of benchmarks/proposers/prior_mean.py (the
+   prior_runs does, and the change test of run/prior_check.py after the run's first
+   trials: `warm`) and the variant of benchmarks/proposers/prior_mean.py (the
    self-model fitted on the babble trials as the GP's prior mean, the GP told only the
    run's own trials: `prior_mean`).
 
@@ -31,7 +32,7 @@ trials (the told fit, then ask + tell per trial) against the self-model's fit an
 prior-mean variant's ask + tell.
 
     .venv/bin/python benchmarks/self_model_warm_start.py --quick
-    nice -n 10 .venv/bin/python benchmarks/self_model_warm_start.py --out /tmp/borfeo_bench/warm_start
+    nice -n 10 .venv/bin/python benchmarks/self_model_warm_start.py --cost --out /tmp/borfeo_bench/warm_start
     .venv/bin/python benchmarks/self_model_warm_start.py --report-only /tmp/borfeo_bench/warm_start.jsonl
 
 Every finished (face, seed) is one line of <out>.jsonl (a rerun skips it); <out>.json
@@ -509,13 +510,13 @@ def main(argv=None):
     p.add_argument("--faces", default=",".join(FACES), help="of %s" % ", ".join(FACES))
     p.add_argument("--targets", default=None, help="of %s (default: all; --quick: fear,mix,imitate)"
                    % ", ".join(ALL_TARGETS))
-    p.add_argument("--prior-check", action="store_true", help="warm runs test the earlier trials against "
-                   "their own (run/prior_check.py, as the launch does) and drop them if the face changed")
+    p.add_argument("--no-prior-check", action="store_true", help="warm runs without the launch's test of the "
+                   "earlier trials against their own (run/prior_check.py), which drops them if the face changed")
     p.add_argument("--quick", action="store_true", help="smoke run: tiny budgets, one seed per face")
     p.add_argument("--report-only", metavar="JSONL", help="only the summary of the jobs kept there")
     args = p.parse_args(argv)
     cfg = config(args)
-    cfg["prior_check"] = bool(args.prior_check)
+    cfg["prior_check"] = not args.no_prior_check
     faces = [f.strip() for f in args.faces.split(",") if f.strip()]
     for f in faces:
         if f not in FACES:

@@ -15,7 +15,7 @@ WS = load_benchmark("self_model_warm_start")
 @pytest.mark.slow
 def test_quick_run_writes_every_method_of_every_target_and_resumes(tmp_path, capsys):
     out = str(tmp_path / "ws")
-    argv = ["--quick", "--faces", "nikola,worn", "--targets", "fear", "--prior-check", "--out", out]
+    argv = ["--quick", "--faces", "nikola,worn", "--targets", "fear", "--out", out]
     assert WS.main(argv) == 0
     jobs = [json.loads(line) for line in open(out + ".jsonl")]
     assert [(j["face"], j["seed"]) for j in jobs] == [("nikola", 0), ("worn", 0)]
