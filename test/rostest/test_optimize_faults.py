@@ -255,11 +255,16 @@ class OptimizeFaults(unittest.TestCase):
         self.assertEqual(robot, [], "the face was disturbed: %s" % [t["failure"] for t in robot])
         self.assertGreaterEqual(sum(t["status"] == "ok" for t in trials), n - 2)
 
-    def assert_robot_failure_ends_the_run(self, result, trials, words):
-        """The trials in flight are robot failures (never told), everything before them ok."""
+    def assert_robot_failure_ends_the_run(self, result, trials, words, between_trials=False):
+        """The trials in flight are robot failures (never told), everything before them ok.
+        A fault the bridge can find between trials (`between_trials`: an outside publisher,
+        named by the master's list within a second) may end the run with no trial in flight:
+        run_with has checked that every ok trial's image shows its commanded face."""
         self.assertIn(words, result.message)
         ok = [t["status"] == "ok" for t in trials]
         tail = trials[len(ok) - ok[::-1].index(True):] if any(ok) else trials
+        if not tail and between_trials:
+            return
         self.assertTrue(tail, "the fault ended no trial")
         for t in tail:
             self.assertEqual((t["status"], t["failure_cause"]), ("failed", "robot"), t["failure"])
@@ -317,14 +322,17 @@ class OptimizeFaults(unittest.TestCase):
                  "_runs_root:=" + rospy.get_param("~runs_root")],
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
             second["out"] = second["proc"].communicate(timeout=90)[0].decode()
+            # The first run held the face all along; it is cancelled once the second gave up.
+            second["first_state"] = self.client.get_state()
+            self.client.cancel_goal()
 
-        # Long enough that the first run still holds the face when the second gives up waiting.
-        result, trials = self.run_with("second optimizer", 8, 1, start_second, n_trials=20,
-                                       expect=(GoalStatus.SUCCEEDED,))
+        result, trials = self.run_with("second optimizer", 8, 1, start_second, n_trials=40,
+                                       expect=(GoalStatus.PREEMPTED,))
+        self.assertEqual(second["first_state"], GoalStatus.ACTIVE, "the first run ended before the second gave up")
         self.assertNotEqual(second["proc"].returncode, 0, second["out"])
         self.assertIn("in use by /optimizer_node", second["out"])
         self.assertFalse([d for d in os.listdir(rospy.get_param("~runs_root")) if d.startswith("fear_")])
-        self.assert_undisturbed(trials, 20)
+        self.assert_undisturbed(trials, result.trials_done)
 
     def test_7_a_direct_publisher_on_the_controller_topic(self):
         self.addCleanup(clear_fault)   # even when an assertion fails: the next test needs a clear robot
@@ -340,9 +348,10 @@ class OptimizeFaults(unittest.TestCase):
         result, trials = self.run_with("direct publisher on rc/command", 9, 2, hijack,
                                        undo=lambda: named(hijacker["proc"]))
         # The face moved by the hijacker's commands may be seen first (it does not follow the
-        # bridge's); the master's list names the publisher within a second.
+        # bridge's); the master's list names the publisher within a second, between trials too.
         self.assert_robot_failure_ends_the_run(result, trials, "bypassing the safety gate"
-                                               if "bypassing" in result.message else "does not follow")
+                                               if "bypassing" in result.message else "does not follow",
+                                               between_trials=True)
         self.assertTrue(named.seen, "the publisher was never named")
 
     def test_8_controller_restart_mid_run(self):
