@@ -389,6 +389,8 @@ def summarize(jobs, cfg):
                         "within_goal": sum(within(t[m]["reached"], goal) is not None for t in tr),
                         "reached_share": float(np.mean([t[m]["reached"] is not None for t in tr])),
                         "model_s_p50": float(np.median([s for t in tr for s in t[m]["model_s"][1:]] or [0.0]))}
+                # the best so far after `cap` trials, re-scored (a short run that stopped earlier: its last)
+                e[m]["rescored_at_cap"] = se.q3([t[m]["rescored"][min(cap, len(t[m]["rescored"])) - 1] for t in tr])
                 for at in cfg["checkpoints"]:
                     vals = [t[m]["rescored"][at - 1] for t in tr if len(t[m]["rescored"]) >= at]
                     if len(vals) == len(tr):
@@ -433,17 +435,18 @@ def markdown(summary, cost_rows=None):
                                                     fmt_trials(e["prior_mean"]["reached"], cap)))
         else:
             L.append("| target | from scratch @%d, re-scored | babble's best, re-scored | trials to 95%%: "
-                     "warm | prior mean | from scratch | warm within %d (%d for mix, imitate) |"
-                     % (cfg["scratch"], GOAL_TRIALS, GOAL_TRIALS_VECTOR))
-            L.append("|---|---|---|---|---|---|---|")
+                     "warm | prior mean | from scratch | warm within %d (%d for mix, imitate) | re-scored @%d: warm / "
+                     "prior mean / from scratch |" % (cfg["scratch"], GOAL_TRIALS, GOAL_TRIALS_VECTOR, cap))
+            L.append("|---|---|---|---|---|---|---|---|")
             for name, e in fr["targets"].items():
                 goal = GOAL_TRIALS_VECTOR if name in ("mix", "imitate") else GOAL_TRIALS
-                L.append("| %s | %.3f [%.3f-%.3f] | %.3f [%.3f-%.3f] | %s | %s | %s | %s, %d of %d runs |" % (
+                L.append("| %s | %.3f [%.3f-%.3f] | %.3f [%.3f-%.3f] | %s | %s | %s | %s, %d of %d runs | %s |" % (
                     (name,) + tuple(e["reference"]) + tuple(e["babble_best"]) + (
                         fmt_trials(e["warm"]["reached"], cap), fmt_trials(e["prior_mean"]["reached"], cap),
                         fmt_trials(e["scratch"]["reached"], cfg["scratch"]),
                         "PASS" if e["warm"]["reached"][0] <= goal else "MISS",
-                        e["warm"]["within_goal"], e["n"])))
+                        e["warm"]["within_goal"], e["n"],
+                        " / ".join("%.3f" % e[m]["rescored_at_cap"][0] for m in ("warm", "prior_mean", "scratch")))))
             t = fr["totals"]
             L.append("")
             L.append("Robot trials for the %d targets (%d seeds): babble + short runs, warm %s, prior mean %s; "

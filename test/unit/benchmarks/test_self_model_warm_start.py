@@ -42,7 +42,7 @@ def test_quick_run_writes_every_method_of_every_target_and_resumes(tmp_path, cap
     assert set(summary["faces"]["nikola"]["totals"]) == {"warm", "prior_mean", "scratch", "targets", "seeds"}
     md = open(out + ".md").read()
     rows = [line for line in md.splitlines() if line.startswith("| fear ")]
-    assert len(rows) == 2 and rows[0].count("|") == 8 and rows[1].count("|") == 5
+    assert len(rows) == 2 and rows[0].count("|") == 9 and rows[1].count("|") == 5
     assert "Robot trials for the 1 targets" in md
     capsys.readouterr()
     assert WS.main(argv) == 0                              # a rerun keeps the finished jobs
