@@ -25,8 +25,12 @@ from scipy.stats import chi2
 # run.yaml keys: the trial after which the earlier trials were dropped, and the test's figures.
 PRIOR_DROPPED = "prior_dropped_at"
 PRIOR_CHECK = "prior_check"
-# The false alarm rate on a face the earlier trials describe (unit-tested over seeds of the simulated face).
-ALPHA = 0.001
+# The p-value below which the face changed. Not a false alarm rate to take at its word: the
+# first proposals are where the earlier trials predict highest, so they regress below that
+# prediction (selection) and z is not N(0, 1) on an unchanged face. In 30 warm runs on the
+# unchanged simulated Nikola (benchmarks/self_model_warm_start.py) 2 fell below 0.001 (the
+# lowest 2e-4); a strongly worn face gives p < 1e-22 (test_prior_check_face.py).
+ALPHA = 1e-5
 
 
 @dataclass(frozen=True)
