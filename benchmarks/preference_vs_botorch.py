@@ -22,7 +22,10 @@ marginal likelihood) and compared on:
 * the seconds per fit (one thread).
 
     .venv/bin/python benchmarks/preference_vs_botorch.py [--seeds 5] [--poses 100] [--comparisons 200]
-    .venv/bin/pip install botorch    # Python >= 3.10 only, into a venv you can spare (pulls gpytorch)
+    # BoTorch in a venv of its own (Python >= 3.10; the CPU torch wheel, not a CUDA download):
+    /usr/bin/python3 -m venv --system-site-packages /tmp/btvenv
+    /tmp/btvenv/bin/pip install "torch==2.13.0" "numpy<2" botorch
+    /tmp/btvenv/bin/python benchmarks/preference_vs_botorch.py --seeds 10
 """
 
 import argparse
