@@ -384,8 +384,9 @@ class Runner:
             return None
         optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
         available = prior.record()["available"]
-        self.logger.info("warm start: %d trials of %d earlier runs told to the model first%s", len(prior),
-                         prior.used_runs(), "" if available == len(prior) else
+        runs = prior.used_runs()
+        self.logger.info("warm start: %d trials of %d earlier run%s told to the model first%s", len(prior),
+                         runs, "" if runs == 1 else "s", "" if available == len(prior) else
                          " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
         if len(prior) > SLOW_PRIOR_TRIALS:
             self.logger.warning("warm start: %d earlier trials make every model fit slow (its cost grows with "

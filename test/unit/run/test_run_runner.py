@@ -217,7 +217,7 @@ def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_pat
     with caplog.at_level("INFO", logger="borfeo.run"):
         run(runner, plan=runner.prepare("fear"))
     said = caplog.text
-    assert "warm start: 3 trials of 1 earlier runs told to the model first" in said
+    assert "warm start: 3 trials of 1 earlier run told to the model first" in said
     assert "warm start: 3 earlier trials make every model fit slow" in said
 
 
