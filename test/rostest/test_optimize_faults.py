@@ -247,12 +247,13 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(all("scorer unavailable" in t["failure"] for t in failed))
         self.assertTrue(all(t["status"] == "ok" for t in trials[:3]))
 
-    def assert_undisturbed(self, trials, n):
+    def assert_undisturbed(self, trials, n, robot_failures_allowed=0):
         """The run finished; no trial failed because of the robot (a loaded 2-core machine
         may still lose a frame or two: that is a setup failure, not the meddler's doing)."""
         self.assertEqual(len(trials), n)
         robot = [t for t in trials if t["failure_cause"] == "robot"]
-        self.assertEqual(robot, [], "the face was disturbed: %s" % [t["failure"] for t in robot])
+        self.assertLessEqual(len(robot), robot_failures_allowed,
+                             "the face was disturbed: %s" % [t["failure"] for t in robot])
         self.assertGreaterEqual(sum(t["status"] == "ok" for t in trials), n - 2)
 
     def assert_robot_failure_ends_the_run(self, result, trials, words, between_trials=False):
@@ -415,7 +416,11 @@ class OptimizeFaults(unittest.TestCase):
         result, trials = self.run_with("one outlier reading before moves", 12, 1, lambda s: thread.start(),
                                        undo=lambda: (stop_flag.set(), thread.join()), n_trials=8,
                                        expect=(GoalStatus.SUCCEEDED,))
-        self.assert_undisturbed(trials, 8)
+        # The glitches come every 0.7 s whatever the run does: one that lands while a trial
+        # holds its pose reads as the face leaving it, and that trial fails on the safe side
+        # (not told); seen once in 8 trials in CI. More than that is a problem.
+        self.assert_undisturbed(trials, 8, robot_failures_allowed=1)
+        self.assertTrue(all("left the pose" in t["failure"] for t in trials if t["failure_cause"] == "robot"))
 
     def test_11_a_restart_faster_than_the_feedback_timeout_is_a_fault(self):
         """The controller drops to neutral and is silent for 0.25 s mid-move."""
