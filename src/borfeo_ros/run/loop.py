@@ -418,7 +418,7 @@ class OptimizationRun:
         """(trials, best): a preference run's trials with each told one's objective refitted to every
         answer (the rest as logged), and (trial record, rule record) of the proposer's incumbent (the
         compared trial of the highest posterior utility, or blend), None before any answer."""
-        incumbent = self.optimizer.incumbent()       # refits
+        incumbent = self.optimizer.incumbent()       # of the fit to every answer
         values = {i: self.optimizer.value_of(i) for i in self.optimizer.trials}
         trials = [dict(t, objective=values[t["index"]]) if t["index"] in values else t for t in self.state.trials]
         if incumbent is None:

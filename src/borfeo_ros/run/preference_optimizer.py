@@ -157,11 +157,11 @@ class PreferenceProposer:
 
     def incumbent(self) -> Optional[dict]:
         """The run's best by people's choices: the compared trial of the highest posterior mean utility
-        (preference_blend: of the highest blend), refitted to every answer; None before any answer."""
+        (preference_blend: of the highest blend), by the fit to every answer (tell_comparisons and
+        restore_trials refit as they add answers, so the model is current); None before any answer."""
         compared = self.compared()
         if not compared:
             return None
-        self._refit()
         best = max(compared, key=lambda t: (self.value_of(t), -t))
         own = sum(1 for c in self.comparisons if best in (c["trial"], c["other"]))
         return {"trial": best, "objective": self.value_of(best), "utility": self.utility_of(best),
