@@ -16,8 +16,6 @@ import time
 import unittest
 import urllib.request
 
-import cv2
-import numpy as np
 import rospy
 import rostest
 import yaml
@@ -25,7 +23,7 @@ from selenium.common.exceptions import TimeoutException
 
 from borfeo.msg import RunState, Trial
 from rostest_utils import Latest
-from web_helpers import console_url, open_page, screenshots_dir, shows, text, wait_for
+from web_helpers import console_url, decoded_qr, open_page, screenshots_dir, shows, text, wait_for
 
 
 class LaunchedRun(unittest.TestCase):
@@ -50,8 +48,7 @@ class LaunchedRun(unittest.TestCase):
             wait_for(console, lambda d: qr.is_displayed())
 
             def decoded(_driver=None):
-                png = np.frombuffer(qr.screenshot_as_png, np.uint8)
-                return cv2.QRCodeDetector().detectAndDecode(cv2.imdecode(png, cv2.IMREAD_COLOR))[0]
+                return decoded_qr(qr.screenshot_as_png)
             # the code is drawn after the element shows (on a loaded machine, a frame or two later)
             try:
                 wait_for(console, lambda d: decoded() == links["rate"], timeout=10)

@@ -10,9 +10,9 @@ import urllib.request
 import rospy
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "unit"))
-from web_browser import new_browser, shows, text, wait_for  # noqa: E402  (test/unit/web_browser.py)
+from web_browser import decoded_qr, new_browser, shows, text, wait_for  # noqa: E402  (test/unit/web_browser.py)
 
-__all__ = ["call_json", "console_url", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
+__all__ = ["call_json", "console_url", "decoded_qr", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
 
 
 def console_url(path="/", timeout=60.0, token=None, node="/web_node"):

@@ -62,3 +62,17 @@ def shows(driver, element_id, check, timeout=60.0):
     except TimeoutException:
         raise AssertionError("#%s did not match within %.0f s; it says %r"
                              % (element_id, timeout, text(driver, element_id))) from None
+
+
+def decoded_qr(png):
+    """The text of the QR code in a screenshot (PNG bytes), '' when none is read. OpenCV's
+    classic detector misses about one code in 150 that a phone reads (it depends on the
+    random token), so the ArUco-based detector gets a second look."""
+    import cv2
+    import numpy as np
+    image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
+    for detector in (cv2.QRCodeDetector(), cv2.QRCodeDetectorAruco()):
+        text_read = detector.detectAndDecode(image)[0]
+        if text_read:
+            return text_read
+    return ""

@@ -21,7 +21,7 @@ from borfeo_web.server import WebServer
 from borfeo_web.state import ConsoleState
 from test_web_api import trial
 from test_web_pages import CollectorControls
-from web_browser import CHROMIUM, FLAGS, have_browser, new_browser, shows, text, wait_for
+from web_browser import CHROMIUM, FLAGS, decoded_qr, have_browser, new_browser, shows, text, wait_for
 
 LIBRARY = ["name_%02d" % i for i in range(45)]
 
@@ -160,9 +160,7 @@ def test_the_rater_url_is_a_qr_code_a_tablet_can_scan(tmp_path):
         assert url == "http://192.0.2.7:%d/rate?token=lab-secret-1" % site.server.port
         png = console.find_element("id", "rate-qr").screenshot_as_png
         (tmp_path / "qr.png").write_bytes(png)
-        image = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
-        decoded, _, _ = cv2.QRCodeDetector().detectAndDecode(image)
-        assert decoded == url
+        assert decoded_qr(png) == url
         assert url in text(console, "rate-url")
     finally:
         site.close()
