@@ -1,18 +1,29 @@
 """Babbling: a run with no target, the face's poses laid over its space for a self-model.
 
 A babble run (``mode:=babble``) films the six prototypes of the expression
-library and then a scrambled Sobol sequence over the optimized space, through
-the same loop as any run (bridge, lease, arrival checks, camera check, trial
-log, resume). Nothing is optimized and nothing is saved to the expression
-library: the point is the trials' seven scores, from which the warm start (prior) and
-the self-model recompute any emotion's objective later.
+library, then ``babble_space_filling`` points of a scrambled Sobol sequence
+over the optimized space, and then searches each of the six emotions in turn:
+every trial is the pose of highest upper confidence bound (GP-UCB) for the
+emotion whose turn it is, on a self-model (self_model.SelfModel) fitted to
+all the run's trials so far. It goes through the same loop as any run
+(bridge, lease, arrival checks, camera check, trial log, resume). Nothing is
+optimized for one target and nothing is saved to the expression library: the
+point is the trials' seven scores, from which the warm start (prior) and the
+self-model recompute any emotion's objective later. Space-filling points alone
+leave every emotion but the easiest far below what a search reaches
+(docs/benchmarks.md, *Babble once, then short runs*), so the search phase
+puts the run's trials where each emotion is strong; a babble_space_filling of
+n_trials or more gives the whole run to the Sobol sequence.
 
 `BabbleProposer` has the optimizer's ask/tell interface, so the loop runs it
-as it runs `ExpressionOptimizer`. Its sequence depends only on the space and
-the seed: `ask` returns the first point of the sequence that was neither
-told nor marked failed or hidden, so a resumed run (whose earlier trials the
-loop tells first) continues where it stopped, and a point the space's repair
-maps onto an earlier one is skipped rather than filmed twice.
+as it runs `ExpressionOptimizer`, and is told each filmed trial's seven scores
+(`tell_scores`, `restore_trials`). The Sobol sequence depends only on the space
+and the seed: `ask` returns the first point of it that was neither told nor
+marked failed or hidden, so a resumed run (whose earlier trials the loop tells
+first) continues where it stopped, and a point the space's repair maps onto
+an earlier one is skipped rather than filmed twice. In the search the emotion
+whose turn it is follows from the number of trials done, so a resume goes on
+with the same turn.
 
 What a babble trial logs as its objective is `babble_objective`: the highest
 of the six emotions' scores (neutral left out). A trial needs a number to be
@@ -21,7 +32,7 @@ say the strongest expression the face has shown; no later run reads it
 (the warm start recomputes each emotion's objective from the scores).
 """
 
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 from scipy.stats import qmc
@@ -33,7 +44,10 @@ MODES = (MODE_OPTIMIZE, MODE_BABBLE)
 # The six emotions a face can be asked for (neutral is where it rests).
 TARGETS = tuple(e for e in EMOTIONS if e != "neutral")
 PHASE = "initial"            # a babble trial's phase after the seeds: space-filling, as an optimizer's initial
+SEARCH_PHASE = "model"       # a trial the self-model chose, as an optimizer's model-guided ones
 _FIRST_BLOCK = 6             # 2**6 points drawn first; the sequence doubles when used up
+KAPPA = 1.96                 # the search's UCB weight on the warped scale (the launch's kappa)
+REFIT_EVERY = 10             # the self-model's kernel is refitted every this many filmed trials
 
 
 def babble_objective(scores: Sequence[float]) -> float:
@@ -71,20 +85,31 @@ def reached(trials) -> dict:
 
 
 class BabbleProposer:
-    """A seeded scrambled Sobol sequence over `space`'s integer bounds, with the optimizer's interface.
+    """The babble run's proposer over `space`, with the optimizer's interface.
 
-    `ask()` -> (point, phase); `tell`, `tell_many`, `warm_start`, `mark_failed`
-    and `mark_face_hidden` only record the point as done (nothing is modelled);
+    The first `search_after` trials done (the loop's seeds, the prototypes, included)
+    come from a seeded scrambled Sobol sequence over the space's integer bounds, every
+    later one from the search: GP-UCB for the six emotions in turn on a self-model of
+    the trials filmed so far (None: the whole run space-filling).
+
+    `ask()` -> (point, phase); `tell_scores` and `restore_trials` give the model a
+    trial's seven scores; `tell`, `tell_many`, `mark_failed` and `mark_face_hidden` record
+    the point as done; `warm_start` ignores earlier runs (a babble run films its own);
     `posterior_mean` is None (a babble run has no confirm phase)."""
 
-    def __init__(self, space, seed=0):
+    def __init__(self, space, seed=0, search_after=None, kappa=KAPPA):
         self.space = space
         self.seed = int(seed)
+        self.search_after = None if search_after is None else int(search_after)
+        self.kappa = float(kappa)
         self._lo = np.array([lo for lo, _ in space.bounds], dtype=float)
         self._span = np.array([hi - lo + 1 for lo, hi in space.bounds], dtype=float)
         self._points = np.empty((0, space.n_dims))
         self._cursor = 0            # sequence points before this one are done
         self._done = set()          # points told, failed or hidden (repaired integers)
+        self._filmed = {}           # point -> its seven scores (EMOTIONS order), the model's data
+        self._model, self._model_n = None, 0
+        self._theta = None          # (trials it was fitted on, the kernel's log hyperparameters)
         self._draw(_FIRST_BLOCK)
 
     def _draw(self, m):
@@ -104,28 +129,72 @@ class BabbleProposer:
         """Points recorded so far (told, failed or hidden)."""
         return len(self._done)
 
+    def searching(self) -> Optional[str]:
+        """The emotion the next trial searches for, None while the run fills the space."""
+        if self.search_after is None or self.n_told < self.search_after or len(self._filmed) < 2:
+            return None
+        return TARGETS[(self.n_told - self.search_after) % len(TARGETS)]
+
     def ask(self):
-        """The first point of the sequence not yet done, and its phase."""
-        while True:
+        """The next point and its phase: the search's for the emotion in turn, else the first
+        point of the sequence not yet done."""
+        emotion = self.searching()
+        if emotion is not None:
+            for p in self.model().upper_bound_poses(emotion, self.kappa, seed=self.seed * 100_003 + self.n_told):
+                p = [int(v) for v in self.space.repaired(p)]
+                if tuple(p) not in self._done:
+                    return p, SEARCH_PHASE
+        while True:                 # filling the space (or every pose the search found is done)
             p = self.point(self._cursor)
             if tuple(p) not in self._done:
                 return p, PHASE
             self._cursor += 1
 
+    def model(self):
+        """The self-model of the trials filmed so far. Its kernel is fitted on the first
+        multiple of REFIT_EVERY of them (refitted every REFIT_EVERY trials), so a resumed
+        run's model, and what it asks, are the uninterrupted run's."""
+        from .self_model import SelfModel  # sklearn: loaded only by a run that searches
+        n = len(self._filmed)
+        if self._model is None or self._model_n != n:
+            xs, scores = list(self._filmed), list(self._filmed.values())
+            m = n - n % REFIT_EVERY if n >= REFIT_EVERY else n
+            if self._theta is None or self._theta[0] != m:
+                self._theta = (m, SelfModel(xs[:m], scores[:m], self.space.bounds, seed=self.seed).theta)
+            self._model = SelfModel(xs, scores, self.space.bounds, theta=self._theta[1], seed=self.seed)
+            self._model_n = n
+        return self._model
+
     def _record(self, x):
         self._done.add(tuple(int(v) for v in x))
 
+    def tell_scores(self, x, scores):
+        """A point was filmed and scored (seven scores, EMOTIONS order)."""
+        self._record(x)
+        scores = [float(v) for v in scores]
+        if len(scores) != len(EMOTIONS):
+            raise ValueError("expected %d scores, got %d" % (len(EMOTIONS), len(scores)))
+        self._filmed[tuple(int(v) for v in x)] = scores
+
+    def restore_trials(self, trials):
+        """A resume: the earlier ok trials' logged scores (the loop then tells and marks them all)."""
+        from .prior_runs import logged_scores
+        for t in trials:
+            scores = logged_scores(t) if t.get("status") == "ok" else None
+            if scores is not None:
+                self.tell_scores(t["params"], scores)
+
     def tell(self, x, objective):
-        """A point was filmed."""
+        """A point was filmed (its scores unknown here: not modelled)."""
         self._record(x)
 
     def tell_many(self, xs, objectives):
-        """Points were filmed (a resume tells the earlier trials here)."""
+        """Points were filmed (a resume tells the earlier trials here, after restore_trials)."""
         for x in xs:
             self._record(x)
 
     def warm_start(self, xs, objectives, hidden=()):
-        """Earlier runs' trials: a babble run films its own sequence whatever they were."""
+        """Earlier runs' trials: a babble run films its own whatever they were."""
 
     def mark_failed(self, x):
         """A point that failed is not asked again (as the optimizer does)."""
@@ -136,7 +205,7 @@ class BabbleProposer:
         self._record(x)
 
     def posterior_mean(self, points):
-        """No model: None."""
+        """No model of one objective: None."""
         return None
 
 

@@ -86,9 +86,15 @@ class RunConfig:
     """A run's settings: each field's type, default, doc line and whether a resume keeps it."""
 
     mode: str = _setting("optimize", "optimize (a run for one emotion) | babble (no emotion: the six prototypes, "
-                                     "then a seeded Sobol sequence over the space; every trial keeps its seven "
-                                     "scores for the warm start (prior) and self_model, nothing is saved to the "
-                                     "expression library; docs/self_model.md)", kept=True, before="optimize")
+                                     "then babble_space_filling Sobol points over the space, then each of the six "
+                                     "emotions searched in turn on a self-model of the trials so far; every trial "
+                                     "keeps its seven scores for the warm start (prior) and self_model, nothing is "
+                                     "saved to the expression library; docs/self_model.md)", kept=True,
+                         before="optimize")
+    babble_space_filling: int = _setting(24, "mode babble: Sobol trials after the prototypes before the search "
+                                             "(GP-UCB for each emotion in turn on the self-model of the run's "
+                                             "trials); n_trials or more: the whole run space-filling",
+                                         kept=True, before=1_000_000)
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)
     n_trials: int = _setting(100, "trials in the run, the initial ones included (the paper: 100)", kept=True)
@@ -176,7 +182,9 @@ class RunConfig:
     n_frames: int = _setting(3, "camera frames averaged per score", kept=True)
     return_to_neutral: bool = _setting(True, "back to neutral after every trial (the paper's)", kept=True)
     seed_with_prototype: bool = _setting(True, "the first trial is the emotion's prototype", kept=True)
-    seed_with_best: bool = _setting(True, "the next is the saved best of earlier runs, if any", kept=True)
+    seed_with_best: bool = _setting(True, "the next are the saved best of earlier runs and, with a warm start, "
+                                          "the earlier trial of the highest value for this run, if any",
+                                    kept=True)
     top_k: int = _setting(5, "dissimilar best expressions saved at the end")
     min_distance: float = _setting(60.0, "actuator-space distance between two saved expressions")
     save: str = _setting("better", "the expression library: better (a finished run whose best the model "
@@ -222,7 +230,7 @@ class RunConfig:
                 problems.append("%s must be at least 1, got %r" % (name, getattr(self, name)))
         for name in ("n_initial", "score_retries", "robot_retries", "gp_restarts", "top_k", "gp_prior_until",
                      "confirm_top", "kappa_exploit_from", "thompson_every", "prior_max_trials",
-                     "prior_check_after"):
+                     "prior_check_after", "babble_space_filling"):
             if getattr(self, name) < 0:
                 problems.append("%s must be 0 or more, got %r" % (name, getattr(self, name)))
         for f in dataclasses.fields(self):

@@ -341,7 +341,9 @@ class OptimizationRun:
         if self.settings.return_to_neutral and not face_lost:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()
-        if ok:
+        if ok and self.settings.mode == MODE_BABBLE:
+            self.optimizer.tell_scores(params, scores)        # the babble's self-model learns all seven
+        elif ok:
             self.optimizer.tell(params, objective)
         elif record["failure_cause"] == "pose":
             self.optimizer.mark_face_hidden(params)

@@ -70,6 +70,10 @@ class PriorTrials:
                 "available": len(self.xs) if self.available is None else self.available,
                 "hidden": len(self.hidden)}
 
+    def best_point(self) -> Optional[List[int]]:
+        """The told trial of the highest value for this run (None: none told)."""
+        return list(self.xs[int(np.argmax(self.ys))]) if self.xs else None
+
     def used_runs(self) -> int:
         """How many runs gave at least one told trial."""
         return sum(1 for r in self.runs if r.get("told", r.get("used")))

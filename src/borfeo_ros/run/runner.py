@@ -148,9 +148,12 @@ def prior_settings(cfg: RunConfig, scorer: ScorerIdentity = ScorerIdentity()) ->
     return settings
 
 
-def seeds_for(cfg: RunConfig, library) -> list:
-    """[(label, values)] the run evaluates first: the emotion's prototype and the saved earlier best
-    (a babble run: the six prototypes)."""
+def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
+    """[(label, values)] the run evaluates first: the emotion's prototype, the saved earlier best and,
+    with a warm start (`prior` told over `space`), the earlier trial of the highest value for this
+    run, each once (a babble run: the six prototypes). The warm start's best is filmed early: a
+    model told hundreds of earlier trials explores where it is unsure before it goes back to where
+    they were best, and on today's face that pose may already be the run's answer."""
     if cfg.babble:
         return babble.prototype_seeds(library) if cfg.seed_with_prototype else []
     seeds = []
@@ -158,6 +161,9 @@ def seeds_for(cfg: RunConfig, library) -> list:
         seeds.append(("prototype", library.get("prototype_" + cfg.emotion)))
     if cfg.seed_with_best and "borfeo_" + cfg.emotion in library.names():
         seeds.append(("earlier_best", library.get("borfeo_" + cfg.emotion)))
+    best = prior.best_point() if cfg.seed_with_best and prior is not None and space is not None else None
+    if best is not None and all(space.from_values(v) != best for _, v in seeds):
+        seeds.append(("prior_best", space.to_values(best)))
     return seeds
 
 
@@ -319,12 +325,12 @@ class Runner:
         # The library of the runs root that holds the run (a resumed run's own).
         library = self.library_at(os.path.dirname(log.run_dir))
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
-        seeds = seeds_for(cfg, library)
+        seeds = seeds_for(cfg, library, space, plan.prior)
         for w in cfg.budget_warnings(len(seeds)):
             if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
                 self.logger.warning("optimizer: %s", w)
         if cfg.babble:
-            optimizer = babble.BabbleProposer(space, seed=cfg.seed)
+            optimizer = babble.BabbleProposer(space, seed=cfg.seed, search_after=len(seeds) + cfg.babble_space_filling)
         elif cfg.objective in PREFERENCE_OBJECTIVES:
             optimizer = PreferenceProposer(space, cfg.emotion, cfg.objective, cfg.preference_partner,
                                            cfg.preference_weight, seed=cfg.seed)

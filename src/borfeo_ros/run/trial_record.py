@@ -38,7 +38,8 @@ FIELDS = {
     "index": "0-based trial number within the run",
     "phase": "seed (a named pose tried first), initial (space-filling), model (chosen by the GP) or confirm "
              "(one of the best candidates filmed again at the end of the run, confirm.py)",
-    "seed": "a seed trial's label (e.g. prototype, earlier_best); absent otherwise",
+    "seed": "a seed trial's label (prototype, earlier_best, prior_best; a babble run's prototype_<emotion>); "
+            "absent otherwise",
     "emotion": "the run's target emotion",
     "params": "the point in the search space (integers, one per search dimension)",
     "values": "the commanded pose: one actuator value (0..255) per axis",

@@ -85,6 +85,74 @@ def test_a_resume_continues_the_sequence():
     assert asked(resumed, 13) == whole[17:]
 
 
+class SixPeaks:
+    """Seven softmax scores of a pose: each of the six emotions peaks at a pose of its own."""
+
+    def __init__(self, seed=5, width=0.7):
+        import numpy as np
+        rng = np.random.default_rng(seed)
+        self.lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
+        self.span = np.array([b[1] - b[0] for b in SPACE.bounds], dtype=float)
+        self.peaks = {e: rng.random(SPACE.n_dims) for e in TARGETS}
+        self.width = width
+
+    def __call__(self, params):
+        import numpy as np
+        u = (np.asarray(params, dtype=float) - self.lo) / self.span
+        logits = np.zeros(len(EMOTIONS))
+        for e, peak in self.peaks.items():
+            logits[EMOTIONS.index(e)] = 5.0 * np.exp(-(np.linalg.norm(u - peak) / self.width) ** 2)
+        p = np.exp(logits)
+        return list(p / p.sum())
+
+
+def babbled(proposer, face, n):
+    """n trials of `proposer` on `face`, each told its scores as the loop does: [(point, phase, scores)]."""
+    out = []
+    for _ in range(n):
+        p, phase = proposer.ask()
+        scores = face(p)
+        proposer.tell_scores(p, scores)
+        out.append((p, phase, scores))
+    return out
+
+
+def test_after_the_space_filling_points_each_emotion_is_searched_in_turn():
+    face = SixPeaks()
+    searched = BabbleProposer(SPACE, seed=1, search_after=20)
+    trials = babbled(searched, face, 80)
+    assert [phase for _, phase, _ in trials] == ["initial"] * 20 + ["model"] * 60
+    # the first 20 are the sequence's (as a space-filling run's), and nothing is filmed twice
+    assert [p for p, _, _ in trials[:20]] == asked(BabbleProposer(SPACE, seed=1), 20)
+    assert len({tuple(p) for p, _, _ in trials}) == 80
+    assert all(p == SPACE.repaired(p) for p, _, _ in trials)
+    # the search's turns: the six emotions in order, each trial's the one it was asked for
+    turns = BabbleProposer(SPACE, seed=1, search_after=20)
+    for k, (p, _, scores) in enumerate(trials):
+        assert turns.searching() == (None if k < 20 else TARGETS[(k - 20) % 6])
+        turns.tell_scores(p, scores)
+    # it finds where each emotion is strong: higher than 80 space-filling trials, on each of the six
+    filling = [face(p) for p in asked(BabbleProposer(SPACE, seed=1), 80)]
+    for e in TARGETS:
+        c = EMOTIONS.index(e)
+        assert max(s[c] for _, _, s in trials) > max(s[c] for s in filling) + 0.1, e
+
+
+def test_the_search_stays_space_filling_when_told_no_scores():
+    # told only an objective (tell), the proposer has nothing to model and keeps to the sequence
+    proposer = BabbleProposer(SPACE, seed=2, search_after=3)
+    assert proposer.searching() is None
+    points = []
+    for _ in range(6):
+        p, phase = proposer.ask()
+        assert phase == "initial"
+        proposer.tell(p, 0.5)
+        points.append(p)
+    assert points == asked(BabbleProposer(SPACE, seed=2), 6)
+    with pytest.raises(ValueError, match="expected 7 scores"):
+        proposer.tell_scores(points[0], [0.5] * 6)
+
+
 def test_the_logged_objective_is_the_highest_of_the_six_emotions():
     scores = [0.1, 0.0, 0.3, 0.05, 0.05, 0.0, 0.5]          # neutral's 0.5 is not a target
     assert babble_objective(scores) == pytest.approx(0.3)
@@ -169,6 +237,28 @@ def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
     assert [t["params"] for t in got] == [t["params"] for t in want]
 
 
+def test_a_resumed_babble_run_asks_what_the_uninterrupted_search_asks(tmp_path):
+    settings = dict(mode="babble", n_trials=21, babble_space_filling=2)
+    whole_root, part_root = tmp_path / "whole", tmp_path / "part"
+    whole_root.mkdir()
+    part_root.mkdir()
+    whole = run(make_runner(whole_root, **settings), make_runner(whole_root, **settings).prepare())
+    want, _ = read_trials(whole.run_dir)
+    assert [t["phase"] for t in want] == ["seed"] * 6 + ["initial"] * 2 + ["model"] * 13
+    runner = make_runner(part_root, **settings)
+    seen = []
+    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 14,
+                  on_trial=lambda r, s: seen.append(r["index"]))
+    assert stopped.outcome == "cancelled"
+    resumed = make_runner(part_root, n_trials=21)
+    result = run(resumed, resumed.prepare(resume_dir=stopped.run_dir))
+    got, _ = read_trials(result.run_dir)
+    # the kernel is fitted on the first 10 and 20 trials in both, so the search's proposals match
+    assert [t["params"] for t in got] == [t["params"] for t in want]
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        assert yaml.safe_load(f)["babble_space_filling"] == 2
+
+
 # ---- a later emotion run's warm start --------------------------------------------------------------
 def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
     babbled = run(make_runner(tmp_path, mode="babble", n_trials=9), make_runner(
@@ -184,6 +274,19 @@ def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
         told = yaml.safe_load(f)["prior_trials"]
     assert told["trials"] == 9
     assert told["runs"] == [{"dir": babbled.run_dir, "used": 9, "mode": "babble"}]
+    # after the prototype it films the earlier trial of the highest value for fear (not the fear prototype)
+    trials, _ = read_trials(result.run_dir)
+    best = max(babble_trials, key=lambda t: objective_value(logged_scores(t), "fear"))
+    assert best["seed"] != "prototype_fear"
+    assert [t.get("seed") for t in trials[:3]] == ["prototype", "prior_best", None]
+    assert trials[1]["params"] == best["params"]
+    # once: an earlier best that is a seed already is not filmed twice
+    from borfeo_ros.run.prior_runs import PriorTrials
+    from borfeo_ros.run.runner import seeds_for
+    library, prior = library_at(str(tmp_path)), PriorTrials()
+    prior.xs, prior.ys = [SPACE.from_values(library.get("prototype_fear")), best["params"]], [0.9, 0.1]
+    assert [label for label, _ in seeds_for(plan.cfg, library, SPACE, prior)] == ["prototype"]
+    assert [label for label, _ in seeds_for(plan.cfg, library, SPACE, None)] == ["prototype"]
 
 
 def test_self_model_finds_a_babble_run(tmp_path):

@@ -314,9 +314,10 @@ def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_o
     assert stored["prior_check"]["p_value"] < stored["prior_check"]["alpha"]
     assert "warm start dropped after trial 2" in caplog.text
     trials, _ = read_trials(result.run_dir)
-    # With its own 3 trials alone the model is short of its 1 + 5 initial ones: space-filling points come
-    # next, as in a cold start, then the model.
-    assert [t["phase"] for t in trials] == ["seed", "model", "model", "initial", "initial", "initial", "model"]
+    # The prototype, then the earlier trials' best; with its own 3 trials alone the model is short of its
+    # 2 + 5 initial points: space-filling ones come next, as in a cold start.
+    assert [t["phase"] for t in trials] == ["seed", "seed", "model"] + ["initial"] * 4
+    assert [t.get("seed") for t in trials[:2]] == ["prototype", "prior_best"]
     # a resume does not tell the dropped trials again
     assert len(make_runner(tmp_path, **settings).prepare(resume_dir=result.run_dir, scorer=SCORER).prior) == 0
 
