@@ -45,14 +45,15 @@ class BabbleThenWarmStart(unittest.TestCase):
         self.assertEqual(state, GoalStatus.REJECTED)
         self.assertIn("no target emotion", result.message)
 
-        state, result = self.run_goal(mode="babble", n_trials=7, seed=1)
+        state, result = self.run_goal(mode="babble", n_trials=9, seed=1)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
         babble_dir = result.run_dir
         self.assertGreater(result.best_objective, 0.0)       # its trial of the highest of the six scores
         self.assertTrue(os.path.basename(babble_dir).startswith("babble_"), babble_dir)
         trials = trials_of(babble_dir)
         self.assertEqual([t.get("seed") for t in trials[:6]], PROTOTYPES)
-        self.assertEqual(trials[6]["phase"], "initial")
+        # one Sobol pose (the node's babble_space_filling 1), then the search: anger's turn, disgust's
+        self.assertEqual([t["phase"] for t in trials[6:]], ["initial", "model", "model"])
         ok = [t for t in trials if t["status"] == "ok"]
         self.assertGreaterEqual(len(ok), 5, [t.get("failure") for t in trials])
         for t in ok:
@@ -77,6 +78,14 @@ class BabbleThenWarmStart(unittest.TestCase):
         told = yaml_of(result.run_dir, "run.yaml")["prior_trials"]
         self.assertEqual(told["runs"], [{"dir": babble_dir, "used": len(ok), "mode": "babble"}])
         self.assertEqual(told["trials"], len(ok))
+        # after the prototype it films the babble trial that scored fear highest (unless that is the prototype)
+        fear_trials = trials_of(result.run_dir)
+        best = max(ok, key=lambda t: t["scores"]["fear"])
+        if best.get("seed") == "prototype_fear":
+            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", None])
+        else:
+            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", "prior_best"])
+            self.assertEqual(fear_trials[1]["params"], best["params"])
 
 
 if __name__ == "__main__":
