@@ -2,8 +2,8 @@
   <!-- The whole job: roslaunch borfeo optimize.launch emotion:=sadness
        (or mode:=babble n_trials:=200: no emotion, trials for every emotion's later runs).
        The launch ends when the run ends. -->
-  <arg name="mode" default="optimize" doc="optimize: a run for emotion (or goals); babble: no emotion, the six prototypes, then babble_space_filling seeded Sobol points over the space, then each of the six emotions searched in turn on a self-model of the trials so far; every trial's seven scores kept for a later run's prior:=auto and rosrun borfeo self_model, nothing saved to the expression library (docs/self_model.md)"/>
-  <arg name="babble_space_filling" default="24" doc="mode babble: Sobol trials after the prototypes before the search (GP-UCB for each emotion in turn on the self-model of the run's trials); n_trials or more: the whole run space-filling"/>
+  <arg name="mode" default="optimize" doc="optimize: a run for emotion (or goals); babble: no emotion, the six prototypes, then babble_space_filling seeded Sobol points over the space, then each of the six emotions searched in turn by the launch's optimizer told every trial; every trial's seven scores kept for a later run's prior:=auto and rosrun borfeo self_model, nothing saved to the expression library (docs/self_model.md)"/>
+  <arg name="babble_space_filling" default="24" doc="mode babble: Sobol trials after the prototypes before the search (the launch's optimizer of each emotion in turn, told every trial); n_trials or more: the whole run space-filling"/>
   <arg name="emotion" default="none" doc="anger | disgust | fear | happiness | sadness | surprise | neutral; none: wait for actionlib goals on /borfeo/optimize"/>
   <arg name="n_trials" default="100" doc="trials per run, the initial ones included (100, as in the paper)"/>
   <arg name="n_initial" default="7" doc="space-filling (Latin hypercube) trials before the GP guides the search, after the prototype (the paper: 10; docs/benchmarks.md)"/>

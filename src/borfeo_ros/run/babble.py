@@ -3,17 +3,16 @@
 A babble run (``mode:=babble``) films the six prototypes of the expression
 library, then ``babble_space_filling`` points of a scrambled Sobol sequence
 over the optimized space, and then searches each of the six emotions in turn:
-every trial is the pose of highest upper confidence bound (GP-UCB) for the
-emotion whose turn it is, on a self-model (self_model.SelfModel) fitted to
-all the run's trials so far. It goes through the same loop as any run
-(bridge, lease, arrival checks, camera check, trial log, resume). Nothing is
-optimized for one target and nothing is saved to the expression library: the
-point is the trials' seven scores, from which the warm start (prior) and the
-self-model recompute any emotion's objective later. Space-filling points alone
-leave every emotion but the easiest far below what a search reaches
-(docs/benchmarks.md, *Babble once, then short runs*), so the search phase
-puts the run's trials where each emotion is strong; a babble_space_filling of
-n_trials or more gives the whole run to the Sobol sequence.
+every trial is what the launch's optimizer for the emotion whose turn it is
+asks next, an optimizer told every trial the run filmed, valued for that
+emotion. So the run is six emotion runs interleaved, each learning from all
+the trials. It goes through the same loop as any run (bridge, lease, arrival
+checks, camera check, trial log, resume). Nothing is saved to the expression
+library: the point is the trials' seven scores, from which the warm start
+(prior) and the self-model recompute any emotion's objective later.
+Space-filling points alone leave every emotion but the easiest far below what
+a search reaches (docs/benchmarks.md, *Babble once, then short runs*); a
+babble_space_filling of n_trials or more gives the whole run to the sequence.
 
 `BabbleProposer` has the optimizer's ask/tell interface, so the loop runs it
 as it runs `ExpressionOptimizer`, and is told each filmed trial's seven scores
@@ -23,7 +22,8 @@ marked failed or hidden, so a resumed run (whose earlier trials the loop tells
 first) continues where it stopped, and a point the space's repair maps onto
 an earlier one is skipped rather than filmed twice. In the search the emotion
 whose turn it is follows from the number of trials done, so a resume goes on
-with the same turn.
+with the same turn; each emotion's optimizer is told the trials filmed since
+its last turn when its turn comes (one model fit a trial, not six).
 
 What a babble trial logs as its objective is `babble_objective`: the highest
 of the six emotions' scores (neutral left out). A trial needs a number to be
@@ -38,16 +38,14 @@ import numpy as np
 from scipy.stats import qmc
 
 from ..emotions import EMOTIONS
+from .objective import objective_value
 
 MODE_OPTIMIZE, MODE_BABBLE = "optimize", "babble"
 MODES = (MODE_OPTIMIZE, MODE_BABBLE)
 # The six emotions a face can be asked for (neutral is where it rests).
 TARGETS = tuple(e for e in EMOTIONS if e != "neutral")
 PHASE = "initial"            # a babble trial's phase after the seeds: space-filling, as an optimizer's initial
-SEARCH_PHASE = "model"       # a trial the self-model chose, as an optimizer's model-guided ones
 _FIRST_BLOCK = 6             # 2**6 points drawn first; the sequence doubles when used up
-KAPPA = 1.96                 # the search's UCB weight on the warped scale (the launch's kappa)
-REFIT_EVERY = 10             # the self-model's kernel is refitted every this many filmed trials
 
 
 def babble_objective(scores: Sequence[float]) -> float:
@@ -89,27 +87,29 @@ class BabbleProposer:
 
     The first `search_after` trials done (the loop's seeds, the prototypes, included)
     come from a seeded scrambled Sobol sequence over the space's integer bounds, every
-    later one from the search: GP-UCB for the six emotions in turn on a self-model of
-    the trials filmed so far (None: the whole run space-filling).
+    later one from the search: `make_optimizer()` makes one optimizer per emotion (the
+    launch's ExpressionOptimizer), each told every filmed trial valued for its emotion
+    (objective target), asked in turn (None: the whole run space-filling).
 
-    `ask()` -> (point, phase); `tell_scores` and `restore_trials` give the model a
-    trial's seven scores; `tell`, `tell_many`, `mark_failed` and `mark_face_hidden` record
-    the point as done; `warm_start` ignores earlier runs (a babble run films its own);
-    `posterior_mean` is None (a babble run has no confirm phase)."""
+    `ask()` -> (point, phase); `tell_scores` and `restore_trials` give a trial's seven
+    scores; `tell`, `tell_many`, `mark_failed` and `mark_face_hidden` record the point as
+    done; `warm_start` ignores earlier runs (a babble run films its own); `posterior_mean`
+    is None (a babble run has no confirm phase)."""
 
-    def __init__(self, space, seed=0, search_after=None, kappa=KAPPA):
+    def __init__(self, space, seed=0, search_after=None, make_optimizer=None):
+        if search_after is not None and make_optimizer is None:
+            raise ValueError("a babble run that searches needs make_optimizer")
         self.space = space
         self.seed = int(seed)
         self.search_after = None if search_after is None else int(search_after)
-        self.kappa = float(kappa)
         self._lo = np.array([lo for lo, _ in space.bounds], dtype=float)
         self._span = np.array([hi - lo + 1 for lo, hi in space.bounds], dtype=float)
         self._points = np.empty((0, space.n_dims))
         self._cursor = 0            # sequence points before this one are done
         self._done = set()          # points told, failed or hidden (repaired integers)
-        self._filmed = {}           # point -> its seven scores (EMOTIONS order), the model's data
-        self._model, self._model_n = None, 0
-        self._theta = None          # (trials it was fitted on, the kernel's log hyperparameters)
+        self._optimizers = {e: make_optimizer() for e in TARGETS} if search_after is not None else {}
+        # per emotion what its optimizer has not been told yet, in order: (point, scores or None: hid the face)
+        self._untold = {e: [] for e in self._optimizers}
         self._draw(_FIRST_BLOCK)
 
     def _draw(self, m):
@@ -131,50 +131,49 @@ class BabbleProposer:
 
     def searching(self) -> Optional[str]:
         """The emotion the next trial searches for, None while the run fills the space."""
-        if self.search_after is None or self.n_told < self.search_after or len(self._filmed) < 2:
+        if self.search_after is None or self.n_told < self.search_after:
             return None
         return TARGETS[(self.n_told - self.search_after) % len(TARGETS)]
 
     def ask(self):
-        """The next point and its phase: the search's for the emotion in turn, else the first
-        point of the sequence not yet done."""
+        """The next point and its phase: what the optimizer of the emotion in turn asks (once told
+        the trials since its last turn), else the first point of the sequence not yet done."""
         emotion = self.searching()
         if emotion is not None:
-            for p in self.model().upper_bound_poses(emotion, self.kappa, seed=self.seed * 100_003 + self.n_told):
-                p = [int(v) for v in self.space.repaired(p)]
-                if tuple(p) not in self._done:
-                    return p, SEARCH_PHASE
-        while True:                 # filling the space (or every pose the search found is done)
+            self._catch_up(emotion)
+            if self._optimizers[emotion].n_told:
+                return self._optimizers[emotion].ask()
+        while True:                 # filling the space (or nothing filmed to search from yet)
             p = self.point(self._cursor)
             if tuple(p) not in self._done:
                 return p, PHASE
             self._cursor += 1
 
-    def model(self):
-        """The self-model of the trials filmed so far. Its kernel is fitted on the first
-        multiple of REFIT_EVERY of them (refitted every REFIT_EVERY trials), so a resumed
-        run's model, and what it asks, are the uninterrupted run's."""
-        from .self_model import SelfModel  # sklearn: loaded only by a run that searches
-        n = len(self._filmed)
-        if self._model is None or self._model_n != n:
-            xs, scores = list(self._filmed), list(self._filmed.values())
-            m = n - n % REFIT_EVERY if n >= REFIT_EVERY else n
-            if self._theta is None or self._theta[0] != m:
-                self._theta = (m, SelfModel(xs[:m], scores[:m], self.space.bounds, seed=self.seed).theta)
-            self._model = SelfModel(xs, scores, self.space.bounds, theta=self._theta[1], seed=self.seed)
-            self._model_n = n
-        return self._model
+    def _catch_up(self, emotion):
+        """Tell the emotion's optimizer the trials filmed since its last turn, in order."""
+        opt, values = self._optimizers[emotion], []
+        for x, scores in self._untold[emotion] + [(None, None)]:
+            if scores is not None:
+                values.append((x, objective_value(scores, emotion)))
+                continue
+            if values:                   # a face-hiding pose is told as the worst value so far: after those
+                opt.tell_many([v[0] for v in values], [v[1] for v in values])
+                values = []
+            if x is not None:
+                opt.mark_face_hidden(x)
+        self._untold[emotion] = []
 
     def _record(self, x):
         self._done.add(tuple(int(v) for v in x))
 
     def tell_scores(self, x, scores):
         """A point was filmed and scored (seven scores, EMOTIONS order)."""
-        self._record(x)
         scores = [float(v) for v in scores]
         if len(scores) != len(EMOTIONS):
             raise ValueError("expected %d scores, got %d" % (len(EMOTIONS), len(scores)))
-        self._filmed[tuple(int(v) for v in x)] = scores
+        self._record(x)
+        for untold in self._untold.values():
+            untold.append(([int(v) for v in x], scores))
 
     def restore_trials(self, trials):
         """A resume: the earlier ok trials' logged scores (the loop then tells and marks them all)."""
@@ -185,7 +184,7 @@ class BabbleProposer:
                 self.tell_scores(t["params"], scores)
 
     def tell(self, x, objective):
-        """A point was filmed (its scores unknown here: not modelled)."""
+        """A point was filmed (its scores unknown here: not searched from)."""
         self._record(x)
 
     def tell_many(self, xs, objectives):
@@ -199,10 +198,14 @@ class BabbleProposer:
     def mark_failed(self, x):
         """A point that failed is not asked again (as the optimizer does)."""
         self._record(x)
+        for opt in self._optimizers.values():
+            opt.mark_failed(x)
 
     def mark_face_hidden(self, x):
-        """A point that hid the face: done too."""
+        """A point that hid the face: done too, and each emotion's worst value when next told."""
         self._record(x)
+        for untold in self._untold.values():
+            untold.append(([int(v) for v in x], None))
 
     def posterior_mean(self, points):
         """No model of one objective: None."""

@@ -87,13 +87,13 @@ class RunConfig:
 
     mode: str = _setting("optimize", "optimize (a run for one emotion) | babble (no emotion: the six prototypes, "
                                      "then babble_space_filling Sobol points over the space, then each of the six "
-                                     "emotions searched in turn on a self-model of the trials so far; every trial "
-                                     "keeps its seven scores for the warm start (prior) and self_model, nothing is "
-                                     "saved to the expression library; docs/self_model.md)", kept=True,
+                                     "emotions searched in turn by the launch's optimizer told every trial; every "
+                                     "trial keeps its seven scores for the warm start (prior) and self_model, "
+                                     "nothing is saved to the expression library; docs/self_model.md)", kept=True,
                          before="optimize")
     babble_space_filling: int = _setting(24, "mode babble: Sobol trials after the prototypes before the search "
-                                             "(GP-UCB for each emotion in turn on the self-model of the run's "
-                                             "trials); n_trials or more: the whole run space-filling",
+                                             "(the launch's optimizer of each emotion in turn, told every trial); "
+                                             "n_trials or more: the whole run space-filling",
                                          kept=True, before=1_000_000)
     emotion: str = _setting("", "the emotion to optimize (anger, disgust, fear, happiness, sadness, surprise, "
                                 "neutral; any case)", kept=True)

@@ -236,34 +236,6 @@ class SelfModel:
         mu, sd = self.predict_latent(params, return_std=True)
         return (self.warp.inverse(mu), self.warp.inverse(mu - Z90 * sd), self.warp.inverse(mu + Z90 * sd))
 
-    def _climb(self, cols, value, rng, n_candidates, n_local, keep):
-        """{column: the `keep` normalized poses of highest value(mu, sd)[:, column]}: random candidates
-        and the trials, then `n_local` rounds of local steps (halving) around the best of each column.
-        ``value`` maps the posterior's (mu, sd) of the warped scores, each (m, 7), to (m, 7)."""
-        d = len(self.bounds)
-
-        def values(x):
-            return value(*self.predict_latent(x, return_std=True, normalized=True))
-        cand = np.vstack([rng.random((n_candidates, d)), self.normalize(self.params)])
-        v = values(cand)
-        tops = {c: cand[np.argsort(-v[:, c])[:keep]] for c in cols}
-        tops_v = {c: v[np.argsort(-v[:, c])[:keep], c] for c in cols}
-        step = 0.1
-        for _ in range(n_local):
-            batch = []
-            for c in cols:
-                around = np.repeat(tops[c], 32, axis=0)
-                batch.append(np.clip(around + rng.normal(0.0, step, around.shape), 0.0, 1.0))
-            pts = np.vstack(batch)
-            v = values(pts)
-            for i, c in enumerate(cols):
-                own = slice(i * keep * 32, (i + 1) * keep * 32)
-                pool, vals = np.vstack([tops[c], pts[own]]), np.r_[tops_v[c], v[own, c]]
-                order = np.argsort(-vals)[:keep]
-                tops[c], tops_v[c] = pool[order], vals[order]
-            step /= 2.0
-        return tops
-
     def best(self, emotions: Sequence[str] = EMOTIONS, n_candidates=2048, n_local=6, keep=8, seed=0) -> Dict:
         """Per emotion the predicted best reachable score: the pose that maximizes its posterior
         mean (random candidates and the trials, then `n_local` rounds of local steps around the
@@ -271,8 +243,26 @@ class SelfModel:
 
         {emotion: {"score", "low", "high", "params", "best_trial"}}, best_trial the highest
         logged score of the emotion."""
+        rng = np.random.default_rng(seed)
+        d = len(self.bounds)
         cols = [EMOTIONS.index(e) for e in emotions]
-        tops = self._climb(cols, lambda mu, sd: mu, np.random.default_rng(seed), n_candidates, n_local, keep)
+        cand = np.vstack([rng.random((n_candidates, d)), self.normalize(self.params)])
+        mu = self.predict_latent(cand, normalized=True)
+        tops = {c: cand[np.argsort(-mu[:, c])[:keep]] for c in cols}
+        step = 0.1
+        for _ in range(n_local):
+            batch = []
+            for c in cols:
+                around = np.repeat(tops[c], 32, axis=0)
+                batch.append(np.clip(around + rng.normal(0.0, step, around.shape), 0.0, 1.0))
+            pts = np.vstack(batch)
+            mu = self.predict_latent(pts, normalized=True)
+            for i, c in enumerate(cols):
+                own = slice(i * keep * 32, (i + 1) * keep * 32)
+                pool = np.vstack([tops[c], pts[own]])
+                vals = np.r_[self.predict_latent(tops[c], normalized=True)[:, c], mu[own, c]]
+                tops[c] = pool[np.argsort(-vals)[:keep]]
+            step /= 2.0
         out = {}
         for e, c in zip(emotions, cols):
             poses = self.denormalize(tops[c])
@@ -281,14 +271,6 @@ class SelfModel:
             out[e] = {"score": float(med[i, c]), "low": float(lo[i, c]), "high": float(hi[i, c]),
                       "params": [int(v) for v in poses[i]], "best_trial": float(self.scores[:, c].max())}
         return out
-
-    def upper_bound_poses(self, emotion, kappa, n_candidates=1024, n_local=4, keep=8, seed=0):
-        """The `keep` integer poses of highest upper confidence bound mu + kappa * sd of `emotion`'s
-        warped score, best first (GP-UCB on the self-model: where the emotion may be strongest)."""
-        c = EMOTIONS.index(emotion)
-        tops = self._climb([c], lambda mu, sd: mu + kappa * sd, np.random.default_rng(seed),
-                           n_candidates, n_local, keep)
-        return [[int(v) for v in p] for p in self.denormalize(tops[c])]
 
     # ---- what the kernel learned ---------------------------------------------------------------
     def hyperparameters(self):

@@ -13,10 +13,11 @@ from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.run.babble import TARGETS, BabbleProposer, babble_objective, reached, strongest_emotion
 from borfeo_ros.run.config import RunConfig, RunConfigError
 from borfeo_ros.run.objective import objective_value
+from borfeo_ros.run.optimizer import ExpressionOptimizer
 from borfeo_ros.run.prior_runs import logged_scores
 from borfeo_ros.run.runner import OUTCOME, Runner, ScorerIdentity
 from borfeo_ros.run.trial_log import RUN, read_trials
-from helpers import NIKOLA
+from helpers import NIKOLA, TINY
 from rigs import AnalyticFace, InstantRobot
 
 ROBOT = load_robot(NIKOLA)
@@ -86,14 +87,14 @@ def test_a_resume_continues_the_sequence():
 
 
 class SixPeaks:
-    """Seven softmax scores of a pose: each of the six emotions peaks at a pose of its own."""
+    """Seven softmax scores of a pose of `space`: each of the six emotions peaks at a pose of its own."""
 
-    def __init__(self, seed=5, width=0.7):
+    def __init__(self, space, seed=5, width=0.7):
         import numpy as np
         rng = np.random.default_rng(seed)
-        self.lo = np.array([b[0] for b in SPACE.bounds], dtype=float)
-        self.span = np.array([b[1] - b[0] for b in SPACE.bounds], dtype=float)
-        self.peaks = {e: rng.random(SPACE.n_dims) for e in TARGETS}
+        self.lo = np.array([b[0] for b in space.bounds], dtype=float)
+        self.span = np.array([b[1] - b[0] for b in space.bounds], dtype=float)
+        self.peaks = {e: rng.random(space.n_dims) for e in TARGETS}
         self.width = width
 
     def __call__(self, params):
@@ -118,37 +119,41 @@ def babbled(proposer, face, n):
 
 
 def test_after_the_space_filling_points_each_emotion_is_searched_in_turn():
-    face = SixPeaks()
-    searched = BabbleProposer(SPACE, seed=1, search_after=20)
-    trials = babbled(searched, face, 80)
-    assert [phase for _, phase, _ in trials] == ["initial"] * 20 + ["model"] * 60
-    # the first 20 are the sequence's (as a space-filling run's), and nothing is filmed twice
-    assert [p for p, _, _ in trials[:20]] == asked(BabbleProposer(SPACE, seed=1), 20)
-    assert len({tuple(p) for p, _, _ in trials}) == 80
-    assert all(p == SPACE.repaired(p) for p, _, _ in trials)
-    # the search's turns: the six emotions in order, each trial's the one it was asked for
-    turns = BabbleProposer(SPACE, seed=1, search_after=20)
+    space = ParameterSpace(load_robot(TINY), "symmetric")           # 3 dimensions: a short search finds the peaks
+    face = SixPeaks(space, width=0.12)
+
+    def proposer():
+        return BabbleProposer(space, seed=1, search_after=10, make_optimizer=lambda: ExpressionOptimizer(space, seed=1))
+    trials = babbled(proposer(), face, 70)
+    assert [phase for _, phase, _ in trials] == ["initial"] * 10 + ["model"] * 60
+    # the first 10 are the sequence's (as a space-filling run's), and nothing is filmed twice
+    assert [p for p, _, _ in trials[:10]] == asked(BabbleProposer(space, seed=1), 10)
+    assert len({tuple(p) for p, _, _ in trials}) == 70
+    assert all(p == space.repaired(p) for p, _, _ in trials)
+    # the search's turns: the six emotions in order
+    turns = proposer()
     for k, (p, _, scores) in enumerate(trials):
-        assert turns.searching() == (None if k < 20 else TARGETS[(k - 20) % 6])
+        assert turns.searching() == (None if k < 10 else TARGETS[(k - 10) % 6])
         turns.tell_scores(p, scores)
-    # it finds where each emotion is strong: higher than 80 space-filling trials, on each of the six
-    filling = [face(p) for p in asked(BabbleProposer(SPACE, seed=1), 80)]
-    for e in TARGETS:
-        c = EMOTIONS.index(e)
-        assert max(s[c] for _, _, s in trials) > max(s[c] for s in filling) + 0.1, e
+    # it finds where each emotion is strong: higher than 70 space-filling trials, on each of the six
+    filling = [face(p) for p in asked(BabbleProposer(space, seed=1), 70)]
+    gains = [max(s[c] for _, _, s in trials) - max(s[c] for s in filling) for c in map(EMOTIONS.index, TARGETS)]
+    assert min(gains) > 0.0 and sum(gains) / len(gains) > 0.2, gains
 
 
 def test_the_search_stays_space_filling_when_told_no_scores():
     # told only an objective (tell), the proposer has nothing to model and keeps to the sequence
-    proposer = BabbleProposer(SPACE, seed=2, search_after=3)
+    proposer = BabbleProposer(SPACE, seed=2, search_after=3, make_optimizer=lambda: ExpressionOptimizer(SPACE))
     assert proposer.searching() is None
     points = []
-    for _ in range(6):
+    for k in range(6):
         p, phase = proposer.ask()
-        assert phase == "initial"
+        assert phase == "initial" and proposer.searching() == (None if k < 3 else TARGETS[k - 3])
         proposer.tell(p, 0.5)
         points.append(p)
     assert points == asked(BabbleProposer(SPACE, seed=2), 6)
+    with pytest.raises(ValueError, match="needs make_optimizer"):
+        BabbleProposer(SPACE, search_after=3)
     with pytest.raises(ValueError, match="expected 7 scores"):
         proposer.tell_scores(points[0], [0.5] * 6)
 
@@ -237,24 +242,26 @@ def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
     assert [t["params"] for t in got] == [t["params"] for t in want]
 
 
-def test_a_resumed_babble_run_asks_what_the_uninterrupted_search_asks(tmp_path):
-    settings = dict(mode="babble", n_trials=21, babble_space_filling=2)
+def test_a_resumed_babble_run_goes_on_searching(tmp_path):
+    settings = dict(mode="babble", n_trials=15, babble_space_filling=2)
     whole_root, part_root = tmp_path / "whole", tmp_path / "part"
     whole_root.mkdir()
     part_root.mkdir()
     whole = run(make_runner(whole_root, **settings), make_runner(whole_root, **settings).prepare())
     want, _ = read_trials(whole.run_dir)
-    assert [t["phase"] for t in want] == ["seed"] * 6 + ["initial"] * 2 + ["model"] * 13
+    assert [t["phase"] for t in want] == ["seed"] * 6 + ["initial"] * 2 + ["model"] * 7
     runner = make_runner(part_root, **settings)
     seen = []
-    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 14,
+    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 11,
                   on_trial=lambda r, s: seen.append(r["index"]))
     assert stopped.outcome == "cancelled"
-    resumed = make_runner(part_root, n_trials=21)
+    resumed = make_runner(part_root, n_trials=15)
     result = run(resumed, resumed.prepare(resume_dir=stopped.run_dir))
     got, _ = read_trials(result.run_dir)
-    # the kernel is fitted on the first 10 and 20 trials in both, so the search's proposals match
-    assert [t["params"] for t in got] == [t["params"] for t in want]
+    # the same trials up to the stop, then the search goes on (its optimizers told the earlier trials at once)
+    assert [t["phase"] for t in got] == [t["phase"] for t in want]
+    assert [t["params"] for t in got[:11]] == [t["params"] for t in want[:11]]
+    assert len({tuple(t["params"]) for t in got}) == 15 and all(t["status"] == "ok" for t in got)
     with open(os.path.join(result.run_dir, RUN)) as f:
         assert yaml.safe_load(f)["babble_space_filling"] == 2
 
