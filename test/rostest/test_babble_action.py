@@ -45,15 +45,15 @@ class BabbleThenWarmStart(unittest.TestCase):
         self.assertEqual(state, GoalStatus.REJECTED)
         self.assertIn("no target emotion", result.message)
 
-        state, result = self.run_goal(mode="babble", n_trials=9, seed=1)
+        state, result = self.run_goal(mode="babble", n_trials=10, seed=1)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
         babble_dir = result.run_dir
         self.assertGreater(result.best_objective, 0.0)       # its trial of the highest of the six scores
         self.assertTrue(os.path.basename(babble_dir).startswith("babble_"), babble_dir)
         trials = trials_of(babble_dir)
         self.assertEqual([t.get("seed") for t in trials[:6]], PROTOTYPES)
-        # one Sobol pose (the node's babble_space_filling 1), then the search: anger's turn, disgust's
-        self.assertEqual([t["phase"] for t in trials[6:]], ["initial", "model", "model"])
+        # two Sobol poses (the node's babble_space_filling 2), then the search: anger's turn, disgust's
+        self.assertEqual([t["phase"] for t in trials[6:]], ["initial", "initial", "model", "model"])
         ok = [t for t in trials if t["status"] == "ok"]
         self.assertGreaterEqual(len(ok), 5, [t.get("failure") for t in trials])
         for t in ok:
