@@ -189,25 +189,34 @@ class Run:
                     model_s=[round(s, 4) for s in self.model_s], n_trials=len(self.objectives), **extra)
 
 
-def babble(box, library, seed, n, face_i):
-    """A babble run of n trials (the six prototypes, then BabbleProposer's Sobol sequence):
-    {xs, scores, hidden} of the poses that showed the face and those that hid it."""
-    from borfeo_ros.run.babble import BabbleProposer, babble_objective, prototype_seeds
+def babble(box, library, seed, n, face_i, space_filling=None):
+    """A babble run of n trials as mode:=babble films them (the six prototypes, `space_filling`
+    points of BabbleProposer's Sobol sequence, then its search with the launch's optimizer per
+    emotion; None: RunConfig's babble_space_filling): {xs, scores, hidden, phases, search_ask_s}
+    of the poses that showed the face and those that hid it."""
+    from borfeo_ros.run.babble import BabbleProposer, prototype_seeds
+    from borfeo_ros.run.config import RunConfig
     space = box.space
-    proposer = BabbleProposer(space, seed=seed)
     seeds = [space.from_values(values) for _, values in prototype_seeds(library)]
-    xs, scores, hidden = [], [], []
+    filling = RunConfig().babble_space_filling if space_filling is None else space_filling
+    proposer = BabbleProposer(space, seed=seed, search_after=len(seeds) + filling,
+                              make_optimizer=lambda: common.make_borfeo(space, seed=seed))
+    xs, scores, hidden, phases, ask_s = [], [], [], [], []
     for t in range(n):
-        params = seeds.pop(0) if seeds else proposer.ask()[0]
+        t0 = time.perf_counter()
+        params, phase = (seeds.pop(0), "seed") if seeds else proposer.ask()
+        if phase == "model":
+            ask_s.append(time.perf_counter() - t0)
         s, found = box.scores(space.to_values(params), frame_seed(face_i, 0, 0, seed, t))
+        phases.append(phase)
         if found:
-            proposer.tell(params, babble_objective(s))
+            proposer.tell_scores(params, s)
             xs.append([int(v) for v in params])
             scores.append([float(v) for v in s])
         else:
             proposer.mark_face_hidden(params)
             hidden.append([int(v) for v in params])
-    return {"xs": xs, "scores": scores, "hidden": hidden}
+    return {"xs": xs, "scores": scores, "hidden": hidden, "phases": phases, "search_ask_s": ask_s}
 
 
 def launch_optimizer(space, seed, **options):
@@ -238,16 +247,21 @@ def prior_watch(opt):
     return watch, verdicts
 
 
-def drive(box, library, opt, target, n, fseed, rescorer, stop_at=None, watch=None):
-    """n trials of `opt` on `target` (trial 1 the prototype, as run_loop seeds it), stopping early
+def drive(box, library, opt, target, n, fseed, rescorer, stop_at=None, watch=None, prior=None):
+    """n trials of `opt` on `target` (first the seeds run_loop films: the prototype and, after a
+    warm start from `prior` (xs, ys), the earlier trial of the highest value), stopping early
     once the best so far re-scores at stop_at or more; `watch` (prior_watch) sees each trial as
     the loop's on_trial does: a Run."""
     space = box.space
     run = Run()
-    proto = space.from_values(library.get("prototype_" + target.emotion))
+    seeds = [space.from_values(library.get("prototype_" + target.emotion))]
+    if prior is not None:
+        best = [int(v) for v in prior[0][int(np.argmax(prior[1]))]]
+        if best not in seeds:
+            seeds.append(best)
     for t in range(n):
         t0 = time.perf_counter()
-        params = proto if t == 0 else opt.ask()[0]
+        params = seeds[t] if t < len(seeds) else opt.ask()[0]
         t_ask = time.perf_counter() - t0
         scores, found = box.scores(space.to_values(params), fseed(t))
         y = target.value(scores) if found else None
@@ -270,8 +284,22 @@ def reached_at(rescored, threshold):
     return se.trials_to([-1.0 if v is None else v for v in rescored], threshold)
 
 
-def run_job(face, seed, cfg, work, profile):
-    """One face and seed: the babble run, then per target the three methods; its record."""
+def reusable_scratch(path, cfg):
+    """{(face, seed, target): its from-scratch record} of the jobs in an earlier <out>.jsonl that ran
+    with this run's from-scratch budget and re-scoring (a from-scratch run does not depend on the
+    babble run: the same seed, frames and re-scored frames give the same run)."""
+    out = {}
+    for j in se.load_jsonl(path):
+        if j["config"]["scratch"] != cfg["scratch"] or j["config"]["rescore"] != cfg["rescore"]:
+            continue
+        for name, t in j["targets"].items():
+            out[(j["face"], j["seed"], name)] = t["scratch"]
+    return out
+
+
+def run_job(face, seed, cfg, work, profile, reuse=None):
+    """One face and seed: the babble run, then per target the three methods (the from-scratch run
+    taken from `reuse`, reusable_scratch's, where it has it); its record."""
     from borfeo_ros.run.self_model import SelfModel
     t_job = time.perf_counter()
     face_i = FACES.index(face)
@@ -280,7 +308,8 @@ def run_job(face, seed, cfg, work, profile):
     space = box.space
     # The worn face's stale data: babble filmed on Nikola before the wear (the nikola job's frames).
     babble_box = black_box("nikola", work) if face == "worn" else box
-    data = babble(babble_box, library, seed, cfg["babble"], 0 if face == "worn" else face_i)
+    data = babble(babble_box, library, seed, cfg["babble"], 0 if face == "worn" else face_i,
+                  cfg.get("babble_space_filling"))
     t0 = time.perf_counter()
     model = SelfModel(data["xs"], data["scores"], space.bounds, seed=seed)
     fit_s = time.perf_counter() - t0
@@ -288,30 +317,35 @@ def run_job(face, seed, cfg, work, profile):
         [n for n in cfg["targets"] if n in EMOTION_TARGETS]
     worn = face == "worn"
     cap = cfg["worn_cap"] if worn else cfg["cap"]
-    out = {"face": face, "seed": seed, "babble": {"n": cfg["babble"], "hidden": len(data["hidden"])},
+    out = {"face": face, "seed": seed, "babble": {"n": cfg["babble"], "hidden": len(data["hidden"]),
+                                                  "phases": data["phases"],
+                                                  "search_ask_s": [round(v, 4) for v in data["search_ask_s"]]},
            "self_model_fit_s": fit_s, "targets": {}}
     for tgt in targets(names, profile):
         ti = ALL_TARGETS.index(tgt.name)
         rescorer = Rescorer(box, tgt, face_i, ti, cfg["rescore"])
         seeds_of = lambda m: (lambda t: frame_seed(face_i, m, ti, seed, t))  # noqa: E731
-        scratch = drive(box, library, launch_optimizer(space, seed), tgt, cfg["scratch"], seeds_of(1), rescorer)
-        ref = scratch.rescored[-1]
+        scratch = (reuse or {}).get((face, seed, tgt.name))
+        if scratch is None:
+            scratch = drive(box, library, launch_optimizer(space, seed), tgt, cfg["scratch"], seeds_of(1),
+                            rescorer).record()
+        ref = scratch["rescored"][-1]
         thr = SHARE * ref
         # the babble run's own best for this target (the objective recomputed from its scores), re-filmed
         ys = [tgt.value(s) for s in data["scores"]]
         babble_best = rescorer(data["xs"][int(np.argmax(ys))])
         stop = None if worn else thr
         t0 = time.perf_counter()
-        warm_opt = launch_optimizer(space, seed)
+        warm_opt = launch_optimizer(space, seed, **cfg.get("warm_options", {}))
         warm_opt.warm_start(data["xs"], ys, data["hidden"])
         warm_fit = time.perf_counter() - t0
         watch, verdicts = prior_watch(warm_opt) if cfg.get("prior_check") else (None, None)
-        warm = drive(box, library, warm_opt, tgt, cap, seeds_of(2), rescorer, stop, watch)
+        warm = drive(box, library, warm_opt, tgt, cap, seeds_of(2), rescorer, stop, watch, (data["xs"], ys))
         pm = drive(box, library, prior_mean_optimizer(space, seed, model, tgt), tgt, cap, seeds_of(3), rescorer,
-                   stop)
+                   stop, prior=(data["xs"], ys))
         out["targets"][tgt.name] = {
             "target": tgt.describe(), "reference": ref, "threshold": thr, "babble_best": babble_best,
-            "scratch": scratch.record(reached=reached_at(scratch.rescored, thr)),
+            "scratch": dict(scratch, reached=reached_at(scratch["rescored"], thr)),
             "warm": warm.record(reached=reached_at(warm.rescored, thr), warm_start_s=warm_fit,
                                 prior_check=verdicts),
             "prior_mean": pm.record(reached=reached_at(pm.rescored, thr))}
@@ -378,6 +412,10 @@ def summarize(jobs, cfg):
         cap = cfg["worn_cap"] if face == "worn" else cfg["cap"]
         fr = {"seeds": sorted(j["seed"] for j in rows), "targets": {},
               "self_model_fit_s": se.q3([j["self_model_fit_s"] for j in rows])}
+        asks = [v for j in rows for v in j["babble"].get("search_ask_s") or []]
+        if asks:
+            fr["babble_search_ask_s"] = {"p50": float(np.median(asks)), "p95": float(np.percentile(asks, 95)),
+                                         "max": float(np.max(asks))}
         for name in rows[0]["targets"]:
             tr = [j["targets"][name] for j in rows if name in j["targets"]]
             e = {"n": len(tr), "reference": se.q3([t["reference"] for t in tr]),
@@ -452,6 +490,11 @@ def markdown(summary, cost_rows=None):
             L.append("Robot trials for the %d targets (%d seeds): babble + short runs, warm %s, prior mean %s; "
                      "from scratch %s." % (t["targets"], len(t["seeds"]), fmt_trials(t["warm"], 10 ** 6),
                                            fmt_trials(t["prior_mean"], 10 ** 6), fmt_trials(t["scratch"], 10 ** 6)))
+        if "babble_search_ask_s" in fr:
+            a = fr["babble_search_ask_s"]
+            L.append("")
+            L.append("The babble run's search: %.2f s an ask (median; 95th percentile %.2f s, at most %.2f s)."
+                     % (a["p50"], a["p95"], a["max"]))
         checks = [e["prior_check"] for e in fr["targets"].values()]
         if any(c["tested"] for c in checks):
             L.append("")
@@ -500,6 +543,13 @@ def main(argv=None):
     p.add_argument("--worn-seeds", type=int, default=3)
     p.add_argument("--babble", type=int, default=200, help="trials of the babble run")
     p.add_argument("--scratch", type=int, default=100, help="trials of a run from scratch (the reference)")
+    p.add_argument("--babble-space-filling", type=int, default=None, help="the babble run's Sobol trials after "
+                   "the prototypes before its search (default: the launch's babble_space_filling; --babble or more: "
+                   "a space-filling babble run)")
+    p.add_argument("--reuse-scratch", metavar="JSONL", default=None, help="take the from-scratch runs from an "
+                   "earlier <out>.jsonl of the same --scratch and --rescore (they do not depend on the babble run)")
+    p.add_argument("--warm-options", default="", metavar="KEY=VALUE,...", help="the warm runs' optimizer with "
+                   "these settings on top of the launch's (a variant, e.g. kappa=0.5)")
     p.add_argument("--cap", type=int, default=15, help="most trials of a short run (Nikola, twin)")
     p.add_argument("--vector-seeds", type=int, default=5, help="the mix and imitate targets on Nikola's first "
                    "this many seeds (the emotions on all)")
@@ -520,6 +570,13 @@ def main(argv=None):
     args = p.parse_args(argv)
     cfg = config(args)
     cfg["prior_check"] = not args.no_prior_check
+    if args.warm_options:
+        cfg["warm_options"] = common.parse_variant("borfeo:" + args.warm_options)[1]
+    if args.babble_space_filling is not None:
+        cfg["babble_space_filling"] = args.babble_space_filling
+    if "babble_space_filling" not in cfg:
+        from borfeo_ros.run.config import RunConfig
+        cfg["babble_space_filling"] = RunConfig().babble_space_filling
     faces = [f.strip() for f in args.faces.split(",") if f.strip()]
     for f in faces:
         if f not in FACES:
@@ -550,10 +607,11 @@ def main(argv=None):
         done = {(j["face"], j["seed"]) for j in se.load_jsonl(jsonl)}
         todo = [j for j in job_order(cfg["seeds"]) if j not in done]
         print("%d jobs to do (%d in %s)" % (len(todo), len(done), jsonl), flush=True)
+        reuse = reusable_scratch(args.reuse_scratch, cfg) if args.reuse_scratch else None
         t0 = time.time()
         with open(jsonl, "a") as f:
             for k, (face, seed) in enumerate(todo, 1):
-                r = run_job(face, seed, cfg, work, profile)
+                r = run_job(face, seed, cfg, work, profile, reuse)
                 r["profile"], r["config"] = profile, cfg
                 f.write(json.dumps(r) + "\n")
                 f.flush()
