@@ -68,3 +68,15 @@ def test_a_report_of_both_runs_pages_each(runs, tmp_path):
                          landmarks=no_mesh)
     assert set(res.run_pages) == {babbled.run_dir, sad.run_dir}
     assert "Best expressions" in open(res.run_pages[sad.run_dir], encoding="utf-8").read()
+
+
+def test_the_summary_says_how_the_babble_run_chose_its_poses(runs, tmp_path):
+    from borfeo_ros.analysis.reports.report_html import _babble_poses
+    babbled, _ = runs
+    res = R.write_report([babbled.run_dir], str(tmp_path / "out"), with_model=False, landmarks=no_mesh)
+    page = open(res.run_pages[babbled.run_dir], encoding="utf-8").read()
+    # 8 trials, babble_space_filling 24: the prototypes and the sequence only
+    assert "the six prototypes, then a scrambled Sobol sequence of seed 0" in page
+    searched = _babble_poses({"babble_space_filling": 24, "n_trials": 200}, 3)
+    assert "24 points of a scrambled Sobol sequence of seed 3" in searched and "in turn searched" in searched
+    assert "then a scrambled Sobol sequence" in _babble_poses({"n_trials": 200}, 3)     # a run.yaml from before

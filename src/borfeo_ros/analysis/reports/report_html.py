@@ -331,6 +331,15 @@ def _preference_section(run, robot_file):
     return body
 
 
+def _babble_poses(meta, seed):
+    """How a babble run chose its poses, from its run.yaml."""
+    filling = meta.get("babble_space_filling")
+    if filling is None or filling >= (meta.get("n_trials") or 0):
+        return "the six prototypes, then a scrambled Sobol sequence of seed %s" % seed
+    return ("the six prototypes, %s points of a scrambled Sobol sequence of seed %s, then each of the six "
+            "emotions in turn searched by the launch's optimizer told every trial (phase model)" % (filling, seed))
+
+
 def babble_page(run, links=(), landmarks=None):
     """A babble run's page: which emotions the face reached and where (per emotion the highest
     score, its trial and pose, and that trial's face), and the run's summary; no model, no best."""
@@ -354,7 +363,7 @@ def babble_page(run, links=(), landmarks=None):
         ("robot", "%s%s" % (s["robot"] or "\u2013", " (sha256 %s\u2026)" % str(s["robot_sha256"])[:12]
                             if s["robot_sha256"] else "")),
         ("space", "%s, antagonists %s" % (s["space"] or "\u2013", s["antagonists"] or "\u2013")),
-        ("poses", "the six prototypes, then a scrambled Sobol sequence of seed %s" % s["seed"]),
+        ("poses", _babble_poses(run.meta, s["seed"])),
     ]))
     best = reached(run.trials)
     body.append("<h2>What the face reached</h2>")
