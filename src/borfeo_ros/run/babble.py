@@ -39,6 +39,7 @@ from scipy.stats import qmc
 
 from ..emotions import EMOTIONS
 from .objective import objective_value
+from .trial_record import logged_scores
 
 MODE_OPTIMIZE, MODE_BABBLE = "optimize", "babble"
 MODES = (MODE_OPTIMIZE, MODE_BABBLE)
@@ -177,7 +178,6 @@ class BabbleProposer:
 
     def restore_trials(self, trials):
         """A resume: the earlier ok trials' logged scores (the loop then tells and marks them all)."""
-        from .prior_runs import logged_scores
         for t in trials:
             scores = logged_scores(t) if t.get("status") == "ok" else None
             if scores is not None:

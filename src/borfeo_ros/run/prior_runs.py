@@ -34,9 +34,9 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from ..emotions import EMOTIONS
 from .objective import MODEL_OBJECTIVES, OBJECTIVES, VECTOR_OBJECTIVES, objective_value
 from .trial_log import RUN, read_trials
+from .trial_record import logged_scores
 
 # run.yaml keys a run must share with this one (when this one's settings name them).
 MATCH_KEYS = ("space", "antagonists", "face_lock")
@@ -218,21 +218,6 @@ def subsample_indexes(xs, ys, cap: int, bounds, seed: int = 0) -> List[int]:
         nearest = np.minimum(nearest, np.linalg.norm(x - x[i], axis=1))
         nearest[keep] = -1.0
     return keep
-
-
-def logged_scores(trial) -> Optional[List[float]]:
-    """A trial's seven scores in EMOTIONS order, or None when missing or malformed."""
-    s = trial.get("scores")
-    if isinstance(s, dict):
-        s = [s.get(e) for e in EMOTIONS]
-    if not isinstance(s, (list, tuple)) or len(s) != len(EMOTIONS):
-        return None
-    out = []
-    for v in s:
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-            return None
-        out.append(float(v))
-    return out
 
 
 def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, strict=True, model=None):

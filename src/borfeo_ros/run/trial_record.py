@@ -240,3 +240,18 @@ def write_trials(path, trials):
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
+
+
+def logged_scores(trial) -> Optional[List[float]]:
+    """A trial's seven scores in EMOTIONS order, or None when missing or malformed."""
+    s = trial.get("scores")
+    if isinstance(s, dict):
+        s = [s.get(e) for e in EMOTIONS]
+    if not isinstance(s, (list, tuple)) or len(s) != len(EMOTIONS):
+        return None
+    out = []
+    for v in s:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
+            return None
+        out.append(float(v))
+    return out
