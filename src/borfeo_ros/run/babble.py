@@ -167,8 +167,14 @@ class BabbleProposer:
     def _record(self, x):
         self._done.add(tuple(int(v) for v in x))
 
-    def tell_scores(self, x, scores):
-        """A point was filmed and scored (seven scores, EMOTIONS order)."""
+    def _fit_next(self):
+        """Tell the optimizer whose turn is next what it has not seen: its model fit runs now, during
+        the loop's move back to neutral, not when the next pose is asked for."""
+        emotion = self.searching()
+        if emotion is not None:
+            self._catch_up(emotion)
+
+    def _add(self, x, scores):
         scores = [float(v) for v in scores]
         if len(scores) != len(EMOTIONS):
             raise ValueError("expected %d scores, got %d" % (len(EMOTIONS), len(scores)))
@@ -176,16 +182,23 @@ class BabbleProposer:
         for untold in self._untold.values():
             untold.append(([int(v) for v in x], scores))
 
+    def tell_scores(self, x, scores):
+        """A point was filmed and scored (seven scores, EMOTIONS order)."""
+        self._add(x, scores)
+        self._fit_next()
+
     def restore_trials(self, trials):
-        """A resume: the earlier ok trials' logged scores (the loop then tells and marks them all)."""
+        """A resume: the earlier ok trials' logged scores (the loop then tells and marks them all;
+        the optimizer in turn is told them once, at the first ask)."""
         for t in trials:
             scores = logged_scores(t) if t.get("status") == "ok" else None
             if scores is not None:
-                self.tell_scores(t["params"], scores)
+                self._add(t["params"], scores)
 
     def tell(self, x, objective):
         """A point was filmed (its scores unknown here: not searched from)."""
         self._record(x)
+        self._fit_next()
 
     def tell_many(self, xs, objectives):
         """Points were filmed (a resume tells the earlier trials here, after restore_trials)."""
@@ -200,12 +213,14 @@ class BabbleProposer:
         self._record(x)
         for opt in self._optimizers.values():
             opt.mark_failed(x)
+        self._fit_next()
 
     def mark_face_hidden(self, x):
         """A point that hid the face: done too, and each emotion's worst value when next told."""
         self._record(x)
         for untold in self._untold.values():
             untold.append(([int(v) for v in x], None))
+        self._fit_next()
 
     def posterior_mean(self, points):
         """No model of one objective: None."""
