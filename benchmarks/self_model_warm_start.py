@@ -539,8 +539,8 @@ def main(argv=None):
     """The command line (see the module's docstring)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=10, help="seeds on Nikola")
-    p.add_argument("--twin-seeds", type=int, default=4)
-    p.add_argument("--worn-seeds", type=int, default=3)
+    p.add_argument("--twin-seeds", type=int, default=10)
+    p.add_argument("--worn-seeds", type=int, default=10)
     p.add_argument("--babble", type=int, default=200, help="trials of the babble run")
     p.add_argument("--scratch", type=int, default=100, help="trials of a run from scratch (the reference)")
     p.add_argument("--babble-space-filling", type=int, default=None, help="the babble run's Sobol trials after "
