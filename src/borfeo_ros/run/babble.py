@@ -23,7 +23,8 @@ first) continues where it stopped, and a point the space's repair maps onto
 an earlier one is skipped rather than filmed twice. In the search the emotion
 whose turn it is follows from the number of trials done, so a resume goes on
 with the same turn; each emotion's optimizer is told the trials filmed since
-its last turn when its turn comes (one model fit a trial, not six).
+its last turn when the trial before its turn is told, so its model fit runs
+during the move back to neutral (one fit a trial, not six).
 
 What a babble trial logs as its objective is `babble_objective`: the highest
 of the six emotions' scores (neutral left out). A trial needs a number to be

@@ -342,7 +342,7 @@ class OptimizationRun:
             self.robot.start_move(self.neutral)
         t0 = time.monotonic()
         if ok and self.settings.mode == MODE_BABBLE:
-            self.optimizer.tell_scores(params, scores)        # the babble's self-model learns all seven
+            self.optimizer.tell_scores(params, scores)        # each of the babble's optimizers values it
         elif ok:
             self.optimizer.tell(params, objective)
         elif record["failure_cause"] == "pose":
