@@ -153,16 +153,16 @@ class BabbleProposer:
 
     def _catch_up(self, emotion):
         """Tell the emotion's optimizer the trials filmed since its last turn, in order."""
-        opt, values = self._optimizers[emotion], []
-        for x, scores in self._untold[emotion] + [(None, None)]:
+        opt, xs, ys = self._optimizers[emotion], [], []
+        for x, scores in self._untold[emotion]:
             if scores is not None:
-                values.append((x, objective_value(scores, emotion)))
-                continue
-            if values:                   # a face-hiding pose is told as the worst value so far: after those
-                opt.tell_many([v[0] for v in values], [v[1] for v in values])
-                values = []
-            if x is not None:
+                xs.append(x)
+                ys.append(objective_value(scores, emotion))
+            else:                        # a face-hiding pose is told as the worst value so far: after those
+                opt.tell_many(xs, ys)
+                xs, ys = [], []
                 opt.mark_face_hidden(x)
+        opt.tell_many(xs, ys)
         self._untold[emotion] = []
 
     def _record(self, x):

@@ -141,6 +141,26 @@ def test_after_the_space_filling_points_each_emotion_is_searched_in_turn():
     assert min(gains) > 0.0 and sum(gains) / len(gains) > 0.2, gains
 
 
+def test_a_face_hiding_pose_is_told_to_the_emotion_in_turn_with_the_values():
+    space = ParameterSpace(load_robot(TINY), "symmetric")
+    face = SixPeaks(space)
+    opts = []
+
+    def make():
+        opts.append(ExpressionOptimizer(space, seed=1))
+        return opts[-1]
+    proposer = BabbleProposer(space, seed=1, search_after=3, make_optimizer=make)
+    points = asked(BabbleProposer(space, seed=1), 3)
+    proposer.tell_scores(points[0], face(points[0]))
+    proposer.mark_face_hidden(points[1])
+    proposer.tell_scores(points[2], face(points[2]))
+    anger = opts[TARGETS.index("anger")]          # the first turn: told all three when the third was
+    assert anger.n_told == 3
+    c = EMOTIONS.index("anger")
+    assert sorted(anger._seen.values()) == sorted([face(points[0])[c], face(points[2])[c]])
+    assert all(o.n_told == 0 for o in opts if o is not anger)      # the others wait for their turns
+
+
 def test_the_search_stays_space_filling_when_told_no_scores():
     # told only an objective (tell), the proposer has nothing to model and keeps to the sequence
     proposer = BabbleProposer(SPACE, seed=2, search_after=3, make_optimizer=lambda: ExpressionOptimizer(SPACE))
@@ -222,47 +242,38 @@ def test_a_babble_run_films_the_prototypes_then_the_sequence_and_saves_nothing(t
         assert yaml.safe_load(f)["mode"] == "babble"
 
 
-def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
-    whole_root, part_root = tmp_path / "whole", tmp_path / "part"
-    whole_root.mkdir()
-    part_root.mkdir()
-    whole = run(make_runner(whole_root, mode="babble", n_trials=12), make_runner(
-        whole_root, mode="babble", n_trials=12).prepare())
-    runner = make_runner(part_root, mode="babble", n_trials=12)
-    seen = []
-    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 8,
-                  on_trial=lambda r, s: seen.append(r["index"]))
-    assert stopped.outcome == "cancelled"
-    # a resume launch: the node's settings as given (no mode), the run's own kept
-    resumed = make_runner(part_root, n_trials=12)
-    result = run(resumed, resumed.prepare(resume_dir=stopped.run_dir))
-    assert result.outcome == "done" and result.run_dir == stopped.run_dir
-    got, _ = read_trials(result.run_dir)
-    want, _ = read_trials(whole.run_dir)
-    assert [t["params"] for t in got] == [t["params"] for t in want]
-
-
-def test_a_resumed_babble_run_goes_on_searching(tmp_path):
-    settings = dict(mode="babble", n_trials=15, babble_space_filling=2)
+def whole_and_resumed(tmp_path, stop_after, **settings):
+    """(trials of a babble run with `settings`, trials of the same run stopped after `stop_after`
+    trials and resumed as a resume launch does: the node's settings as given (no mode), the
+    run's own kept; the resumed run's directory)."""
     whole_root, part_root = tmp_path / "whole", tmp_path / "part"
     whole_root.mkdir()
     part_root.mkdir()
     whole = run(make_runner(whole_root, **settings), make_runner(whole_root, **settings).prepare())
-    want, _ = read_trials(whole.run_dir)
-    assert [t["phase"] for t in want] == ["seed"] * 6 + ["initial"] * 2 + ["model"] * 7
     runner = make_runner(part_root, **settings)
     seen = []
-    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= 11,
+    stopped = run(runner, runner.prepare(), should_stop=lambda: len(seen) >= stop_after,
                   on_trial=lambda r, s: seen.append(r["index"]))
     assert stopped.outcome == "cancelled"
-    resumed = make_runner(part_root, n_trials=15)
+    resumed = make_runner(part_root, n_trials=settings["n_trials"])
     result = run(resumed, resumed.prepare(resume_dir=stopped.run_dir))
-    got, _ = read_trials(result.run_dir)
+    assert result.outcome == "done" and result.run_dir == stopped.run_dir
+    return read_trials(whole.run_dir)[0], read_trials(result.run_dir)[0], result.run_dir
+
+
+def test_a_resumed_babble_run_continues_its_sequence(tmp_path):
+    want, got, _ = whole_and_resumed(tmp_path, 8, mode="babble", n_trials=12)
+    assert [t["params"] for t in got] == [t["params"] for t in want]
+
+
+def test_a_resumed_babble_run_goes_on_searching(tmp_path):
+    want, got, run_dir = whole_and_resumed(tmp_path, 11, mode="babble", n_trials=15, babble_space_filling=2)
+    assert [t["phase"] for t in want] == ["seed"] * 6 + ["initial"] * 2 + ["model"] * 7
     # the same trials up to the stop, then the search goes on (its optimizers told the earlier trials at once)
     assert [t["phase"] for t in got] == [t["phase"] for t in want]
     assert [t["params"] for t in got[:11]] == [t["params"] for t in want[:11]]
     assert len({tuple(t["params"]) for t in got}) == 15 and all(t["status"] == "ok" for t in got)
-    with open(os.path.join(result.run_dir, RUN)) as f:
+    with open(os.path.join(run_dir, RUN)) as f:
         assert yaml.safe_load(f)["babble_space_filling"] == 2
 
 
