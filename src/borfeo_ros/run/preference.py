@@ -93,6 +93,13 @@ class Comparison:
     rater: str = ""
 
 
+def in_unit_box(poses, bounds):
+    """Poses of a space with these (lo, hi) bounds mapped onto [0, 1] per dimension (a fixed
+    dimension onto 0), the scale the preference model's kernels work on."""
+    b = np.asarray(bounds, dtype=float)
+    return (np.asarray(poses, dtype=float) - b[:, 0]) / np.maximum(b[:, 1] - b[:, 0], 1.0)
+
+
 def as_comparison(item, index=None):
     """A Comparison from a Comparison, a mapping with trial/other/choice[/rater] or a tuple in that order."""
     where = "comparison" if index is None else "comparison %d" % index
@@ -225,8 +232,7 @@ class PreferenceGP:
         rows = [self.check_pose(p, "%s %d" % (what, i)) for i, p in enumerate(poses)]
         if not rows:
             return np.zeros((0, self.n_dims))
-        span = np.where(self.bounds[:, 1] > self.bounds[:, 0], self.bounds[:, 1] - self.bounds[:, 0], 1.0)
-        return (np.array(rows) - self.bounds[:, 0]) / span
+        return in_unit_box(rows, self.bounds)
 
     def _check_comparisons(self, comparisons, n_poses):
         out = []

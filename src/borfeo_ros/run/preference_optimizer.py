@@ -43,7 +43,7 @@ from scipy.special import ndtr
 
 from ..emotions import EMOTIONS, emotion_index
 from .objective import PREFERENCE, PREFERENCE_BLEND, PREFERENCE_OBJECTIVES
-from .preference import PARTNER_METHODS, Comparison, PreferenceGP, candidate_poses
+from .preference import PARTNER_METHODS, Comparison, PreferenceGP, candidate_poses, in_unit_box
 
 # What the candidate set is made of: uniform poses, and steps about the incumbent (preference.py's benchmark).
 N_RANDOM = 300
@@ -106,8 +106,7 @@ class PreferenceProposer:
                 self._normalized(self.poses), np.asarray(self.machine, dtype=float))
 
     def _normalized(self, poses):
-        b = np.asarray(self.space.bounds, dtype=float)
-        return (np.asarray(poses, dtype=float) - b[:, 0]) / np.maximum(b[:, 1] - b[:, 0], 1.0)
+        return in_unit_box(poses, self.space.bounds)
 
     def _add(self, index, params, answers, scores):
         known = set(self.trials)
