@@ -248,17 +248,20 @@ def prior_watch(opt):
 
 
 def drive(box, library, opt, target, n, fseed, rescorer, stop_at=None, watch=None, prior=None):
-    """n trials of `opt` on `target` (first the seeds run_loop films: the prototype and, after a
-    warm start from `prior` (xs, ys), the earlier trial of the highest value), stopping early
-    once the best so far re-scores at stop_at or more; `watch` (prior_watch) sees each trial as
-    the loop's on_trial does: a Run."""
+    """n trials of `opt` on `target` (first the seeds the launch films, runner.seeds_for's: the
+    prototype and, after a warm start from `prior` (xs, ys), the earlier trial of the highest
+    value), stopping early once the best so far re-scores at stop_at or more; `watch`
+    (prior_watch) sees each trial as the loop's on_trial does: a Run."""
+    from borfeo_ros.run.config import RunConfig
+    from borfeo_ros.run.prior_runs import PriorTrials
+    from borfeo_ros.run.runner import seeds_for
     space = box.space
     run = Run()
-    seeds = [space.from_values(library.get("prototype_" + target.emotion))]
+    told = None
     if prior is not None:
-        best = [int(v) for v in prior[0][int(np.argmax(prior[1]))]]
-        if best not in seeds:
-            seeds.append(best)
+        told = PriorTrials()
+        told.xs, told.ys = [[int(v) for v in x] for x in prior[0]], [float(y) for y in prior[1]]
+    seeds = [space.from_values(v) for _, v in seeds_for(RunConfig(emotion=target.emotion), library, space, told)]
     for t in range(n):
         t0 = time.perf_counter()
         params = seeds[t] if t < len(seeds) else opt.ask()[0]
