@@ -7,7 +7,8 @@ given, that variant (searched.SearchedAcquisition: `acq_func`, `acq_search`, `xi
 `acq_bound_points`, `hidden_face`). An option whose code was deleted is refused,
 with where the figures that decided it are (DELETED), unless it asks for what the
 optimizer runs anyway (`local_starts=0`); the code is in git before the commit
-that removed it.
+that removed it. `gain_turns.GainTurnsBabble` is a babble run's variant, not an
+optimizer's (self_model_warm_start.py --babble-turns gain).
 
 Needs `borfeo_ros` importable (common.py puts <repo>/src on sys.path).
 """

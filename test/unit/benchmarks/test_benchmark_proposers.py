@@ -190,3 +190,56 @@ def test_length_scales_are_read_from_the_fitted_kernel():
     fill(opt, 20, seed=1)
     scales = length_scales(opt.model.kernel_)
     assert scales.shape == (len(SPACE.bounds),) and np.all(scales > 0)
+
+
+# ---- the babble's turns by hoped-for gain (gain_turns.py) -------------------------------------------
+def test_the_gain_led_babble_gives_the_turn_to_the_emotion_that_hopes_most_and_keeps_every_one_in():
+    from borfeo_ros.emotions import EMOTIONS
+    from borfeo_ros.run.babble import TARGETS, BabbleProposer
+    from proposers.gain_turns import MAX_WAIT, GainTurnsBabble, ucb_gain
+
+    points = []
+    filler = BabbleProposer(SPACE, seed=10)      # not the sequence the proposer fills the space with
+    for _ in range(120):
+        p, _ = filler.ask()
+        filler.tell(p, 0.5)
+        points.append(p)
+
+    class Hoping:
+        """An emotion's optimizer that asks the next of the shared points and hopes for `gain`."""
+
+        def __init__(self, gain):
+            self.gain, self.n_told = gain, 0
+
+        def ask(self):
+            return points.pop(0), "model"
+
+        def tell_many(self, xs, ys):
+            self.n_told += len(xs)
+
+        def mark_failed(self, x):
+            pass
+
+    hopes = iter([0.5, 0.5, 0.5, 3.0, 0.5, 0.2])          # TARGETS order: happiness hopes most
+    proposer = GainTurnsBabble(SPACE, seed=9, search_after=3, make_optimizer=lambda: Hoping(next(hopes)),
+                               gain_of=lambda opt, point: opt.gain)
+    turns = []
+    for _ in range(3 + 6 + 72):
+        turns.append(proposer.searching())
+        p, _ = proposer.ask()
+        proposer.tell_scores(p, [1.0 / len(EMOTIONS)] * len(EMOTIONS))
+    turns = turns[3:]
+    assert turns[:6] == list(TARGETS)                      # each has a turn first
+    assert set(turns[6:13]) == {"happiness"}               # then the most hopeful, until another waited
+    for e in TARGETS:
+        if e != "happiness":                               # then once in MAX_WAIT + 1 trials
+            at = [k for k, t in enumerate(turns) if t == e]
+            assert max(b - a for a, b in zip(at, at[1:])) == MAX_WAIT + 1
+    assert turns.count("happiness") > 4 * turns.count("anger")
+    # the real measure: GP-UCB above the best told, on the told (negated) scale; none before a model
+    opt = ExpressionOptimizer(SPACE, seed=0)
+    assert ucb_gain(opt, points[0]) is None
+    fill(opt, 12)
+    gain = ucb_gain(opt, points[0])
+    mu, sd = opt.model.predict(opt._opt.space.transform([points[0]]), return_std=True)
+    assert gain == pytest.approx(min(opt._opt.yi) - mu[0] + opt.settings.ucb.kappa * sd[0])
