@@ -205,7 +205,8 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round"):
         raise ValueError("turns must be one of %s, got %r" % (", ".join(BABBLE_TURNS), turns))
     from proposers.gain_turns import GainTurnsBabble
     proposer = (GainTurnsBabble if turns == "gain" else BabbleProposer)(
-        space, seed=seed, search_after=len(seeds) + filling, make_optimizer=lambda: common.make_borfeo(space, seed=seed))
+        space, seed=seed, search_after=len(seeds) + filling,
+        make_optimizer=lambda: common.make_borfeo(space, seed=seed))
     xs, scores, hidden, phases, ask_s = [], [], [], [], []
     for t in range(n):
         t0 = time.perf_counter()
