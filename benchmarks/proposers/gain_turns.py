@@ -10,8 +10,8 @@ the twin it was level with the round (64 against 61 of the 90 seed-targets withi
 goal); it lost a target on each face and won one. On the unit tests' face of six narrow
 peaks (3 dimensions, 70 trials) it found less than the round on 4 of 6 seeds, 6.7 against
 9.5 summed over the seeds and emotions above what 70 Sobol points find: an optimizer that
-has not seen its peak hopes for little. The gains are not logged, so a resumed run would not replay
-its turns either.
+has not seen its peak hopes for little. The gains are not logged, so a resumed run would
+not replay its turns either.
 """
 
 import numpy as np
@@ -61,14 +61,10 @@ class GainTurnsBabble(BabbleProposer):
 
     def ask(self):
         emotion = self.searching()
-        if emotion is None:
-            return super().ask()
-        self._catch_up(emotion)
-        opt = self._optimizers[emotion]
-        if not opt.n_told:
-            return super().ask()
-        point, phase = opt.ask()
-        gain = self.gain_of(opt, point)
-        self._gain[emotion] = np.inf if gain is None else gain
-        self._asked_at[emotion] = self.n_told
+        point, phase = super().ask()
+        opt = self._optimizers.get(emotion)
+        if opt is not None and opt.n_told:          # the emotion's optimizer asked it, not the sequence
+            gain = self.gain_of(opt, point)
+            self._gain[emotion] = np.inf if gain is None else gain
+            self._asked_at[emotion] = self.n_told
         return point, phase
