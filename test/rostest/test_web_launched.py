@@ -47,14 +47,19 @@ class LaunchedRun(unittest.TestCase):
             qr = console.find_element("id", "rate-qr")
             wait_for(console, lambda d: qr.is_displayed())
 
-            def decoded(_driver=None):
-                return decoded_qr(qr.screenshot_as_png)
-            # the code is drawn after the element shows (on a loaded machine, a frame or two later)
+            read = [""]
+
+            def reads_the_url(_driver):
+                read[0] = decoded_qr(qr.screenshot_as_png)
+                return read[0] == links["rate"]
+            # The code is drawn after the element shows (on a loaded machine, a frame or two
+            # later), and the first trial's card above it moves it: the assertion takes the
+            # read that passed, not another screenshot that may catch the page mid-move.
             try:
-                wait_for(console, lambda d: decoded() == links["rate"], timeout=10)
+                wait_for(console, reads_the_url, timeout=10)
             except TimeoutException:
                 pass                                  # the assertion says what it read
-            self.assertEqual(decoded(), links["rate"])
+            self.assertEqual(read[0], links["rate"])
             qr.find_element("xpath", "..").screenshot(os.path.join(shots, "console_tablet.png"))
             self.assertIsNotNone(trials.wait_for(lambda m: m.index >= 1, timeout=180), "no trials")
             shows(console, "run-status", lambda t: t == "running")
