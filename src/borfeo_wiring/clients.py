@@ -204,8 +204,10 @@ class BridgeClient:
         if s.feedback_gaps != gaps:
             raise TrialInvalid("the controller's feedback lapsed during the trial")
         if s.excursions != excursions or s.arrival not in ("arrived", "open_loop"):
-            raise TrialInvalid("the face left the pose during the trial (%s: %s)" % (s.arrival, describe_off(
-                bytearray(s.off_axes), bytearray(s.target), bytearray(s.measured))))
+            # Back at the pose by now: the bridge's last error says where it went.
+            where = (describe_off(bytearray(s.off_axes), bytearray(s.target), bytearray(s.measured)) if s.off_axes
+                     else "back since; %s" % (s.last_error or "the bridge counted an excursion"))
+            raise TrialInvalid("the face left the pose during the trial (%s: %s)" % (s.arrival, where))
         return list(bytearray(s.measured)) if s.arrival == "arrived" else None
 
     def wait_fault_cleared(self, should_stop):

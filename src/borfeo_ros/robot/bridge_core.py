@@ -504,14 +504,17 @@ class BridgeCore:
     def status(self, now):
         """What the bridge knows now; also advances arrival and excursion tracking."""
         fresh = self.spec.feedback and self.feedback.fresh(now)
-        measured = list(self.feedback.measured) if fresh else []
+        # At rest the face is judged on the longer median (arrival a reading later, and two
+        # spikes close together neither an excursion nor a pose to log).
+        at_rest = not self.player.moving
+        measured = list(self.feedback.held if at_rest else self.feedback.measured) if fresh else []
         target = self.player.target
         off, errors = [], []
         if measured:
             errors = [abs(m - t) for m, t in zip(measured, target)]
             # Arrived: within the tolerance; held: within HOLD_FACTOR of it, so a pneumatic face
             # that creeps a unit past the edge (supply drift, stiction) is not an excursion.
-            band = 1.0 if not self._arrived or self.player.moving else HOLD_FACTOR
+            band = HOLD_FACTOR if self._arrived and at_rest else 1.0
             off = [a.id for a, e, tol in zip(self.robot.axes, errors, self.tolerance) if e > band * tol]
         locating = fresh and not self._located
         if self.player.moving:
@@ -527,6 +530,7 @@ class BridgeCore:
         elif self._arrived:
             arrival, self._arrived = "drifted", False
             self.excursions += 1
+            self._error("the face left the pose it had reached: %s" % describe_off(off, target, measured), now)
         elif now - self.move_end > self.spec.arrival_timeout:
             arrival = "not_reached"
         else:

@@ -5,7 +5,10 @@ the robot file's feedback_timeout. Every fresh -> stale transition is counted
 (`gaps`), so a client can tell that the feedback lapsed between two looks.
 The pose the bridge plans from and measures arrival with is the per-axis
 median of the last few readings: one in-range outlier (a glitch on the wire,
-a noisy potentiometer) never moves it.
+a noisy potentiometer) never moves it. A face at rest is judged on the median of a
+longer run (`held`): two spikes on one axis close together (one reading in 500 is
+one, on 35 axes at 20 Hz) would move the short median for a reading or two, and a
+trial would be thrown away for a face that never left its pose.
 """
 
 import collections
@@ -42,12 +45,13 @@ def median_pose(poses):
 class FeedbackMonitor:
     """The controller's readings: filtered pose, freshness, gaps and malformed messages."""
 
-    def __init__(self, timeout, window=1.0, filter_length=3):
+    def __init__(self, timeout, window=1.0, filter_length=3, hold_filter_length=5):
         self.timeout = float(timeout)
         self.measured = None          # the filtered readings (list of ints): the pose the bridge trusts
         self.latest = None            # the last readings as they came
         self.last = None              # when they arrived
         self._recent = collections.deque(maxlen=int(filter_length))
+        self._held = collections.deque(maxlen=int(hold_filter_length))
         self.gaps = 0                 # times the feedback went stale
         self.malformed = 0            # messages that were not valid feedback, since the last good one
         self.last_malformed = ""
@@ -58,8 +62,10 @@ class FeedbackMonitor:
         """Readings in command units arrived at `now`."""
         if self.last is not None and now - self.last > self.timeout:
             self._recent.clear()      # readings from before a lapse say nothing of the face now
+            self._held.clear()
         self.latest = [int(v) for v in values]
         self._recent.append(self.latest)
+        self._held.append(self.latest)
         self.measured = median_pose(self._recent)
         self.last = now
         self.malformed = 0
@@ -70,6 +76,14 @@ class FeedbackMonitor:
         """A message that was not valid feedback; the last good readings stand."""
         self.malformed += 1
         self.last_malformed = str(reason)
+
+    @property
+    def held(self):
+        """The readings filtered for a face at rest: the median of the longer run once it
+        is full since the last lapse, else `measured`."""
+        if len(self._held) < self._held.maxlen:
+            return self.measured
+        return median_pose(self._held)
 
     @property
     def filled(self):

@@ -12,6 +12,7 @@ from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.simface.plant import PneumaticPlant, ideal_plant, load_plant
+from borfeo_ros.simface.plant_loop import PlantLoop
 from helpers import NIKOLA, REPO
 
 ROBOT = load_robot(NIKOLA)
@@ -39,53 +40,13 @@ def commissioning_of(spec, error=0.0):
                          source="the plant file's own figures", axes=axes)
 
 
-class PlantFace:
+class PlantFace(PlantLoop):
     """A BridgeCore driving the plant: steps at the bridge's ticks, readings at 20 Hz."""
 
     def __init__(self, start=None, spec=PLANT, commissioned=True, error=0.0, seed=0, **kw):
-        self.core = BridgeCore(ROBOT, now=0.0, commissioning=commissioning_of(spec, error) if commissioned else None,
-                               **kw)
-        self.plant = PneumaticPlant(spec, list(start or ROBOT.neutral), seed)
-        self.now, self.next_reading = 0.0, 0.0
-        self.sent = []             # (time, pose sent, the face's pose then)
-        self.silent = False        # the controller neither reads commands nor sends readings
-        self.frozen = False        # silent, and the face stands still
-        self.echo = False          # the readings are the last command, the face does not move
-        self.glitch = None         # (axis, raw value) for the next reading only
-        self.face = []             # (time, pose) every 5 ms
-
-    def reading(self):
-        raw = list(self.plant.target) if self.echo else self.plant.readings()
-        if self.glitch:
-            axis, value = self.glitch
-            raw[axis - 1], self.glitch = value, None
-        return raw
-
-    def run(self, seconds, dt=0.005):
-        end = self.now + seconds
-        while self.now < end - 1e-9:
-            self.now += dt
-            if self.echo or self.frozen:
-                self.plant.hold(self.now)
-            else:
-                self.plant.step(self.now)
-            self.face.append((self.now, self.plant.pose()))
-            pose = self.core.tick(self.now)
-            if pose is not None:
-                self.sent.append((self.now, pose, self.plant.pose()))
-                if not (self.silent or self.frozen):   # a silent controller hears nothing either
-                    self.plant.set_target(pose, self.now)
-            if self.now >= self.next_reading - 1e-9:
-                self.next_reading += 0.05
-                if not (self.silent or self.frozen):
-                    self.core.on_feedback(self.reading(), self.now)
-            self.core.status(self.now)
-        return self.core.status(self.now)
-
-    def move(self, pose, duration=0.0, lease=""):
-        r = self.core.request(pose, duration, self.now, "test", lease)
-        assert r.ok, r.message
-        return r
+        super().__init__(BridgeCore(ROBOT, now=0.0, commissioning=commissioning_of(spec, error) if commissioned
+                                    else None, **kw),
+                         PneumaticPlant(spec, list(start or ROBOT.neutral), seed))
 
 
 def step_against_the_face(sent):
@@ -120,12 +81,33 @@ def test_nothing_moves_before_the_face_is_located():
 def test_one_outlier_reading_just_before_a_move_moves_nothing():
     face = PlantFace()
     face.run(1.0)
-    face.glitch = (14, 250)
+    face.glitches = [(14, 250)]
     face.run(0.05)
     face.move(pose_with(x14=180, x10=180))
     face.run(2.0)
     assert step_against_the_face(face.sent[0]) <= MAX_STEP + 10
     assert face.core.fault == "" and face.core.status(face.now).arrival == "arrived"
+
+
+@pytest.mark.parametrize("spikes, excursion", [(2, False), (3, True)])
+def test_a_face_that_holds_is_judged_past_two_spikes_in_a_row(spikes, excursion):
+    """Spikes one reading in 500 on 35 axes at 20 Hz: two in one short median happen
+    every ten minutes or so of holding. Two in a row are not the face leaving its pose;
+    three in a row are the reading the bridge must believe."""
+    warned = []
+    face = PlantFace(log_warn=warned.append)
+    face.run(1.0)
+    face.move(pose_with(x21=0))
+    status = face.run(2.0)
+    assert status.arrival == "arrived" and status.excursions == 0
+    face.glitches = [(21, 225), (21, 148), (21, 200)][:spikes]
+    seen = []
+    for _ in range(10):
+        seen.append(face.run(0.05))
+    assert seen[-1].excursions == int(excursion)
+    assert any(w.startswith("the face left the pose it had reached: x21 0->") for w in warned) == excursion
+    if not excursion:
+        assert all(s.arrival == "arrived" and s.measured[20] <= status.measured[20] + 5 for s in seen)
 
 
 def test_a_command_as_a_ramp_ends_goes_on_from_the_last_step_sent():

@@ -230,8 +230,8 @@ def test_a_face_that_leaves_its_pose_after_arriving_is_counted():
     clock = Clock(core)
     core.request(pose_with(x32=100), 0.2, clock.now, "test")
     assert clock.run(0.5).arrival == "arrived"
-    clock.pose[31] = 60                      # somebody pushed the jaw (one reading alone is an outlier)
-    for _ in range(2):
+    clock.pose[31] = 60                      # somebody pushed the jaw (two readings alone may be spikes)
+    for _ in range(3):
         core.on_feedback(clock.pose, clock.now)
     status = core.status(clock.now)
     assert status.arrival == "drifted" and status.excursions == 1
