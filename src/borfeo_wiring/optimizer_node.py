@@ -210,6 +210,9 @@ class OptimizerNode:
         self.server = actionlib.ActionServer("borfeo/optimize", OptimizeAction, self.on_goal, self.on_cancel,
                                              auto_start=False)
         self.server.start()
+        # Its status timer stops before rospy closes the topics, else a shutdown can print a
+        # traceback of a publish to the closed status topic (the node did not crash).
+        rospy.on_shutdown(self.server.status_timer.shutdown)
         threading.Thread(target=self._work, name="runs", daemon=True).start()
         rospy.loginfo("optimizer_node: ready on %s (runs under %s)", rospy.resolve_name("borfeo/optimize"),
                       self.runs_root)
