@@ -190,23 +190,30 @@ class Run:
                     model_s=[round(s, 4) for s in self.model_s], n_trials=len(self.objectives), **extra)
 
 
-def babble(box, library, seed, n, face_i, space_filling=None, turns="round"):
+def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emotions=None):
     """A babble run of n trials as mode:=babble films them (the six prototypes, `space_filling`
     points of BabbleProposer's Sobol sequence, then its search with the launch's optimizer per
     emotion; None: RunConfig's babble_space_filling; `turns` gain: the variant of
-    proposers/gain_turns.py): {xs, scores, hidden, phases, search_ask_s}
+    proposers/gain_turns.py; `emotions`: the search's round of those only, the variant of
+    proposers/focused_babble.py): {xs, scores, hidden, phases, search_ask_s}
     of the poses that showed the face and those that hid it."""
-    from borfeo_ros.run.babble import BabbleProposer, prototype_seeds
+    from borfeo_ros.run.babble import TARGETS, BabbleProposer, prototype_seeds
     from borfeo_ros.run.config import RunConfig
     space = box.space
     seeds = [space.from_values(values) for _, values in prototype_seeds(library)]
     filling = RunConfig().babble_space_filling if space_filling is None else space_filling
     if turns not in BABBLE_TURNS:
         raise ValueError("turns must be one of %s, got %r" % (", ".join(BABBLE_TURNS), turns))
+    from proposers.focused_babble import FocusedBabble
     from proposers.gain_turns import GainTurnsBabble
-    proposer = (GainTurnsBabble if turns == "gain" else BabbleProposer)(
-        space, seed=seed, search_after=len(seeds) + filling,
-        make_optimizer=lambda: common.make_borfeo(space, seed=seed))
+    kwargs = dict(seed=seed, search_after=len(seeds) + filling,
+                  make_optimizer=lambda: common.make_borfeo(space, seed=seed))
+    if emotions is not None and tuple(emotions) != TARGETS:
+        if turns != "round":
+            raise ValueError("a babble of some emotions takes them in a round, not by %r" % turns)
+        proposer = FocusedBabble(space, emotions=emotions, **kwargs)
+    else:
+        proposer = (GainTurnsBabble if turns == "gain" else BabbleProposer)(space, **kwargs)
     xs, scores, hidden, phases, ask_s = [], [], [], [], []
     for t in range(n):
         t0 = time.perf_counter()
@@ -318,7 +325,7 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
     # The worn face's stale data: babble filmed on Nikola before the wear (the nikola job's frames).
     babble_box = black_box("nikola", work) if face == "worn" else box
     data = babble(babble_box, library, seed, cfg["babble"], 0 if face == "worn" else face_i,
-                  cfg.get("babble_space_filling"), cfg.get("babble_turns", "round"))
+                  cfg.get("babble_space_filling"), cfg.get("babble_turns", "round"), cfg.get("babble_emotions"))
     t0 = time.perf_counter()
     model = SelfModel(data["xs"], data["scores"], space.bounds, seed=seed)
     fit_s = time.perf_counter() - t0
@@ -557,6 +564,8 @@ def main(argv=None):
                    "a space-filling babble run)")
     p.add_argument("--babble-turns", choices=BABBLE_TURNS, default="round", help="how the babble's search "
                    "takes the emotions: the launch's round, or by the models' hoped-for gain (a variant)")
+    p.add_argument("--babble-emotions", default=None, metavar="EMOTION,...", help="the emotions the babble's "
+                   "search takes in turn (default: the launch's six; fewer: a variant)")
     p.add_argument("--reuse-scratch", metavar="JSONL", default=None, help="take the from-scratch runs from an "
                    "earlier <out>.jsonl of the same --scratch and --rescore (they do not depend on the babble run)")
     p.add_argument("--warm-options", default="", metavar="KEY=VALUE,...", help="the warm runs' optimizer with "
@@ -587,6 +596,8 @@ def main(argv=None):
         cfg["babble_space_filling"] = args.babble_space_filling
     if args.babble_turns != "round":
         cfg["babble_turns"] = args.babble_turns
+    if args.babble_emotions:
+        cfg["babble_emotions"] = [e.strip() for e in args.babble_emotions.split(",") if e.strip()]
     if "babble_space_filling" not in cfg:
         from borfeo_ros.run.config import RunConfig
         cfg["babble_space_filling"] = RunConfig().babble_space_filling

@@ -243,3 +243,42 @@ def test_the_gain_led_babble_gives_the_turn_to_the_emotion_that_hopes_most_and_k
     gain = ucb_gain(opt, points[0])
     mu, sd = opt.model.predict(opt._opt.space.transform([points[0]]), return_std=True)
     assert gain == pytest.approx(min(opt._opt.yi) - mu[0] + opt.settings.ucb.kappa * sd[0])
+
+
+def test_the_focused_babble_searches_its_emotions_in_turn_each_told_every_trial():
+    from borfeo_ros.emotions import EMOTIONS
+    from borfeo_ros.run.babble import TARGETS, BabbleProposer
+    from proposers.focused_babble import FocusedBabble
+
+    filler = BabbleProposer(SPACE, seed=10)      # points the stand-in optimizers ask, not the proposer's sequence
+    made = []
+
+    class Asking:
+        def __init__(self):
+            self.n_told, self.asked = 0, 0
+            made.append(self)
+
+        def ask(self):
+            self.asked += 1
+            p, _ = filler.ask()
+            filler.tell(p, 0.5)
+            return p, "model"
+
+        def tell_many(self, xs, ys):
+            self.n_told += len(xs)
+
+    focus = ("surprise", "fear", "happiness")
+    proposer = FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=Asking, emotions=focus)
+    turns = []
+    for _ in range(4 + 12):
+        turns.append(proposer.searching())
+        p, _ = proposer.ask()
+        proposer.tell_scores(p, [1.0 / len(EMOTIONS)] * len(EMOTIONS))
+    assert turns == [None] * 4 + list(focus) * 4
+    by_emotion = dict(zip(TARGETS, made))
+    assert [by_emotion[e].asked for e in focus] == [4, 4, 4]
+    assert by_emotion["anger"].asked == by_emotion["sadness"].asked == 0
+    # each was told every trial before its last turn (trial 14, 15), surprise every one for its next
+    assert [by_emotion[e].n_told for e in focus] == [16, 14, 15]
+    with pytest.raises(ValueError, match="distinct ones of"):
+        FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=Asking, emotions=("fear", "joy"))
