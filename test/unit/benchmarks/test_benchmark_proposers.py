@@ -245,40 +245,63 @@ def test_the_gain_led_babble_gives_the_turn_to_the_emotion_that_hopes_most_and_k
     assert gain == pytest.approx(min(opt._opt.yi) - mu[0] + opt.settings.ucb.kappa * sd[0])
 
 
-def test_the_focused_babble_searches_its_emotions_in_turn_each_told_every_trial():
+class AskingOptimizer:
+    """An emotion's optimizer that asks the next point of `filler` (not the babble's own
+    sequence) and counts what it is told."""
+
+    def __init__(self, filler):
+        self.filler, self.n_told, self.asked = filler, 0, 0
+
+    def ask(self):
+        self.asked += 1
+        p, _ = self.filler.ask()
+        self.filler.tell(p, 0.5)
+        return p, "model"
+
+    def tell_many(self, xs, ys):
+        self.n_told += len(xs)
+
+
+def babble_with_stand_ins(cls, n, **kwargs):
+    """(proposer, {emotion: its AskingOptimizer}, the turns) after n trials of even scores."""
     from borfeo_ros.emotions import EMOTIONS
     from borfeo_ros.run.babble import TARGETS, BabbleProposer
-    from proposers.focused_babble import FocusedBabble
 
-    filler = BabbleProposer(SPACE, seed=10)      # points the stand-in optimizers ask, not the proposer's sequence
-    made = []
+    filler, made = BabbleProposer(SPACE, seed=10), []
 
-    class Asking:
-        def __init__(self):
-            self.n_told, self.asked = 0, 0
-            made.append(self)
-
-        def ask(self):
-            self.asked += 1
-            p, _ = filler.ask()
-            filler.tell(p, 0.5)
-            return p, "model"
-
-        def tell_many(self, xs, ys):
-            self.n_told += len(xs)
-
-    focus = ("surprise", "fear", "happiness")
-    proposer = FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=Asking, emotions=focus)
+    def make_optimizer():
+        made.append(AskingOptimizer(filler))
+        return made[-1]
+    proposer = cls(SPACE, seed=9, search_after=4, make_optimizer=make_optimizer, **kwargs)
     turns = []
-    for _ in range(4 + 12):
+    for _ in range(n):
         turns.append(proposer.searching())
         p, _ = proposer.ask()
         proposer.tell_scores(p, [1.0 / len(EMOTIONS)] * len(EMOTIONS))
+    return proposer, dict(zip(TARGETS, made)), turns
+
+
+def test_the_focused_babble_searches_its_emotions_in_turn_each_told_every_trial():
+    from proposers.focused_babble import FocusedBabble
+
+    focus = ("surprise", "fear", "happiness")
+    _, by_emotion, turns = babble_with_stand_ins(FocusedBabble, 4 + 12, emotions=focus)
     assert turns == [None] * 4 + list(focus) * 4
-    by_emotion = dict(zip(TARGETS, made))
     assert [by_emotion[e].asked for e in focus] == [4, 4, 4]
     assert by_emotion["anger"].asked == by_emotion["sadness"].asked == 0
     # each was told every trial before its last turn (trial 14, 15), surprise every one for its next
     assert [by_emotion[e].n_told for e in focus] == [16, 14, 15]
     with pytest.raises(ValueError, match="distinct ones of"):
-        FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=Asking, emotions=("fear", "joy"))
+        FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=lambda: None, emotions=("fear", "joy"))
+
+
+def test_the_own_trials_babble_tells_each_emotion_the_space_filling_trials_and_its_own():
+    from borfeo_ros.run.babble import TARGETS
+    from proposers.own_trials_babble import OwnTrialsBabble
+
+    _, by_emotion, turns = babble_with_stand_ins(OwnTrialsBabble, 4 + 2 * len(TARGETS))
+    assert turns == [None] * 4 + list(TARGETS) * 2
+    assert all(by_emotion[e].asked == 2 for e in TARGETS)
+    # at its second turn each had been told the 4 space-filling trials and its first own one;
+    # anger, whose turn is next, has been told its second as well
+    assert [by_emotion[e].n_told for e in TARGETS] == [6, 5, 5, 5, 5, 5]
