@@ -64,8 +64,7 @@ FACES = ("nikola", "twin", "worn")
 METHODS = ("scratch", "warm", "prior_mean")
 SHARE = 0.95                          # a run reaches a target at 95% of the from-scratch best
 GOAL_TRIALS, GOAL_TRIALS_VECTOR = 10, 15   # the trials a short run should need (an emotion; a mix or imitation)
-# the babble's search: the launch's round of the six, proposers/gain_turns.py, or proposers/own_trials_babble.py
-BABBLE_TURNS = ("round", "gain", "own")
+BABBLE_TURNS = ("round", "gain")      # the babble's search: the launch's round of the six, or proposers/gain_turns.py
 
 
 class Target:
@@ -207,7 +206,6 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
         raise ValueError("turns must be one of %s, got %r" % (", ".join(BABBLE_TURNS), turns))
     from proposers.focused_babble import FocusedBabble
     from proposers.gain_turns import GainTurnsBabble
-    from proposers.own_trials_babble import OwnTrialsBabble
     kwargs = dict(seed=seed, search_after=len(seeds) + filling,
                   make_optimizer=lambda: common.make_borfeo(space, seed=seed))
     if emotions is not None and tuple(emotions) != TARGETS:
@@ -215,7 +213,7 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
             raise ValueError("a babble of some emotions takes them in a round, not by %r" % turns)
         proposer = FocusedBabble(space, emotions=emotions, **kwargs)
     else:
-        proposer = {"gain": GainTurnsBabble, "own": OwnTrialsBabble}.get(turns, BabbleProposer)(space, **kwargs)
+        proposer = (GainTurnsBabble if turns == "gain" else BabbleProposer)(space, **kwargs)
     xs, scores, hidden, phases, ask_s = [], [], [], [], []
     for t in range(n):
         t0 = time.perf_counter()
@@ -565,8 +563,7 @@ def main(argv=None):
                    "the prototypes before its search (default: the launch's babble_space_filling; --babble or more: "
                    "a space-filling babble run)")
     p.add_argument("--babble-turns", choices=BABBLE_TURNS, default="round", help="how the babble's search "
-                   "takes the emotions: the launch's round, by the models' hoped-for gain, or the round with "
-                   "each model told only its own and the space-filling trials (variants)")
+                   "takes the emotions: the launch's round, or by the models' hoped-for gain (a variant)")
     p.add_argument("--babble-emotions", default=None, metavar="EMOTION,...", help="the emotions the babble's "
                    "search takes in turn (default: the launch's six; fewer: a variant)")
     p.add_argument("--reuse-scratch", metavar="JSONL", default=None, help="take the from-scratch runs from an "

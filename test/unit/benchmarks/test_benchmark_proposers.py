@@ -293,15 +293,3 @@ def test_the_focused_babble_searches_its_emotions_in_turn_each_told_every_trial(
     assert [by_emotion[e].n_told for e in focus] == [16, 14, 15]
     with pytest.raises(ValueError, match="distinct ones of"):
         FocusedBabble(SPACE, seed=9, search_after=4, make_optimizer=lambda: None, emotions=("fear", "joy"))
-
-
-def test_the_own_trials_babble_tells_each_emotion_the_space_filling_trials_and_its_own():
-    from borfeo_ros.run.babble import TARGETS
-    from proposers.own_trials_babble import OwnTrialsBabble
-
-    _, by_emotion, turns = babble_with_stand_ins(OwnTrialsBabble, 4 + 2 * len(TARGETS))
-    assert turns == [None] * 4 + list(TARGETS) * 2
-    assert all(by_emotion[e].asked == 2 for e in TARGETS)
-    # at its second turn each had been told the 4 space-filling trials and its first own one;
-    # anger, whose turn is next, has been told its second as well
-    assert [by_emotion[e].n_told for e in TARGETS] == [6, 5, 5, 5, 5, 5]
