@@ -48,10 +48,11 @@ class FeedbackMonitor:
     def __init__(self, timeout, window=1.0, filter_length=3, hold_filter_length=5):
         self.timeout = float(timeout)
         self.measured = None          # the filtered readings (list of ints): the pose the bridge trusts
+        self.held = None              # the same over the longer run: a face at rest is judged on it
         self.latest = None            # the last readings as they came
         self.last = None              # when they arrived
-        self._recent = collections.deque(maxlen=int(filter_length))
-        self._held = collections.deque(maxlen=int(hold_filter_length))
+        self.filter_length = int(filter_length)
+        self._recent = collections.deque(maxlen=max(self.filter_length, int(hold_filter_length)))
         self.gaps = 0                 # times the feedback went stale
         self.malformed = 0            # messages that were not valid feedback, since the last good one
         self.last_malformed = ""
@@ -62,11 +63,12 @@ class FeedbackMonitor:
         """Readings in command units arrived at `now`."""
         if self.last is not None and now - self.last > self.timeout:
             self._recent.clear()      # readings from before a lapse say nothing of the face now
-            self._held.clear()
         self.latest = [int(v) for v in values]
         self._recent.append(self.latest)
-        self._held.append(self.latest)
-        self.measured = median_pose(self._recent)
+        readings = list(self._recent)
+        self.measured = median_pose(readings[-self.filter_length:])
+        # the longer median once it is full since the last lapse, else the short one
+        self.held = median_pose(readings) if len(readings) == self._recent.maxlen else self.measured
         self.last = now
         self.malformed = 0
         self._arrivals.add(now)
@@ -78,17 +80,9 @@ class FeedbackMonitor:
         self.last_malformed = str(reason)
 
     @property
-    def held(self):
-        """The readings filtered for a face at rest: the median of the longer run once it
-        is full since the last lapse, else `measured`."""
-        if len(self._held) < self._held.maxlen:
-            return self.measured
-        return median_pose(self._held)
-
-    @property
     def filled(self):
         """The filter holds its full count of readings since the last lapse."""
-        return len(self._recent) == self._recent.maxlen
+        return len(self._recent) >= self.filter_length
 
     def age(self, now):
         """Seconds since the last readings, or None before the first."""
