@@ -19,9 +19,4 @@ class FocusedBabble(BabbleProposer):
         if not emotions or unknown or len(set(emotions)) != len(emotions):
             raise ValueError("emotions: distinct ones of %s, got %s" % (", ".join(TARGETS), ", ".join(emotions)))
         super().__init__(*args, **kwargs)
-        self.emotions = emotions
-
-    def searching(self):
-        if self.search_after is None or self.n_told < self.search_after:
-            return None
-        return self.emotions[(self.n_told - self.search_after) % len(self.emotions)]
+        self.turns = emotions

@@ -98,6 +98,8 @@ class BabbleProposer:
     done; `warm_start` ignores earlier runs (a babble run films its own); `posterior_mean`
     is None (a babble run has no confirm phase)."""
 
+    turns = TARGETS             # the emotions the search takes in turn, in this order
+
     def __init__(self, space, seed=0, search_after=None, make_optimizer=None):
         if search_after is not None and make_optimizer is None:
             raise ValueError("a babble run that searches needs make_optimizer")
@@ -135,7 +137,7 @@ class BabbleProposer:
         """The emotion the next trial searches for, None while the run fills the space."""
         if self.search_after is None or self.n_told < self.search_after:
             return None
-        return TARGETS[(self.n_told - self.search_after) % len(TARGETS)]
+        return self.turns[(self.n_told - self.search_after) % len(self.turns)]
 
     def ask(self):
         """The next point and its phase: what the optimizer of the emotion in turn asks (once told
