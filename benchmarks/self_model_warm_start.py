@@ -190,12 +190,13 @@ class Run:
                     model_s=[round(s, 4) for s in self.model_s], n_trials=len(self.objectives), **extra)
 
 
-def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emotions=None):
+def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emotions=None, options=None):
     """A babble run of n trials as mode:=babble films them (the six prototypes, `space_filling`
     points of BabbleProposer's Sobol sequence, then its search with the launch's optimizer per
     emotion; None: RunConfig's babble_space_filling; `turns` gain: the variant of
     proposers/gain_turns.py; `emotions`: the search's round of those only, the variant of
-    proposers/focused_babble.py): {xs, scores, hidden, phases, search_ask_s}
+    proposers/focused_babble.py; `options`: its optimizers' settings on top of the launch's, a
+    variant): {xs, scores, hidden, phases, search_ask_s}
     of the poses that showed the face and those that hid it."""
     from borfeo_ros.run.babble import TARGETS, BabbleProposer, prototype_seeds
     from borfeo_ros.run.config import RunConfig
@@ -207,7 +208,7 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
     from proposers.focused_babble import FocusedBabble
     from proposers.gain_turns import GainTurnsBabble
     kwargs = dict(seed=seed, search_after=len(seeds) + filling,
-                  make_optimizer=lambda: common.make_borfeo(space, seed=seed))
+                  make_optimizer=lambda: common.make_borfeo(space, seed=seed, **(options or {})))
     if emotions is not None and tuple(emotions) != TARGETS:
         if turns != "round":
             raise ValueError("a babble of some emotions takes them in a round, not by %r" % turns)
@@ -325,7 +326,8 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
     # The worn face's stale data: babble filmed on Nikola before the wear (the nikola job's frames).
     babble_box = black_box("nikola", work) if face == "worn" else box
     data = babble(babble_box, library, seed, cfg["babble"], 0 if face == "worn" else face_i,
-                  cfg.get("babble_space_filling"), cfg.get("babble_turns", "round"), cfg.get("babble_emotions"))
+                  cfg.get("babble_space_filling"), cfg.get("babble_turns", "round"), cfg.get("babble_emotions"),
+                  cfg.get("babble_options"))
     t0 = time.perf_counter()
     model = SelfModel(data["xs"], data["scores"], space.bounds, seed=seed)
     fit_s = time.perf_counter() - t0
@@ -568,6 +570,8 @@ def main(argv=None):
                    "search takes in turn (default: the launch's six; fewer: a variant)")
     p.add_argument("--reuse-scratch", metavar="JSONL", default=None, help="take the from-scratch runs from an "
                    "earlier <out>.jsonl of the same --scratch and --rescore (they do not depend on the babble run)")
+    p.add_argument("--babble-options", default="", metavar="KEY=VALUE,...", help="the babble's optimizers with "
+                   "these settings on top of the launch's (a variant, e.g. kappa_exploit_from=0)")
     p.add_argument("--warm-options", default="", metavar="KEY=VALUE,...", help="the warm runs' optimizer with "
                    "these settings on top of the launch's (a variant, e.g. kappa=0.5)")
     p.add_argument("--cap", type=int, default=15, help="most trials of a short run (Nikola, twin)")
@@ -592,6 +596,8 @@ def main(argv=None):
     cfg["prior_check"] = not args.no_prior_check
     if args.warm_options:
         cfg["warm_options"] = common.parse_variant("borfeo:" + args.warm_options)[1]
+    if args.babble_options:
+        cfg["babble_options"] = common.parse_variant("borfeo:" + args.babble_options)[1]
     if args.babble_space_filling is not None:
         cfg["babble_space_filling"] = args.babble_space_filling
     if args.babble_turns != "round":
