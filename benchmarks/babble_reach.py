@@ -33,7 +33,7 @@ common.single_thread()
 
 import numpy as np  # noqa: E402
 
-import sample_efficiency as se  # noqa: E402  (load_jsonl, q3)
+import sample_efficiency as se  # noqa: E402  (load_jsonl)
 import self_model_warm_start as sm  # noqa: E402
 
 GRID = 9            # values per axis for the one-axis moves
@@ -59,19 +59,19 @@ def neighbours(best, bounds, n_pairs, rng):
     return ones, pairs
 
 
-def reach(face, target_name, seed, threshold, n_pairs, work):
-    """One seed: the babble's best for the target and the best of its neighbours, re-scored."""
-    box = sm.black_box(face, work)
-    library = common.expression_library(box.robot)
+def reach(box, library, face, target_name, seed, threshold, cfg, n_pairs):
+    """One seed: the babble's best for the target and the best of its neighbours, re-scored as the
+    reference run `cfg` (its config: the babble's length, its space-filling trials, the held-out
+    frames) re-scored."""
     face_i = sm.FACES.index(face)
-    data = sm.babble(box, library, seed, 200, face_i)
-    tgt = [t for t in sm.targets([target_name], None)][0]
-    rescorer = sm.Rescorer(box, tgt, face_i, sm.ALL_TARGETS.index(target_name), 6)
+    data = sm.babble(box, library, seed, cfg["babble"], face_i, cfg.get("babble_space_filling"))
+    [tgt] = sm.targets([target_name], None)
+    rescorer = sm.Rescorer(box, tgt, face_i, sm.ALL_TARGETS.index(target_name), cfg["rescore"])
     ys = [tgt.value(s) for s in data["scores"]]
     best = [int(v) for v in data["xs"][int(np.argmax(ys))]]
     at_best = rescorer(best)
-    ones, pairs = neighbours(best, box.space.bounds, n_pairs, np.random.default_rng(seed))
     space = box.space
+    ones, pairs = neighbours(best, space.bounds, n_pairs, np.random.default_rng(seed))
     one_vals = [rescorer(space.repaired(p)) for p in ones]
     pair_vals = [rescorer(space.repaired(p)) for p in pairs]
     allv = np.array(one_vals + pair_vals)
@@ -89,15 +89,19 @@ def main(argv=None):
     p.add_argument("--pairs", type=int, default=300, help="two-axis moves per seed")
     p.add_argument("--work", default="/tmp/borfeo_bench/v3", help="where the twin's face files are (made if missing)")
     args = p.parse_args(argv)
-    bars = {j["seed"]: j["targets"][args.target]["threshold"] for j in se.load_jsonl(args.reference)
+    jobs = {j["seed"]: j for j in se.load_jsonl(args.reference)
             if j["face"] == args.face and args.target in j["targets"]}
-    if not bars:
+    if not jobs:
         p.error("--reference has no %s run of %s" % (args.face, args.target))
+    box = sm.black_box(args.face, args.work)
+    library = common.expression_library(box.robot)
     rows = []
     print("%s, %s: seed, bar, babble's best, best one-axis move, best two-axis move, moves above the "
           "babble's best, moves at the bar (re-scored)" % (args.face, args.target), flush=True)
-    for seed in sorted(bars):
-        r = reach(args.face, args.target, seed, bars[seed], args.pairs, args.work)
+    for seed in sorted(jobs):
+        j = jobs[seed]
+        r = reach(box, library, args.face, args.target, seed, j["targets"][args.target]["threshold"], j["config"],
+                  args.pairs)
         rows.append(r)
         print("  seed %d: %.3f  %.3f  %.3f  %.3f  %4.0f%%  %4.0f%%" % (
             seed, r["threshold"], r["babble_best"], r["best_one_axis"], r["best_two_axes"],
