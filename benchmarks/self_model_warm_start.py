@@ -238,15 +238,14 @@ def launch_optimizer(space, seed, **options):
     return common.make_borfeo(space, seed=seed, n_seeds=1, **options)
 
 
-def prior_mean_optimizer(space, seed, model, target):
-    """The prior-mean variant over the self-model `model` (no space-filling points after the prototype)."""
-    from borfeo_ros.run.config import RunConfig
-    from borfeo_ros.run.objective_warp import ObjectiveWarp
-    from proposers.prior_mean import PriorMeanOptimizer, self_model_prior
-    options = dict(RunConfig().optimizer_options(), n_initial=0)
-    warp = ObjectiveWarp(options["objective_warp"], *options["objective_range"])   # the GP's, as the launch's
-    prior = self_model_prior(model, warp, target.emotion, target.kind, target.vector)
-    return PriorMeanOptimizer(space, prior, seed=seed, n_seeds=1, **options)
+def prior_mean_optimizer(space, seed, model, target, xs, ys, hidden=()):
+    """The launch's optimizer with warm_start:=prior_mean: the self-model `model` of the earlier
+    trials `xs` (their values `ys` for `target`) as the GP's prior mean (run/prior_mean.py)."""
+    from borfeo_ros.run.prior_mean import self_model_prior
+    opt = launch_optimizer(space, seed)
+    opt.warm_start(xs, ys, hidden, prior_mean=self_model_prior(model, opt.warp, target.emotion, target.kind,
+                                                               target.vector))
+    return opt
 
 
 def prior_watch(opt):
@@ -359,14 +358,15 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
         warm_fit = time.perf_counter() - t0
         watch, verdicts = prior_watch(warm_opt) if cfg.get("prior_check") else (None, None)
         warm = drive(box, library, warm_opt, tgt, cap, seeds_of(2), rescorer, stop, watch, (data["xs"], ys))
-        pm = drive(box, library, prior_mean_optimizer(space, seed, model, tgt), tgt, cap, seeds_of(3), rescorer,
-                   stop, prior=(data["xs"], ys))
+        pm_opt = prior_mean_optimizer(space, seed, model, tgt, data["xs"], ys, data["hidden"])
+        pm_watch, pm_verdicts = prior_watch(pm_opt) if cfg.get("prior_check") else (None, None)
+        pm = drive(box, library, pm_opt, tgt, cap, seeds_of(3), rescorer, stop, pm_watch, (data["xs"], ys))
         out["targets"][tgt.name] = {
             "target": tgt.describe(), "reference": ref, "threshold": thr, "babble_best": babble_best,
             "scratch": dict(scratch, reached=reached_at(scratch["rescored"], thr)),
             "warm": warm.record(reached=reached_at(warm.rescored, thr), warm_start_s=warm_fit,
                                 prior_check=verdicts),
-            "prior_mean": pm.record(reached=reached_at(pm.rescored, thr))}
+            "prior_mean": pm.record(reached=reached_at(pm.rescored, thr), prior_check=pm_verdicts)}
     out["wall_s"] = time.perf_counter() - t_job
     out["evaluations"] = box.n_evaluations + (babble_box.n_evaluations if babble_box is not box else 0)
     return out
@@ -391,7 +391,8 @@ def cost(sizes, trials, work):
         t0 = time.perf_counter()
         model = SelfModel(xs, sc, box.space.bounds, seed=0)
         sm_fit = time.perf_counter() - t0
-        pm = drive(box, library, prior_mean_optimizer(box.space, 0, model, tgt), tgt, trials + 1,
+        ys = [tgt.value(s) for s in sc]
+        pm = drive(box, library, prior_mean_optimizer(box.space, 0, model, tgt, xs, ys), tgt, trials + 1,
                    lambda t: 71_000_000 + t, rescorer)
         rows.append({"earlier_trials": len(xs), "warm_start_fit_s": told_fit,
                      "warm_per_trial_s": float(np.median([a + t for a, t in zip(asks, tells)])),
@@ -452,9 +453,11 @@ def summarize(jobs, cfg):
                     if len(vals) == len(tr):
                         e[m]["rescored@%d" % at] = se.q3(vals)
             e["warm_start_s"] = se.q3([t["warm"]["warm_start_s"] for t in tr])
-            verdicts = [v for t in tr for v in t["warm"].get("prior_check") or []]
-            e["prior_check"] = {"tested": len(verdicts), "dropped": sum(v["changed"] for v in verdicts),
-                                "runs": len(tr)}
+            e["prior_check"] = {}
+            for m in ("warm", "prior_mean"):
+                verdicts = [v for t in tr for v in t[m].get("prior_check") or []]
+                e["prior_check"][m] = {"tested": len(verdicts), "dropped": sum(v["changed"] for v in verdicts),
+                                       "runs": len(tr)}
             fr["targets"][name] = e
         if face != "worn":
             # robot trials: babble + each target's short run until it got there, against each from-scratch run's
@@ -513,12 +516,16 @@ def markdown(summary, cost_rows=None):
             L.append("")
             L.append("The babble run's search: %.2f s an ask (median; 95th percentile %.2f s, at most %.2f s)."
                      % (a["p50"], a["p95"], a["max"]))
-        checks = [e["prior_check"] for e in fr["targets"].values()]
-        if any(c["tested"] for c in checks):
+        said = []
+        for m, runs in (("warm", "warm runs"), ("prior_mean", "prior-mean runs")):
+            checks = [e["prior_check"][m] for e in fr["targets"].values()]
+            if any(c["tested"] for c in checks):
+                said.append("in %d of the %d %s, and dropped the earlier trials in %d" % (
+                    sum(c["tested"] for c in checks), sum(c["runs"] for c in checks), runs,
+                    sum(c["dropped"] for c in checks)))
+        if said:
             L.append("")
-            L.append("The change test (run/prior_check.py) ran in %d of the %d warm runs and dropped the earlier "
-                     "trials in %d." % (sum(c["tested"] for c in checks), sum(c["runs"] for c in checks),
-                                        sum(c["dropped"] for c in checks)))
+            L.append("The change test (run/prior_check.py) ran %s." % "; ".join(said))
         L.append("")
     if cost_rows:
         L.append("| earlier trials | warm start: told fit | warm: ask + tell a trial | self-model fit "

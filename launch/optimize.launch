@@ -43,6 +43,7 @@
   <arg name="objective_warp" default="auto" doc="logit: the GP models the logit of the objective on its 0..1 (margin: -1..1) range, so faces that all score near 0 still differ (docs/benchmarks.md); none: the objective itself (the paper's); auto: logit for the scorer's objectives, none for people's ratings"/>
   <arg name="confirm_top" default="3" doc="the last trials of the budget re-film this many best candidates by the model's mean; the best re-filmed is the run's best (0: the best single observed trial)"/>
   <arg name="prior" default="auto" doc="warm start: auto (every run under runs_root of this robot file, space, scorer and face lock, of any emotion: each trial valued for this run from its scores; a cold start when there is none) | none (a cold start) | earlier run directories (comma separated, each must match); told to the model first"/>
+  <arg name="warm_start" default="told" doc="how a run starts from the earlier trials (prior): told (to the model first) | prior_mean (a self-model of their seven scores is the model's prior mean, the model told the run's own trials; objectives computed from the scores, else told; docs/self_model.md)"/>
   <arg name="prior_max_trials" default="300" doc="the most earlier trials told to the model: the best half for this run's objective, the rest spread over the space (a fit's cost grows with their cube: docs/benchmarks.md); 0: all of them"/>
   <arg name="prior_check_after" default="5" doc="after this many of the run's own trials their objectives are tested against what the earlier trials predicted; a face that changed since drops them and the run goes on as from a cold start (0: never tested)"/>
   <arg name="face_lock" default="auto" doc="lock the face box found at neutral for the run (no face lost to the detector at extreme poses; every frame checked against neutral): on | off | auto (on when the robot file's head axes are all fixed)"/>
@@ -131,6 +132,7 @@
     <param name="objective_warp" value="$(arg objective_warp)"/>
     <param name="confirm_top" value="$(arg confirm_top)"/>
     <param name="prior" value="$(arg prior)"/>
+    <param name="warm_start" value="$(arg warm_start)"/>
     <param name="prior_max_trials" value="$(arg prior_max_trials)"/>
     <param name="prior_check_after" value="$(arg prior_check_after)"/>
     <param name="face_lock" value="$(arg face_lock)"/>

@@ -43,6 +43,9 @@ THOMPSON_EVERY_DEFAULT = 3
 # The warm start (docs/running.md): its values besides run directories, and how many earlier trials it tells.
 PRIOR_AUTO = "auto"
 PRIOR_NONE = "none"
+# How a run starts from the earlier trials (prior): told to its GP, or a self-model of them as the GP's prior mean.
+WARM_STARTS = ("told", "prior_mean")
+WARM_START_DEFAULT = "told"
 PRIOR_MAX_TRIALS_DEFAULT = 300
 PRIOR_CHECK_AFTER_DEFAULT = 5
 
@@ -138,6 +141,11 @@ class RunConfig:
                                       "run from its scores; a cold start when there is none) | none | run "
                                       "directories (comma separated); told to the model first",
                           kept=True, before=PRIOR_NONE)
+    warm_start: str = _setting(WARM_START_DEFAULT, "how a run starts from the earlier trials (prior): told | "
+                                                   "prior_mean (a self-model of their seven scores is the GP's "
+                                                   "prior mean, the GP told the run's own trials; objectives "
+                                                   "computed from the scores, else told; docs/self_model.md)",
+                               kept=True, before="told")
     prior_max_trials: int = _setting(PRIOR_MAX_TRIALS_DEFAULT, "the most earlier trials told to the model: the "
                                      "best half for this run's objective, the rest spread over the space "
                                      "(prior_runs.subsample; 0: all of them)", kept=True, before=0)
@@ -247,6 +255,8 @@ class RunConfig:
             problems.append("save must be one of %s, got %r" % (", ".join(SAVE_RULES), self.save))
         if self.face_lock not in FACE_LOCK_RULES:
             problems.append("face_lock must be one of %s, got %r" % (", ".join(FACE_LOCK_RULES), self.face_lock))
+        if self.warm_start not in WARM_STARTS:
+            problems.append("warm_start must be one of %s, got %r" % (", ".join(WARM_STARTS), self.warm_start))
         if self.gp_prior not in GP_PRIORS:
             problems.append("gp_prior must be one of %s, got %r" % (", ".join(GP_PRIORS), self.gp_prior))
         if self.objective_warp not in ("auto",) + WARPS:

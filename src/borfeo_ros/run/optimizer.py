@@ -14,8 +14,9 @@ The GP is the dimension-scaled MAP GP for the first observations, then
 skopt's own (`GpFit`, gp_prior.py). Points are the integers actually
 commanded (after the space's antagonist and limit repair), so the model
 learns from what the face really did. A pose that hid the face is told as the
-worst value seen; trials of earlier runs can be told first (`warm_start`);
-the confirm phase ranks poses by `posterior_mean`.
+worst value seen; trials of earlier runs can be told first, or a self-model
+of them be the GP's prior mean (`warm_start`, prior_mean.py); the confirm
+phase ranks poses by `posterior_mean`.
 
 The settings (optimizer_settings.py) come from RunConfig.optimizer_options().
 Variants that were measured and not kept live in benchmarks/proposers/, as
@@ -35,6 +36,7 @@ from skopt.space import Integer
 from .gp_prior import MaxLikelihoodFit, make_map_gp
 from .objective_warp import ObjectiveWarp
 from .optimizer_settings import OptimizerSettings
+from .prior_mean import with_prior_mean
 from .prior_runs import subsample_indexes
 
 # The most earlier trials the change test's GP is fitted on (prior_residuals; benchmarks/prior_cost.py).
@@ -57,8 +59,10 @@ class ExpressionOptimizer:
         self.space = space
         self.warp = ObjectiveWarp(s.scale.objective_warp, *s.scale.objective_range)
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi) in zip(space.dimensions, space.bounds)]
-        self.n_initial_points = max(1, s.initial.n_initial + int(n_seeds))
+        self._n_seeds = int(n_seeds)
+        self.n_initial_points = max(1, s.initial.n_initial + self._n_seeds)
         self._seed = seed
+        self._prior_mean = None     # warm_start's prior mean of the GP (None: zero)
         self._opt = self._new_skopt()
         self._refit_at = 0          # observations at the last fit of the kernel's hyperparameters
         self._before_hold = None    # (kernel, optimizer) of the fit, while a held kernel stands in
@@ -67,7 +71,8 @@ class ExpressionOptimizer:
         self._avoid = set()         # points whose evaluation failed
         self._hidden_pending = []   # face-hiding points awaiting a first real value
         self._n_prior = 0           # observations warm_start told (the first ones)
-        self.prior_model = None     # the GP fitted on them alone (prior_residuals)
+        self._untold_prior = None   # (points, told values) of the earlier trials beside a prior mean
+        self.prior_model = None     # the GP fitted on the earlier trials alone (prior_residuals)
 
     def _new_skopt(self):
         """skopt's Optimizer for these settings, nothing told yet."""
@@ -86,6 +91,8 @@ class ExpressionOptimizer:
         if s.gp.gp_prior == "none":
             # skopt clones this estimator at every fit, so the setting holds throughout
             self._set_ml_fit(opt.base_estimator_)
+        if self._prior_mean is not None:
+            opt.base_estimator_ = with_prior_mean(opt.base_estimator_, self._prior_mean)
         return opt
 
     @property
@@ -225,23 +232,50 @@ class ExpressionOptimizer:
             self._hidden_pending = []
         self._tell_skopt(pts, ys)
 
-    def warm_start(self, xs, objectives, hidden=()):
-        """Tell trials of earlier runs (prior_runs.load_prior_trials) before the
-        first new one, in one fit. They count against the initial points, so
-        with n_initial of them or more the model guides from the first trial;
-        their face-hiding poses are told as the worst value, as in a run."""
+    def warm_start(self, xs, objectives, hidden=(), prior_mean=None):
+        """Start from trials of earlier runs (prior_runs.load_prior_trials), before the first new one.
+
+        Without `prior_mean` they are told, in one fit. They count against the initial
+        points, so with n_initial of them or more the model guides from the first trial;
+        their face-hiding poses are told as the worst value, as in a run.
+
+        With `prior_mean` (prior_mean.self_model_prior of a self-model of them) it is the
+        GP's prior mean and they are not told: the GP models the residuals of the run's
+        own trials and guides from the first one (no space-filling points); the face-hiding
+        poses are not proposed. `xs` and `objectives` are kept for prior_residuals."""
         if len(xs) != len(objectives):
             raise ValueError("%d points but %d objectives" % (len(xs), len(objectives)))
-        self.tell_many(list(xs), list(objectives))
-        for p in hidden:
-            self.mark_face_hidden(p)
-        self._n_prior = len(self._opt.yi)
+        if prior_mean is None:
+            self.tell_many(list(xs), list(objectives))
+            for p in hidden:
+                self.mark_face_hidden(p)
+            self._n_prior = len(self._opt.yi)
+        else:
+            if self.n_told:
+                raise ValueError("a prior mean is set before the run's first trial, %d are told" % self.n_told)
+            self._prior_mean = prior_mean
+            self._untold_prior = ([[int(v) for v in x] for x in xs], [-self.warp(float(y)) for y in objectives])
+            self._avoid.update(tuple(int(v) for v in p) for p in hidden)
+            self.n_initial_points = 1
+            self._opt = self._new_skopt()
         self.prior_model = None
 
     @property
     def n_prior(self):
-        """Observations warm_start told that drop_prior has not dropped."""
-        return self._n_prior
+        """Earlier trials the model starts from (told, or under the prior mean) that drop_prior has not dropped."""
+        return len(self._untold_prior[0]) if self._prior_mean is not None else self._n_prior
+
+    @property
+    def prior_mean(self):
+        """The GP's prior mean warm_start set (normalized poses -> the told scale); None: zero."""
+        return self._prior_mean
+
+    def _earlier(self):
+        """(points, told values) of the earlier trials the model starts from."""
+        if self._prior_mean is not None:
+            return self._untold_prior
+        n = self._n_prior
+        return self._opt.Xi[:n], self._opt.yi[:n]
 
     def prior_residuals(self, xs, objectives):
         """How far this run's observations lie from what the earlier trials alone predicted:
@@ -252,20 +286,18 @@ class ExpressionOptimizer:
         trials (`prior_model`): the run's maximum-likelihood GP fits them with almost no
         noise and, on the simulated face unchanged, put the run's first proposals 3-5 of
         its sds above what was then filmed."""
-        n = self._n_prior
-        if not n or not len(xs):
+        if not self.n_prior or not len(xs):
             return None
         if self.prior_model is None:
             # its fit grows with the cube of its data: on PRIOR_CHECK_FIT of them at most (the best
             # half, where the run goes first, and the rest spread out)
-            keep = subsample_indexes(self._opt.Xi[:n], [-y for y in self._opt.yi[:n]], PRIOR_CHECK_FIT,
-                                     self.space.bounds, self._seed)
+            px, py = self._earlier()
+            keep = subsample_indexes(px, [-y for y in py], PRIOR_CHECK_FIT, self.space.bounds, self._seed)
             self.prior_model = make_map_gp(len(self.dimensions), seed=self._seed,
                                            noise_loc=self.settings.gp.gp_noise_loc)
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
-                self.prior_model.fit(self._opt.space.transform([self._opt.Xi[i] for i in keep]),
-                                     [self._opt.yi[i] for i in keep])
+                self.prior_model.fit(self._opt.space.transform([list(px[i]) for i in keep]), [py[i] for i in keep])
         model = self.prior_model
         X = self._opt.space.transform([[int(v) for v in p] for p in xs])
         mean, sd = model.predict(X, return_std=True)
@@ -274,25 +306,29 @@ class ExpressionOptimizer:
         return (told - mean) / np.sqrt(sd ** 2 + noise)
 
     def drop_prior(self):
-        """Forget the observations warm_start told (the face changed since): the GP is refit
-        on this run's own observations alone, as a cold start would have them, so its
-        space-filling points resume while it has fewer than n_initial. Returns how many
-        were dropped."""
-        n = self._n_prior
-        if not n:
+        """Forget the earlier trials warm_start started from (the face changed since): the
+        GP, told or with the prior mean, is refit on this run's own observations alone with
+        a zero mean, as a cold start would have them, so its space-filling points resume
+        while it has fewer than n_initial. Returns how many were dropped."""
+        dropped = self.n_prior
+        if not dropped:
             return 0
+        n = self._n_prior
         own_x, own_y = list(self._opt.Xi[n:]), list(self._opt.yi[n:])
         own = {tuple(int(v) for v in x) for x in own_x}
         for x in self._opt.Xi[:n]:
             p = tuple(int(v) for v in x)
             if p not in own:
                 self._seen.pop(p, None)
+        if self._prior_mean is not None:
+            self._prior_mean, self._untold_prior = None, None
+            self.n_initial_points = max(1, self.settings.initial.n_initial + self._n_seeds)
         self._opt = self._new_skopt()
         self._refit_at, self._before_hold, self._n_prior, self.prior_model = 0, None, 0, None
         if own_x:
             # told as they were: the objectives back from the warped, negated values
             self._tell_skopt(own_x, [float(self.warp.inverse(-y)) for y in own_y])
-        return n
+        return dropped
 
     def mark_failed(self, x):
         """A point whose evaluation failed for a reason outside the face (scorer
@@ -384,8 +420,9 @@ class ExpressionOptimizer:
     def _skopt_gp(self):
         """skopt's default GP for this space (what gp_prior none uses), one fit start."""
         from skopt.utils import cook_estimator
-        est = cook_estimator("GP", space=self._opt.space, random_state=self._seed, noise="gaussian")
-        return self._set_ml_fit(est)
+        est = self._set_ml_fit(cook_estimator("GP", space=self._opt.space, random_state=self._seed,
+                                              noise="gaussian"))
+        return est if self._prior_mean is None else with_prior_mean(est, self._prior_mean)
 
     def _set_ml_fit(self, est):
         """skopt's GP fits its kernel from gp_restarts extra starts, with the

@@ -42,9 +42,11 @@ from .optimizer import ExpressionOptimizer
 from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInvalid
 from .preference_optimizer import PreferenceProposer
 from .prior_check import PRIOR_CHECK, PRIOR_DROPPED, PriorWatch
-from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
+from .prior_mean import self_model_prior
+from .prior_runs import RECOMPUTABLE, PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
 from .ratings_collector import RatedScorer
 from .results import best_record, library_decision, save_to_library, summary_text
+from .self_model import SelfModel
 from .trial_log import RUN, RunLog, read_run_config
 
 # The exit status of a one-run node for each outcome (also in outcome.yaml): scripts can tell how a run ended.
@@ -165,6 +167,12 @@ def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
     if best is not None and all(space.from_values(v) != best for _, v in seeds):
         seeds.append(("prior_best", space.to_values(best)))
     return seeds
+
+
+def warm_start_used(cfg: RunConfig) -> str:
+    """How the run starts from the earlier trials: ~warm_start, but told where the objective is not
+    computed from the seven scores (people's ratings: no self-model of them)."""
+    return cfg.warm_start if cfg.objective in RECOMPUTABLE else "told"
 
 
 def photo_profile(cfg: RunConfig, score_photo) -> RunConfig:
@@ -391,13 +399,22 @@ class Runner:
             if cfg.prior_source != PRIOR_NONE and not (plan.stored or {}).get(PRIOR_DROPPED):
                 self.logger.info("cold start: no compatible earlier run")
             return None
-        optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
         available = prior.record()["available"]
         runs = prior.used_runs()
-        self.logger.info("warm start: %d trials of %d earlier run%s told to the model first%s", len(prior),
-                         runs, "" if runs == 1 else "s", "" if available == len(prior) else
-                         " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
-        if len(prior) > SLOW_PRIOR_TRIALS:
+        of = "%d trials of %d earlier run%s%s" % (len(prior), runs, "" if runs == 1 else "s", "" if available == len(
+            prior) else " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
+        if warm_start_used(cfg) == "prior_mean":
+            started = time.monotonic()
+            model = SelfModel(prior.xs, prior.scores, optimizer.space.bounds, seed=cfg.seed)
+            vector = list(cfg.objective_vector) if cfg.objective in VECTOR_OBJECTIVES else None
+            optimizer.warm_start(prior.xs, prior.ys, prior.hidden, prior_mean=self_model_prior(
+                model, optimizer.warp, cfg.emotion, cfg.objective, vector, plan.model))
+            self.logger.info("warm start: a self-model of %s is the model's prior mean (fitted in %.1f s)", of,
+                             time.monotonic() - started)
+        else:
+            optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
+            self.logger.info("warm start: %s told to the model first", of)
+        if len(prior) > SLOW_PRIOR_TRIALS and warm_start_used(cfg) == "told":
             self.logger.warning("warm start: %d earlier trials make every model fit slow (its cost grows with "
                                 "their cube: docs/benchmarks.md, What the earlier trials cost); a smaller "
                                 "~prior_max_trials", len(prior))
@@ -445,7 +462,8 @@ class Runner:
                       scorer=scorer.record(), versions=package_versions(),
                       started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), face_box_locked=face_box)
         if plan.prior is not None and (plan.prior.runs or plan.cfg.prior_source != PRIOR_NONE):
-            stored["prior_trials"] = plan.prior.record()      # a cold start of prior auto too: no runs
+            # a cold start of prior auto too: no runs
+            stored["prior_trials"] = dict(plan.prior.record(), used_as=warm_start_used(plan.cfg))
         if plan.model is not None:
             stored["human_model_record"] = run_record(plan.model)
         return RunLog.open_new(self.runs_root, babble.MODE_BABBLE if plan.cfg.babble else plan.cfg.emotion,

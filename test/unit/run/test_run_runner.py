@@ -297,10 +297,13 @@ def sadness_run(tmp_path_factory):
     return earlier_run(tmp_path_factory.mktemp("earlier"), n_trials=10)
 
 
-def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_own(tmp_path, sadness_run, caplog):
+@pytest.mark.parametrize("warm_start", ["told", "prior_mean"])
+def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_own(tmp_path, sadness_run, caplog,
+                                                                                     warm_start):
     # the face answers otherwise: sadness peaks at the opposite corner of the box
     moved = [lo + hi - v for v, (lo, hi) in zip(PEAK, SPACE.bounds)]
-    settings = dict(prior=sadness_run.run_dir, n_trials=7, n_initial=5, confirm_top=0, prior_check_after=3)
+    settings = dict(prior=sadness_run.run_dir, n_trials=7, n_initial=5, confirm_top=0, prior_check_after=3,
+                    warm_start=warm_start)
     runner = make_runner(tmp_path, **settings)
     robot = InstantRobot(ROBOT.neutral)
     with caplog.at_level("INFO", logger="borfeo.run"):
@@ -322,11 +325,38 @@ def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_o
     assert len(make_runner(tmp_path, **settings).prepare(resume_dir=result.run_dir, scorer=SCORER).prior) == 0
 
 
-def test_a_run_on_the_same_face_keeps_the_earlier_trials(tmp_path, sadness_run):
-    result = run(make_runner(tmp_path, prior=sadness_run.run_dir, n_trials=4, confirm_top=0, prior_check_after=3))
+@pytest.mark.parametrize("warm_start", ["told", "prior_mean"])
+def test_a_run_on_the_same_face_keeps_the_earlier_trials(tmp_path, sadness_run, warm_start):
+    result = run(make_runner(tmp_path, prior=sadness_run.run_dir, n_trials=4, confirm_top=0, prior_check_after=3,
+                             warm_start=warm_start))
     with open(os.path.join(result.run_dir, RUN)) as f:
         stored = yaml.safe_load(f)
     assert stored["prior_check"]["changed"] is False and "prior_dropped_at" not in stored
+    assert stored["warm_start"] == stored["prior_trials"]["used_as"] == warm_start
+
+
+def test_a_prior_mean_run_is_guided_from_its_first_own_trial_and_says_how_it_started(tmp_path, sadness_run, caplog):
+    from borfeo_ros.analysis.reports.report_prior import started_from
+    runner = make_runner(tmp_path, prior=sadness_run.run_dir, n_trials=4, confirm_top=0, warm_start="prior_mean")
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        result = run(runner, runner.prepare("sadness", scorer=SCORER))
+    assert result.outcome == "done"
+    # the earlier trials are not told: the model guides from the trial after the two seeds
+    trials, _ = read_trials(result.run_dir)
+    assert [t["phase"] for t in trials] == ["seed", "seed", "model", "model"]
+    assert "warm start: a self-model of 10 trials of 1 earlier run is the model's prior mean" in caplog.text
+    with open(os.path.join(result.run_dir, RUN)) as f:
+        stored = yaml.safe_load(f)
+    assert started_from(stored)[0] == "10 trials from 1 earlier run, a self-model of their scores as the model's " \
+                                      "prior mean"
+
+
+def test_a_rated_objective_starts_from_told_trials_whatever_warm_start_says():
+    from borfeo_ros.run.runner import warm_start_used
+    assert warm_start_used(RunConfig(emotion="fear", warm_start="prior_mean")) == "prior_mean"
+    assert warm_start_used(RunConfig(emotion="fear", warm_start="prior_mean", objective="human")) == "told"
+    with pytest.raises(RunConfigError, match="warm_start must be one of told, prior_mean, got 'mean'"):
+        RunConfig(emotion="fear", warm_start="mean").validate()
 
 
 def test_run_files_are_written_without_yaml_anchors(tmp_path):

@@ -1,5 +1,5 @@
-"""The report's "Started from" section: the earlier trials a run was told first (run.yaml's
-prior, prior_trials, prior_check, prior_dropped_at; docs/running.md)."""
+"""The report's "Started from" section: the earlier trials a run started from, told first or
+as a self-model (run.yaml's prior, prior_trials, prior_check, prior_dropped_at; docs/running.md)."""
 
 import html
 import os
@@ -20,9 +20,11 @@ def started_from(meta):
     if not n:
         lines = ["cold start: no compatible earlier run"]
     else:
-        lines = ["%d trials from %d earlier run%s%s" % (
+        lines = ["%d trials from %d earlier run%s%s%s" % (
             n, len(used), "" if len(used) == 1 else "s",
-            " (%d available, subsampled)" % available if available and available > n else "")]
+            " (%d available, subsampled)" % available if available and available > n else "",
+            ", a self-model of their scores as the model's prior mean" if told.get("used_as") == "prior_mean"
+            else "")]
         lines += ["%s: %d trials%s" % (os.path.basename(str(r.get("dir"))), r.get("told", r.get("used")),
                                        " (%s)" % ("babble" if r.get("mode") == "babble" else r["emotion"])
                                        if r.get("mode") == "babble" or r.get("emotion") else "") for r in used]
