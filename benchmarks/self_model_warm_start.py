@@ -198,7 +198,7 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
     proposers/focused_babble.py; `options`: its optimizers' settings on top of the launch's, a
     variant): {xs, scores, hidden, phases, search_ask_s}
     of the poses that showed the face and those that hid it."""
-    from borfeo_ros.run.babble import TARGETS, BabbleProposer, prototype_seeds
+    from borfeo_ros.run.babble import SEARCH_OPTIONS, TARGETS, BabbleProposer, prototype_seeds
     from borfeo_ros.run.config import RunConfig
     space = box.space
     seeds = [space.from_values(values) for _, values in prototype_seeds(library)]
@@ -208,7 +208,8 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
     from proposers.focused_babble import FocusedBabble
     from proposers.gain_turns import GainTurnsBabble
     kwargs = dict(seed=seed, search_after=len(seeds) + filling,
-                  make_optimizer=lambda: common.make_borfeo(space, seed=seed, **(options or {})))
+                  make_optimizer=lambda: common.make_borfeo(space, seed=seed,
+                                                            **dict(SEARCH_OPTIONS, **(options or {}))))
     if emotions is not None and tuple(emotions) != TARGETS:
         if turns != "round":
             raise ValueError("a babble of some emotions takes them in a round, not by %r" % turns)

@@ -73,18 +73,22 @@ class BabbleThenWarmStart(unittest.TestCase):
         self.assertTrue(any(m.run_dir == babble_dir and m.emotion == "" for _, m in self.trials.history))
         self.assertTrue(any(m.emotion == "babble" and m.state == "done" for _, m in self.states.history))
 
-        state, result = self.run_goal(emotion="fear", n_trials=2, n_initial=1, seed=1)
+        state, result = self.run_goal(emotion="fear", n_trials=3, n_initial=1, seed=1)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
         told = yaml_of(result.run_dir, "run.yaml")["prior_trials"]
         self.assertEqual(told["runs"], [{"dir": babble_dir, "used": len(ok), "mode": "babble"}])
         self.assertEqual(told["trials"], len(ok))
-        # after the prototype it films the babble trial that scored fear highest (unless that is the prototype)
+        # the default warm start: a self-model of the babble trials is the model's prior mean, and the
+        # model guides the trial after the seeds
+        self.assertEqual(told["used_as"], "prior_mean")
         fear_trials = trials_of(result.run_dir)
+        self.assertEqual(fear_trials[-1]["phase"], "model")
+        # after the prototype it films the babble trial that scored fear highest (unless that is the prototype)
         best = max(ok, key=lambda t: t["scores"]["fear"])
         if best.get("seed") == "prototype_fear":
-            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", None])
+            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", None, None])
         else:
-            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", "prior_best"])
+            self.assertEqual([t.get("seed") for t in fear_trials], ["prototype", "prior_best", None])
             self.assertEqual(fear_trials[1]["params"], best["params"])
 
 

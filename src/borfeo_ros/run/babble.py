@@ -48,6 +48,12 @@ MODES = (MODE_OPTIMIZE, MODE_BABBLE)
 TARGETS = tuple(e for e in EMOTIONS if e != "neutral")
 PHASE = "initial"            # a babble trial's phase after the seeds: space-filling, as an optimizer's initial
 _FIRST_BLOCK = 6             # 2**6 points drawn first; the sequence doubles when used up
+# The search's optimizers on top of the launch's settings: no exploiting steps. They are told 30
+# trials before the search's first ask, so the launch's exploiting step (kappa 0.5 on every other
+# ask from 30 observations on) would refine half of the search where an emotion run refines late;
+# exploring throughout raised the babble's best happiness on the simulated Nikola to 0.454 from
+# 0.403 (docs/benchmarks.md, Babble once, then short runs).
+SEARCH_OPTIONS = {"kappa_exploit_from": 0}
 
 
 def babble_objective(scores: Sequence[float]) -> float:
@@ -90,7 +96,7 @@ class BabbleProposer:
     The first `search_after` trials done (the loop's seeds, the prototypes, included)
     come from a seeded scrambled Sobol sequence over the space's integer bounds, every
     later one from the search: `make_optimizer()` makes one optimizer per emotion (the
-    launch's ExpressionOptimizer), each told every filmed trial valued for its emotion
+    launch's ExpressionOptimizer with SEARCH_OPTIONS), each told every filmed trial valued for its emotion
     (objective target), asked in turn (None: the whole run space-filling).
 
     `ask()` -> (point, phase); `tell_scores` and `restore_trials` give a trial's seven

@@ -45,7 +45,7 @@ PRIOR_AUTO = "auto"
 PRIOR_NONE = "none"
 # How a run starts from the earlier trials (prior): told to its GP, or a self-model of them as the GP's prior mean.
 WARM_STARTS = ("told", "prior_mean")
-WARM_START_DEFAULT = "told"
+WARM_START_DEFAULT = "prior_mean"
 PRIOR_MAX_TRIALS_DEFAULT = 300
 PRIOR_CHECK_AFTER_DEFAULT = 5
 
@@ -139,12 +139,12 @@ class RunConfig:
     prior: str = _setting(PRIOR_AUTO, "warm start: auto (every run under the runs root of this robot file, "
                                       "space, scorer and face lock, of any emotion: each trial valued for this "
                                       "run from its scores; a cold start when there is none) | none | run "
-                                      "directories (comma separated); told to the model first",
+                                      "directories (comma separated); see warm_start",
                           kept=True, before=PRIOR_NONE)
-    warm_start: str = _setting(WARM_START_DEFAULT, "how a run starts from the earlier trials (prior): told | "
-                                                   "prior_mean (a self-model of their seven scores is the GP's "
-                                                   "prior mean, the GP told the run's own trials; objectives "
-                                                   "computed from the scores, else told; docs/self_model.md)",
+    warm_start: str = _setting(WARM_START_DEFAULT, "how a run starts from the earlier trials (prior): prior_mean "
+                                                   "(a self-model of their seven scores is the GP's prior mean, "
+                                                   "the GP told the run's own trials; docs/self_model.md) | told "
+                                                   "(told to the GP first); the rated objectives are always told",
                                kept=True, before="told")
     prior_max_trials: int = _setting(PRIOR_MAX_TRIALS_DEFAULT, "the most earlier trials told to the model: the "
                                      "best half for this run's objective, the rest spread over the space "

@@ -338,10 +338,11 @@ class Runner:
             if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
                 self.logger.warning("optimizer: %s", w)
         if cfg.babble:
-            # each emotion's search is the launch's optimizer, as its own run would have it
+            # each emotion's search is the launch's optimizer, without its exploiting steps
             optimizer = babble.BabbleProposer(
                 space, seed=cfg.seed, search_after=len(seeds) + cfg.babble_space_filling,
-                make_optimizer=lambda: ExpressionOptimizer(space, seed=cfg.seed, **cfg.optimizer_options()))
+                make_optimizer=lambda: ExpressionOptimizer(space, seed=cfg.seed, **dict(cfg.optimizer_options(),
+                                                                                    **babble.SEARCH_OPTIONS)))
         elif cfg.objective in PREFERENCE_OBJECTIVES:
             optimizer = PreferenceProposer(space, cfg.emotion, cfg.objective, cfg.preference_partner,
                                            cfg.preference_weight, seed=cfg.seed)

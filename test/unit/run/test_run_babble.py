@@ -277,6 +277,25 @@ def test_a_resumed_babble_run_goes_on_searching(tmp_path):
         assert yaml.safe_load(f)["babble_space_filling"] == 2
 
 
+def test_the_babble_runs_search_takes_no_exploiting_steps(tmp_path, monkeypatch):
+    from borfeo_ros.run import babble
+    made = []
+
+    class Recording(BabbleProposer):
+        def __init__(self, space, **kw):
+            super().__init__(space, **kw)
+            made.extend(self._optimizers.values())
+
+    monkeypatch.setattr(babble, "BabbleProposer", Recording)
+    runner = make_runner(tmp_path, mode="babble", n_trials=7, babble_space_filling=1)
+    assert run(runner, runner.prepare()).outcome == "done"
+    assert len(made) == len(TARGETS)
+    for opt in made:
+        # the launch's optimizer otherwise: an emotion run keeps its exploiting steps
+        assert opt.settings.ucb.kappa_exploit_from == 0 and RunConfig().kappa_exploit_from > 0
+        assert opt.settings.ucb.kappa == RunConfig().kappa
+
+
 # ---- a later emotion run's warm start --------------------------------------------------------------
 def test_an_emotion_run_warm_starts_from_a_babble_run(tmp_path):
     babbled = run(make_runner(tmp_path, mode="babble", n_trials=9), make_runner(

@@ -208,17 +208,23 @@ def test_save_never_and_always_decide_alone(tmp_path):
     assert result.why == "~save is always" and result.saved[0] == "borfeo_sadness"
 
 
-def test_a_warm_start_of_many_earlier_trials_warns_that_each_fit_is_slow(tmp_path, cancelled_run, monkeypatch,
-                                                                        caplog):
+def test_a_warm_start_telling_many_earlier_trials_warns_that_each_fit_is_slow(tmp_path, cancelled_run, monkeypatch,
+                                                                             caplog):
     import borfeo_ros.run.runner as runner_module
     _, earlier = cancelled_run
     monkeypatch.setattr(runner_module, "SLOW_PRIOR_TRIALS", 2)
-    runner = make_runner(tmp_path, prior=earlier.run_dir, n_trials=2)
-    with caplog.at_level("INFO", logger="borfeo.run"):
-        run(runner, plan=runner.prepare("fear"))
-    said = caplog.text
-    assert "warm start: 3 trials of 1 earlier run told to the model first" in said
-    assert "warm start: 3 earlier trials make every model fit slow" in said
+    said = {}
+    for warm_start in ("told", "prior_mean"):
+        runner = make_runner(tmp_path / warm_start, prior=earlier.run_dir, n_trials=2, warm_start=warm_start)
+        caplog.clear()
+        with caplog.at_level("INFO", logger="borfeo.run"):
+            run(runner, plan=runner.prepare("fear"))
+        said[warm_start] = caplog.text
+    assert "warm start: 3 trials of 1 earlier run told to the model first" in said["told"]
+    assert "warm start: 3 earlier trials make every model fit slow" in said["told"]
+    # the prior mean's GP is told the run's own trials: the earlier ones cost a self-model's fit only
+    assert "warm start: a self-model of 3 trials of 1 earlier run is the model's prior mean" in said["prior_mean"]
+    assert "make every model fit slow" not in said["prior_mean"]
 
 
 def test_a_mix_run_needs_no_emotion_logs_its_weights_and_its_trials_value_the_blend(tmp_path):
