@@ -61,10 +61,11 @@ def neighbours(best, bounds, n_pairs, rng):
 
 def reach(box, library, face, target_name, seed, threshold, cfg, n_pairs):
     """One seed: the babble's best for the target and the best of its neighbours, re-scored as the
-    reference run `cfg` (its config: the babble's length, its space-filling trials, the held-out
-    frames) re-scored."""
+    reference run `cfg` (its config: the babble's length, its space-filling trials and its
+    optimizers' options, the held-out frames) re-scored."""
     face_i = sm.FACES.index(face)
-    data = sm.babble(box, library, seed, cfg["babble"], face_i, cfg.get("babble_space_filling"))
+    data = sm.babble(box, library, seed, cfg["babble"], face_i, cfg.get("babble_space_filling"),
+                     options=cfg.get("babble_options"))
     [tgt] = sm.targets([target_name], None)
     rescorer = sm.Rescorer(box, tgt, face_i, sm.ALL_TARGETS.index(target_name), cfg["rescore"])
     ys = [tgt.value(s) for s in data["scores"]]

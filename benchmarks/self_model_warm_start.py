@@ -5,17 +5,18 @@ A plain script, not a test. On the simulated Nikola (common.BlackBox, the face b
 locked), per seed:
 
 1. a babble run of --babble trials, as `mode:=babble` films them (run/babble.py: the six
-   prototypes, then the seeded Sobol sequence), keeping every trial's seven scores;
+   prototypes, the seeded Sobol sequence, then each emotion's search in turn), keeping
+   every trial's seven scores;
 2. per target (fear, happiness, sadness, surprise, a mix happiness:0.6,surprise:0.4, and
    imitate: the seven scores minixception gives a photo of a surprised face) a run from
    scratch of --scratch trials: the launch's optimizer (common.make_borfeo, the
    prototype as trial 1, as run_loop seeds it);
-3. per target a short run that starts from the babble run: the launch's warm start
-   (every babble trial told, its objective recomputed from the logged scores as
-   prior_runs does, and the change test of run/prior_check.py after the run's first
-   trials: `warm`) and the variant of benchmarks/proposers/prior_mean.py (the
-   self-model fitted on the babble trials as the GP's prior mean, the GP told only the
-   run's own trials: `prior_mean`).
+3. per target two short runs that start from the babble run, each with the change test of
+   run/prior_check.py after the run's first trials: the launch's warm start
+   (warm_start:=prior_mean: the self-model fitted on the babble trials as the GP's prior
+   mean, the GP told only the run's own trials: `prior_mean`) and warm_start:=told (every
+   babble trial told, its objective recomputed from the logged scores as prior_runs does:
+   `warm`).
 
 Each run's best-so-far trial (by its observed value) is re-filmed on --rescore held-out
 frames (the same frames for every method; not counted as trials). The reference of a seed
@@ -29,7 +30,7 @@ seed 16)) with stale data: the babble run filmed before the wear, the short runs
 all --worn-cap trials long, compared with from-scratch runs on the worn face at 30 and 100
 trials. With --cost: what the warm start's model costs at 200, 500 and 1,000 earlier
 trials (the told fit, then ask + tell per trial) against the self-model's fit and the
-prior-mean variant's ask + tell.
+prior-mean runs' ask + tell.
 
     .venv/bin/python benchmarks/self_model_warm_start.py --quick
     nice -n 10 .venv/bin/python benchmarks/self_model_warm_start.py --cost --out /tmp/borfeo_bench/warm_start
@@ -62,6 +63,7 @@ WEAR, WEAR_SEED = 0.4, 16             # sample_efficiency.py --worn-face's wear
 ALL_TARGETS = EMOTION_TARGETS + ("mix", "imitate")
 FACES = ("nikola", "twin", "worn")
 METHODS = ("scratch", "warm", "prior_mean")
+LAUNCH = "prior_mean"                 # the method the launch's warm start is (warm_start:=prior_mean)
 SHARE = 0.95                          # a run reaches a target at 95% of the from-scratch best
 GOAL_TRIALS, GOAL_TRIALS_VECTOR = 10, 15   # the trials a short run should need (an emotion; a mix or imitation)
 BABBLE_TURNS = ("round", "gain")      # the babble's search: the launch's round of the six, or proposers/gain_turns.py
@@ -195,10 +197,11 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
     points of BabbleProposer's Sobol sequence, then its search with the launch's optimizer per
     emotion; None: RunConfig's babble_space_filling; `turns` gain: the variant of
     proposers/gain_turns.py; `emotions`: the search's round of those only, the variant of
-    proposers/focused_babble.py; `options`: its optimizers' settings on top of the launch's, a
-    variant): {xs, scores, hidden, phases, search_ask_s}
+    proposers/focused_babble.py; `options`: its optimizers' settings on top of the launch's
+    optimizer's, the launch's babble with babble.SEARCH_OPTIONS, which main puts in the config):
+    {xs, scores, hidden, phases, search_ask_s}
     of the poses that showed the face and those that hid it."""
-    from borfeo_ros.run.babble import SEARCH_OPTIONS, TARGETS, BabbleProposer, prototype_seeds
+    from borfeo_ros.run.babble import TARGETS, BabbleProposer, prototype_seeds
     from borfeo_ros.run.config import RunConfig
     space = box.space
     seeds = [space.from_values(values) for _, values in prototype_seeds(library)]
@@ -208,8 +211,7 @@ def babble(box, library, seed, n, face_i, space_filling=None, turns="round", emo
     from proposers.focused_babble import FocusedBabble
     from proposers.gain_turns import GainTurnsBabble
     kwargs = dict(seed=seed, search_after=len(seeds) + filling,
-                  make_optimizer=lambda: common.make_borfeo(space, seed=seed,
-                                                            **dict(SEARCH_OPTIONS, **(options or {}))))
+                  make_optimizer=lambda: common.make_borfeo(space, seed=seed, **(options or {})))
     if emotions is not None and tuple(emotions) != TARGETS:
         if turns != "round":
             raise ValueError("a babble of some emotions takes them in a round, not by %r" % turns)
@@ -382,7 +384,8 @@ def cost(sizes, trials, work):
     from prior_cost import measure
     box = black_box("nikola", work)
     library = common.expression_library(box.robot)
-    data = babble(box, library, 0, max(sizes), 0)
+    from borfeo_ros.run.babble import SEARCH_OPTIONS
+    data = babble(box, library, 0, max(sizes), 0, options=SEARCH_OPTIONS)
     tgt = Target("fear", "fear")
     rescorer = Rescorer(box, tgt, 0, 0, 1)
     rows = []
@@ -495,8 +498,9 @@ def markdown(summary, cost_rows=None):
                                                     fmt_trials(e["prior_mean"]["reached"], cap)))
         else:
             L.append("| target | from scratch @%d, re-scored | babble's best, re-scored | trials to 95%%: "
-                     "warm | prior mean | from scratch | warm within %d (%d for mix, imitate) | re-scored @%d: warm / "
-                     "prior mean / from scratch |" % (cfg["scratch"], GOAL_TRIALS, GOAL_TRIALS_VECTOR, cap))
+                     "warm | prior mean | from scratch | the launch's (prior mean) within %d (%d for mix, imitate) | "
+                     "re-scored @%d: warm / prior mean / from scratch |" % (cfg["scratch"], GOAL_TRIALS,
+                                                                          GOAL_TRIALS_VECTOR, cap))
             L.append("|---|---|---|---|---|---|---|---|")
             for name, e in fr["targets"].items():
                 goal = GOAL_TRIALS_VECTOR if name in ("mix", "imitate") else GOAL_TRIALS
@@ -504,8 +508,8 @@ def markdown(summary, cost_rows=None):
                     (name,) + tuple(e["reference"]) + tuple(e["babble_best"]) + (
                         fmt_trials(e["warm"]["reached"], cap), fmt_trials(e["prior_mean"]["reached"], cap),
                         fmt_trials(e["scratch"]["reached"], cfg["scratch"]),
-                        "PASS" if e["warm"]["reached"][0] <= goal else "MISS",
-                        e["warm"]["within_goal"], e["n"],
+                        "PASS" if e[LAUNCH]["reached"][0] <= goal else "MISS",
+                        e[LAUNCH]["within_goal"], e["n"],
                         " / ".join("%.3f" % e[m]["rescored_at_cap"][0] for m in ("warm", "prior_mean", "scratch")))))
             t = fr["totals"]
             L.append("")
@@ -579,7 +583,8 @@ def main(argv=None):
     p.add_argument("--reuse-scratch", metavar="JSONL", default=None, help="take the from-scratch runs from an "
                    "earlier <out>.jsonl of the same --scratch and --rescore (they do not depend on the babble run)")
     p.add_argument("--babble-options", default="", metavar="KEY=VALUE,...", help="the babble's optimizers with "
-                   "these settings on top of the launch's (a variant, e.g. kappa_exploit_from=0)")
+                   "these settings on top of the launch's babble.SEARCH_OPTIONS (a variant, e.g. "
+                   "kappa_exploit_from=30: with the exploiting steps)")
     p.add_argument("--warm-options", default="", metavar="KEY=VALUE,...", help="the warm runs' optimizer with "
                    "these settings on top of the launch's (a variant, e.g. kappa=0.5)")
     p.add_argument("--cap", type=int, default=15, help="most trials of a short run (Nikola, twin)")
@@ -604,8 +609,10 @@ def main(argv=None):
     cfg["prior_check"] = not args.no_prior_check
     if args.warm_options:
         cfg["warm_options"] = common.parse_variant("borfeo:" + args.warm_options)[1]
-    if args.babble_options:
-        cfg["babble_options"] = common.parse_variant("borfeo:" + args.babble_options)[1]
+    from borfeo_ros.run.babble import SEARCH_OPTIONS
+    # recorded in every job's config: a config without it is of a babble with the exploiting steps
+    cfg["babble_options"] = dict(SEARCH_OPTIONS, **(common.parse_variant("borfeo:" + args.babble_options)[1]
+                                                    if args.babble_options else {}))
     if args.babble_space_filling is not None:
         cfg["babble_space_filling"] = args.babble_space_filling
     if args.babble_turns != "round":
@@ -662,6 +669,8 @@ def main(argv=None):
         cfg = dict(jobs[0]["config"])      # the settings the jobs ran with; a run that went on longer is cut
         for key in ("cap", "worn_cap"):
             cfg[key] = min(j["config"][key] for j in jobs)
+        # a file a later run took to more seeds: all of them
+        cfg["seeds"] = {f: max(j["config"]["seeds"][f] for j in jobs) for f in FACES}
     jobs = [j for j in jobs if j["seed"] < cfg["seeds"][j["face"]]]
     if not jobs:
         print("no results")
