@@ -52,7 +52,7 @@ _FIRST_BLOCK = 6             # 2**6 points drawn first; the sequence doubles whe
 # trials before the search's first ask, so the launch's exploiting step (kappa 0.5 on every other
 # ask from 30 observations on) would refine half of the search where an emotion run refines late;
 # exploring throughout raised the babble's best happiness on the simulated Nikola to 0.454 from
-# 0.403 (docs/benchmarks.md, Babble once, then short runs).
+# 0.435, medians of 20 seeds (docs/benchmarks.md, Babble once, then short runs).
 SEARCH_OPTIONS = {"kappa_exploit_from": 0}
 
 
