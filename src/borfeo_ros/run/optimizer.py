@@ -59,8 +59,9 @@ class ExpressionOptimizer:
         self.space = space
         self.warp = ObjectiveWarp(s.scale.objective_warp, *s.scale.objective_range)
         self.dimensions = [Integer(lo, hi, name=d.name) for d, (lo, hi) in zip(space.dimensions, space.bounds)]
-        self._n_seeds = int(n_seeds)
-        self.n_initial_points = max(1, s.initial.n_initial + self._n_seeds)
+        # a cold start's: the seeds and n_initial space-filling points (drop_prior returns to it)
+        self._cold_initial_points = max(1, s.initial.n_initial + int(n_seeds))
+        self.n_initial_points = self._cold_initial_points
         self._seed = seed
         self._prior_mean = None     # warm_start's prior mean of the GP (None: zero)
         self._opt = self._new_skopt()
@@ -322,7 +323,7 @@ class ExpressionOptimizer:
                 self._seen.pop(p, None)
         if self._prior_mean is not None:
             self._prior_mean, self._untold_prior = None, None
-            self.n_initial_points = max(1, self.settings.initial.n_initial + self._n_seeds)
+            self.n_initial_points = self._cold_initial_points
         self._opt = self._new_skopt()
         self._refit_at, self._before_hold, self._n_prior, self.prior_model = 0, None, 0, None
         if own_x:

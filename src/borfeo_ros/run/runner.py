@@ -404,18 +404,18 @@ class Runner:
         runs = prior.used_runs()
         of = "%d trials of %d earlier run%s%s" % (len(prior), runs, "" if runs == 1 else "s", "" if available == len(
             prior) else " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
-        if warm_start_used(cfg) == "prior_mean":
-            started = time.monotonic()
-            model = SelfModel(prior.xs, prior.scores, optimizer.space.bounds, seed=cfg.seed)
-            vector = list(cfg.objective_vector) if cfg.objective in VECTOR_OBJECTIVES else None
-            optimizer.warm_start(prior.xs, prior.ys, prior.hidden, prior_mean=self_model_prior(
-                model, optimizer.warp, cfg.emotion, cfg.objective, vector, plan.model))
-            self.logger.info("warm start: a self-model of %s is the model's prior mean (fitted in %.1f s)", of,
-                             time.monotonic() - started)
-        else:
+        told = warm_start_used(cfg) == "told"
+        if told:
             optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
             self.logger.info("warm start: %s told to the model first", of)
-        if len(prior) > SLOW_PRIOR_TRIALS and warm_start_used(cfg) == "told":
+        else:
+            started = time.monotonic()
+            model = SelfModel(prior.xs, prior.scores, optimizer.space.bounds, seed=cfg.seed)
+            optimizer.warm_start(prior.xs, prior.ys, prior.hidden, prior_mean=self_model_prior(
+                model, optimizer.warp, cfg.emotion, cfg.objective, cfg.objective_vector, plan.model))
+            self.logger.info("warm start: a self-model of %s is the model's prior mean (fitted in %.1f s)", of,
+                             time.monotonic() - started)
+        if told and len(prior) > SLOW_PRIOR_TRIALS:
             self.logger.warning("warm start: %d earlier trials make every model fit slow (its cost grows with "
                                 "their cube: docs/benchmarks.md, What the earlier trials cost); a smaller "
                                 "~prior_max_trials", len(prior))
