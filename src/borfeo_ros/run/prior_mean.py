@@ -49,13 +49,16 @@ def with_prior_mean(estimator, prior):
             if not isinstance(out, tuple):
                 return out + self.prior(X)
             out = list(out)
-            out[0] = out[0] + self.prior(X)
-            if return_mean_grad:
-                # skopt returns (mean, [std,] mean_grad[, std_grad]) for one point
-                at = 2 if (return_std or return_cov) else 1
-                steps = X[0] + np.vstack([np.zeros(X.shape[1]), GRAD_STEP * np.eye(X.shape[1])])
-                m = self.prior(steps)
-                out[at] = out[at] + (m[1:] - m[0]) / GRAD_STEP
+            if not return_mean_grad:
+                out[0] = out[0] + self.prior(X)
+                return tuple(out)
+            # skopt asks the mean's gradient for one point: (mean, [std,] mean_grad[, std_grad]);
+            # the prior at the point and its d forward steps in one call
+            steps = X[0] + np.vstack([np.zeros(X.shape[1]), GRAD_STEP * np.eye(X.shape[1])])
+            m = self.prior(steps)
+            out[0] = out[0] + m[:1]
+            at = 2 if (return_std or return_cov) else 1
+            out[at] = out[at] + (m[1:] - m[0]) / GRAD_STEP
             return tuple(out)
 
     PriorMeanGP.prior = staticmethod(prior)

@@ -49,8 +49,9 @@ def test_the_gp_predicts_the_prior_mean_where_it_has_no_trial_and_its_trials_whe
     assert mean[0] == pytest.approx(prior(X[:1])[0] + offset, abs=0.3)
     assert mean[1] == pytest.approx(told, abs=0.3)
     # the mean's gradient (skopt's L-BFGS search) includes the prior's slope far from the data
-    _, _, grad = model.predict(X[:1], return_std=True, return_mean_grad=True)
+    mean_too, _, grad = model.predict(X[:1], return_std=True, return_mean_grad=True)
     assert np.allclose(grad, slope, atol=0.2)
+    assert float(np.ravel(mean_too)[0]) == pytest.approx(mean[0], abs=1e-9)   # the same mean either way
     assert type(opt._skopt_gp()).__name__.startswith("PriorMean")
 
 
