@@ -378,20 +378,23 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
 # ---- the cost of the model at 200, 500 and 1,000 earlier trials ---------------------------------
 def cost(sizes, trials, work):
     """Per size: the warm start's told fit and its ask + tell per trial (prior_cost.measure, the
-    launch's optimizer), the self-model's fit and the prior-mean variant's ask + tell per trial
-    (fear; seconds, medians over `trials`)."""
+    launch's optimizer), the self-model's fit and the prior-mean run's ask + tell per trial
+    (fear; seconds, medians over `trials` (the told runs: at most 3, at 1,000 trials a minute
+    each), and the prior mean's slowest). The earlier trials are
+    the prototypes and Sobol points (a babble's search told 1,000 trials would take hours): what
+    a fit costs depends on how many trials it is told, not on which."""
     from borfeo_ros.run.self_model import SelfModel
     from prior_cost import measure
     box = black_box("nikola", work)
     library = common.expression_library(box.robot)
     from borfeo_ros.run.babble import SEARCH_OPTIONS
-    data = babble(box, library, 0, max(sizes), 0, options=SEARCH_OPTIONS)
+    data = babble(box, library, 0, max(sizes), 0, space_filling=max(sizes), options=SEARCH_OPTIONS)
     tgt = Target("fear", "fear")
     rescorer = Rescorer(box, tgt, 0, 0, 1)
     rows = []
     for n in sizes:
         xs, sc = data["xs"][:n], data["scores"][:n]
-        told_fit, asks, tells, _ = measure(box, tgt.emotion, xs, [tgt.value(s) for s in sc], trials)
+        told_fit, asks, tells, _ = measure(box, tgt.emotion, xs, [tgt.value(s) for s in sc], min(trials, 3))
         t0 = time.perf_counter()
         model = SelfModel(xs, sc, box.space.bounds, seed=0)
         sm_fit = time.perf_counter() - t0
@@ -400,10 +403,13 @@ def cost(sizes, trials, work):
                    lambda t: 71_000_000 + t, rescorer)
         rows.append({"earlier_trials": len(xs), "warm_start_fit_s": told_fit,
                      "warm_per_trial_s": float(np.median([a + t for a, t in zip(asks, tells)])),
-                     "self_model_fit_s": sm_fit, "prior_mean_per_trial_s": float(np.median(pm.model_s[1:]))})
+                     "self_model_fit_s": sm_fit, "prior_mean_per_trial_s": float(np.median(pm.model_s[1:])),
+                     "prior_mean_slowest_trial_s": float(np.max(pm.model_s[1:])),
+                     "load_average": os.getloadavg()[0]})
         print("  %5d earlier trials: warm start fit %.2f s, then %.2f s a trial; self-model fit %.2f s, "
-              "prior mean %.2f s a trial" % (len(xs), told_fit, rows[-1]["warm_per_trial_s"], sm_fit,
-                                            rows[-1]["prior_mean_per_trial_s"]), flush=True)
+              "prior mean %.2f s a trial (slowest %.2f s), load %.1f" % (
+                  len(xs), told_fit, rows[-1]["warm_per_trial_s"], sm_fit, rows[-1]["prior_mean_per_trial_s"],
+                  rows[-1]["prior_mean_slowest_trial_s"], rows[-1]["load_average"]), flush=True)
     return rows
 
 
@@ -534,12 +540,13 @@ def markdown(summary, cost_rows=None):
         L.append("")
     if cost_rows:
         L.append("| earlier trials | warm start: told fit | warm: ask + tell a trial | self-model fit "
-                 "| prior mean: ask + tell a trial |")
+                 "| prior mean: ask + tell a trial (slowest) |")
         L.append("|---:|---:|---:|---:|---:|")
         for r in cost_rows:
-            L.append("| %d | %.2f s | %.2f s | %.2f s | %.2f s |" % (
+            L.append("| %d | %.2f s | %.2f s | %.2f s | %.2f s (%s) |" % (
                 r["earlier_trials"], r["warm_start_fit_s"], r["warm_per_trial_s"], r["self_model_fit_s"],
-                r["prior_mean_per_trial_s"]))
+                r["prior_mean_per_trial_s"], "%.2f s" % r["prior_mean_slowest_trial_s"]
+                if "prior_mean_slowest_trial_s" in r else "-"))
         L.append("")
     return "\n".join(L)
 
@@ -555,7 +562,7 @@ def config(args):
             "rescore": args.rescore, "checkpoints": [30, args.worn_cap],
             "seeds": {"nikola": args.seeds, "twin": args.twin_seeds, "worn": args.worn_seeds},
             "targets": list(ALL_TARGETS),
-            "cost_sizes": [int(v) for v in args.cost_sizes.split(",")], "cost_trials": 3}
+            "cost_sizes": [int(v) for v in args.cost_sizes.split(",")], "cost_trials": 10}
 
 
 def job_order(seeds):
