@@ -241,11 +241,12 @@ def launch_optimizer(space, seed, **options):
     return common.make_borfeo(space, seed=seed, n_seeds=1, **options)
 
 
-def prior_mean_optimizer(space, seed, model, target, xs, ys, hidden=()):
+def prior_mean_optimizer(space, seed, model, target, xs, ys, hidden=(), **options):
     """The launch's optimizer with warm_start:=prior_mean: the self-model `model` of the earlier
-    trials `xs` (their values `ys` for `target`) as the GP's prior mean (run/prior_mean.py)."""
+    trials `xs` (their values `ys` for `target`) as the GP's prior mean (run/prior_mean.py);
+    `options` on top of the launch's settings (a variant)."""
     from borfeo_ros.run.prior_mean import self_model_prior
-    opt = launch_optimizer(space, seed)
+    opt = launch_optimizer(space, seed, **options)
     opt.warm_start(xs, ys, hidden, prior_mean=self_model_prior(model, opt.warp, target.emotion, target.kind,
                                                                target.vector))
     return opt
@@ -361,7 +362,8 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
         warm_fit = time.perf_counter() - t0
         watch, verdicts = prior_watch(warm_opt) if cfg.get("prior_check") else (None, None)
         warm = drive(box, library, warm_opt, tgt, cap, seeds_of(2), rescorer, stop, watch, (data["xs"], ys))
-        pm_opt = prior_mean_optimizer(space, seed, model, tgt, data["xs"], ys, data["hidden"])
+        pm_opt = prior_mean_optimizer(space, seed, model, tgt, data["xs"], ys, data["hidden"],
+                                      **cfg.get("prior_mean_options", {}))
         pm_watch, pm_verdicts = prior_watch(pm_opt) if cfg.get("prior_check") else (None, None)
         pm = drive(box, library, pm_opt, tgt, cap, seeds_of(3), rescorer, stop, pm_watch, (data["xs"], ys))
         out["targets"][tgt.name] = {
@@ -576,6 +578,8 @@ def main(argv=None):
     """The command line (see the module's docstring)."""
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--seeds", type=int, default=10, help="seeds on Nikola")
+    p.add_argument("--first-seed", type=int, default=0, help="leave out the seeds below this one (two processes "
+                   "share the seeds; `cat` their <out>.jsonl into one for --report-only)")
     p.add_argument("--twin-seeds", type=int, default=10)
     p.add_argument("--worn-seeds", type=int, default=10)
     p.add_argument("--babble", type=int, default=200, help="trials of the babble run")
@@ -594,6 +598,8 @@ def main(argv=None):
                    "kappa_exploit_from=30: with the exploiting steps)")
     p.add_argument("--warm-options", default="", metavar="KEY=VALUE,...", help="the warm runs' optimizer with "
                    "these settings on top of the launch's (a variant, e.g. kappa=0.5)")
+    p.add_argument("--prior-mean-options", default="", metavar="KEY=VALUE,...", help="the prior-mean runs' "
+                   "optimizer with these settings on top of the launch's (a variant, e.g. kappa_exploit_from=1)")
     p.add_argument("--cap", type=int, default=15, help="most trials of a short run (Nikola, twin)")
     p.add_argument("--vector-seeds", type=int, default=5, help="the mix and imitate targets on Nikola's first "
                    "this many seeds (the emotions on all)")
@@ -616,6 +622,8 @@ def main(argv=None):
     cfg["prior_check"] = not args.no_prior_check
     if args.warm_options:
         cfg["warm_options"] = common.parse_variant("borfeo:" + args.warm_options)[1]
+    if args.prior_mean_options:
+        cfg["prior_mean_options"] = common.parse_variant("borfeo:" + args.prior_mean_options)[1]
     from borfeo_ros.run.babble import SEARCH_OPTIONS
     # recorded in every job's config: a config without it is of a babble with the exploiting steps
     cfg["babble_options"] = dict(SEARCH_OPTIONS, **(common.parse_variant("borfeo:" + args.babble_options)[1]
@@ -657,7 +665,7 @@ def main(argv=None):
         profile = photo_profile()
         print("imitation profile (%s): %s" % (PROFILE_PHOTO, ", ".join("%.3f" % v for v in profile)), flush=True)
         done = {(j["face"], j["seed"]) for j in se.load_jsonl(jsonl)}
-        todo = [j for j in job_order(cfg["seeds"]) if j not in done]
+        todo = [j for j in job_order(cfg["seeds"]) if j not in done and j[1] >= args.first_seed]
         print("%d jobs to do (%d in %s)" % (len(todo), len(done), jsonl), flush=True)
         reuse = reusable_scratch(args.reuse_scratch, cfg) if args.reuse_scratch else None
         t0 = time.time()
