@@ -378,25 +378,30 @@ def run_job(face, seed, cfg, work, profile, reuse=None):
 
 
 # ---- the cost of the model at 200, 500 and 1,000 earlier trials ---------------------------------
+# Told, every trial refits a GP on all the earlier ones (seconds each at 1,000), so fewer of them
+# are timed than of the prior-mean runs.
+TOLD_COST_TRIALS = 3
+
+
 def cost(sizes, trials, work):
     """Per size: the warm start's told fit and its ask + tell per trial (prior_cost.measure, the
     launch's optimizer), the self-model's fit and the prior-mean run's ask + tell per trial
-    (fear; seconds, medians over `trials` (the told runs: at most 3, at 1,000 trials a minute
-    each), and the prior mean's slowest). The earlier trials are
-    the prototypes and Sobol points (a babble's search told 1,000 trials would take hours): what
-    a fit costs depends on how many trials it is told, not on which."""
+    (fear; seconds, medians over `trials`, at most TOLD_COST_TRIALS of the told runs, and the
+    prior mean's slowest). The earlier trials are the prototypes and Sobol points (a babble's
+    search told 1,000 trials would take hours): what a fit costs depends on how many trials it
+    is told, not on which."""
     from borfeo_ros.run.self_model import SelfModel
     from prior_cost import measure
     box = black_box("nikola", work)
     library = common.expression_library(box.robot)
-    from borfeo_ros.run.babble import SEARCH_OPTIONS
-    data = babble(box, library, 0, max(sizes), 0, space_filling=max(sizes), options=SEARCH_OPTIONS)
+    data = babble(box, library, 0, max(sizes), 0, space_filling=max(sizes))    # no search: no options
     tgt = Target("fear", "fear")
     rescorer = Rescorer(box, tgt, 0, 0, 1)
     rows = []
     for n in sizes:
         xs, sc = data["xs"][:n], data["scores"][:n]
-        told_fit, asks, tells, _ = measure(box, tgt.emotion, xs, [tgt.value(s) for s in sc], min(trials, 3))
+        told_fit, asks, tells, _ = measure(box, tgt.emotion, xs, [tgt.value(s) for s in sc],
+                                           min(trials, TOLD_COST_TRIALS))
         t0 = time.perf_counter()
         model = SelfModel(xs, sc, box.space.bounds, seed=0)
         sm_fit = time.perf_counter() - t0
