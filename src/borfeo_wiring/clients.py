@@ -211,10 +211,16 @@ class BridgeClient:
         return list(bytearray(s.measured)) if s.arrival == "arrived" else None
 
     def wait_fault_cleared(self, should_stop):
+        """Until the fault is cleared and the bridge has located the face anew (a face
+        still finishing its last step is waited for, up to a move's time; after that
+        the next move's refusal says why)."""
+        located_by = None
         with self.cond:
             while not should_stop() and not rospy.is_shutdown():
                 if self.state is not None and not self.state.fault:
-                    return
+                    located_by = located_by or rospy.get_time() + self.move_timeout
+                    if self.state.arrival != "no_feedback" or rospy.get_time() > located_by:
+                        return
                 self.cond.wait(0.2)
 
 

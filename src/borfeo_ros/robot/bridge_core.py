@@ -372,10 +372,11 @@ class BridgeCore:
             return True, "no fault"
         cleared, self.fault, self.emergency = self.fault, "", False
         if self.spec.feedback and not self.player.moving:
-            # Located anew from the readings: now, from the filtered pose the operator sees,
-            # when they are fresh (the next command may come at once); else once they are.
+            # Located anew from steady readings: at once when the face rests under the fault's
+            # stop, else once it does (a pneumatic face still finishing the last step sent
+            # would otherwise leave the pose it was located at, and trip the lag model again).
             self._located = False
-            self._locate(now, steady=False)
+            self._locate(now)
         return True, "cleared: %s" % cleared
 
     # ---- feedback -----------------------------------------------------------
@@ -396,13 +397,12 @@ class BridgeCore:
         if self.following.failed and not self.fault and not self._blind_ok:
             self._raise_fault(self.following.describe(self.feedback.measured, self.robot.neutral), now)
 
-    def _locate(self, now, steady=True):
+    def _locate(self, now):
         """Take the face's pose from steady readings: at start (then ramp to neutral or
-        hold), after a feedback lapse and after a cleared fault (there from the filtered
-        readings as they are, `steady` False: the face rests under the fault's stop)."""
+        hold), after a feedback lapse and after a cleared fault."""
         if self._located or not (self.feedback.filled and self.feedback.fresh(now)):
             return
-        if steady and not self._steady():
+        if not self._steady():
             return
         measured = list(self.feedback.measured)
         self._located = True

@@ -314,3 +314,23 @@ def test_a_cleared_fault_takes_the_next_command_at_once():
     assert face.core.clear_fault(face.now)[0]
     face.move(pose_with(x32=80))                    # no wait for the face to be located anew
     assert face.run(2.0).arrival == "arrived" and face.core.fault == ""
+
+
+def test_a_fault_cleared_while_the_face_still_moves_is_located_once_it_rests():
+    """A fault stops the steps mid-move, but a pneumatic face goes on to the last step
+    sent; cleared at once, the bridge waits for it to rest instead of locating it on
+    the way (and then taking its own lag for a face that does not follow)."""
+    face = PlantFace()
+    face.run(0.5)
+    face.move(pose_with(x10=250, x14=250), 0.3)
+    face.run(0.25)
+    face.core.controller_error("valve 3", face.now)
+    assert face.core.clear_fault(face.now + 0.05)[0]
+    status = face.run(0.1)
+    assert status.arrival == "no_feedback" and "not located" in status.feedback_problem
+    r = face.core.request(pose_with(x32=80), 0.0, face.now, "test")
+    assert not r.ok and r.reason == "no_feedback" and "not located" in r.message
+    status = face.run(2.0)
+    assert face.core.fault == "" and status.feedback_problem == ""
+    face.move(pose_with(x32=80))
+    assert face.run(2.5).arrival == "arrived" and face.core.fault == ""
