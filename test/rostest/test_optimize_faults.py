@@ -13,11 +13,13 @@ its pose, and its saved image is the commanded face (the simulated face is
 rendered again from the commanded values and compared).
 """
 
+import glob
 import json
 import os
 import shutil
 import signal
 import subprocess
+import tempfile
 import threading
 import time
 import unittest
@@ -66,6 +68,13 @@ def trials_of(run_dir):
         return [json.loads(line) for line in f]
 
 
+def glob_one(root, pattern):
+    """The one directory under `root` matching `pattern`."""
+    found = glob.glob(os.path.join(root, pattern))
+    assert len(found) == 1, found
+    return found[0]
+
+
 def start_scorer():
     return subprocess.Popen(["rosrun", "borfeo", "scorer_node", "_n_frames:=2"])
 
@@ -94,6 +103,16 @@ def measured_pose(msg):
 
 def at_neutral(pose):
     return pose is not None and all(abs(p - n) <= t for p, n, t in zip(pose, ROBOT.neutral, TOLERANCE))
+
+
+def pose_read_lately(feedback, seconds=0.5):
+    """Where the face is, as the bridge judges it: per axis the median of the last `seconds`
+    of readings (the plant spikes one axis in 500 readings: about one reading in 14)."""
+    now = time.monotonic()
+    with feedback.lock:
+        poses = [measured_pose(m) for t, m in feedback.history if t >= now - seconds]
+    poses = [p for p in poses if p]
+    return [int(v) for v in np.median(poses, axis=0)] if poses else None
 
 
 class OptimizeFaults(unittest.TestCase):
@@ -396,7 +415,7 @@ class OptimizeFaults(unittest.TestCase):
         self.assertEqual(away, sorted(away, reverse=True), "a step after the stop went away from neutral")
         self.assertTrue(not after or after[-1] == list(ROBOT.neutral), "the ramp did not end at neutral")
         time.sleep(2.0)
-        self.assertTrue(at_neutral(measured_pose(self.feedback.msg)), "the face left neutral after the stop")
+        self.assertTrue(at_neutral(pose_read_lately(self.feedback)), "the face left neutral after the stop")
         refused = rospy.ServiceProxy("/borfeo/set_expression", SetExpression)(name="happiness")
         self.assertFalse(refused.success)
         self.assertEqual(refused.refused, "emergency")
@@ -474,6 +493,61 @@ class OptimizeFaults(unittest.TestCase):
         self.assertTrue(self.feedback.wait_for(lambda m: at_neutral(measured_pose(m)), 20),
                         "the face was not brought back to neutral after the bridge was killed")
 
+    def test_15_a_paused_run_waits_for_the_operator_and_goes_on(self):
+        """`on_robot_fault: pause` (a second optimizer, launched as a lab would). Echoed readings
+        fault the bridge mid-move and the operator clears it at once, while the face still
+        finishes the last step sent: the bridge waits for it to rest (located there, it would
+        fault it again). Then a controller Error the operator takes a while to clear: the run
+        waits, moving nothing. Both times the run goes on, to its last trial."""
+        n_trials, root = 10, os.path.join(rospy.get_param("~runs_root"), "paused")
+        since = time.monotonic()
+        state = Latest("/borfeo/actuator_state", ActuatorState)
+        scorer = start_scorer()
+        log = tempfile.TemporaryFile()      # read at the end; a pipe could fill and stall the node
+        run = subprocess.Popen(
+            ["rosrun", "borfeo", "optimizer_node", "__name:=paused_optimizer", "_emotion:=sadness",
+             "_n_trials:=%d" % n_trials, "_n_initial:=5", "_seed:=17", "_on_robot_fault:=pause", "_prior:=none",
+             "_report:=false", "_settle:=0.1", "_n_frames:=2", "_move_timeout:=4.0", "_runs_root:=" + root],
+            stdout=log, stderr=subprocess.STDOUT)
+
+        def fault_then_clear(param, value, words, wait):
+            self.trials.clear()
+            self.assertIsNotNone(self.trials.wait_for(lambda m: True, 120), "no trial came before the %s" % param)
+            rospy.set_param("/sim_nikola/" + param, value)
+            self.assertIsNotNone(state.wait_for(lambda m: words in m.fault, 30), "no fault came of the " + param)
+            rospy.set_param("/sim_nikola/" + param, "")
+            if wait:
+                with self.rc.lock:
+                    sent = len(self.rc.history)
+                time.sleep(wait)
+                self.assertIsNone(run.poll(), "the run ended under a fault it was told to wait out")
+                self.assertIn(words, state.msg.fault, "the fault went away by itself")
+                with self.rc.lock:
+                    self.assertEqual(len(self.rc.history), sent, "the face was moved under the fault")
+            self.assertTrue(clear_fault())
+
+        try:
+            fault_then_clear("feedback_fault", "echo", "does not follow", 0.0)
+            fault_then_clear("error", "valve 7: low pressure", "valve 7", 3.0)
+            run.wait(180)
+        finally:
+            stop(run)
+            stop(scorer)
+        log.seek(0)
+        out = log.read().decode()
+        self.assertEqual(run.returncode, 0, out[-3000:])
+        self.assertEqual(out.count("paused until it is cleared"), 2, out[-3000:])
+        self.assertEqual(out.count("the run goes on"), 2)
+        run_dir = glob_one(root, "sadness_*")
+        trials = trials_of(run_dir)
+        self.assertEqual(len(trials), n_trials)
+        # a fault on a trial's move fails it; one on the way back to neutral comes between two trials
+        failed = [t for t in trials if t["status"] != "ok"]
+        self.assertLessEqual(len(failed), 2, [t["failure"] for t in failed])
+        self.assertTrue(all(t["failure_cause"] == "robot" for t in failed), [t["failure"] for t in failed])
+        self.assert_trusted(run_dir, trials)
+        self.assert_no_jumps(since)
+        self.faults_tried.append(("paused for 2 faults, cleared", len(trials), len(trials) - len(failed)))
 
 if __name__ == "__main__":
     rostest.rosrun("borfeo", "optimize_faults", OptimizeFaults)

@@ -331,6 +331,8 @@ class OptimizationRun:
                 if self._face_found_at_neutral():
                     record["failure_cause"] = "pose"
                     record["failure"] += " (found at neutral: the pose hides it)"
+        except RobotFault as e:           # on the way to neutral: handled once the trial is on disk
+            fatal = e
         finally:
             self.log.append(record)       # durable before the next pose, even if the robot went away
             self.state.add(record)
@@ -338,8 +340,8 @@ class OptimizationRun:
             self.optimizer.mark_failed(params)
             self._after_robot_failure(fatal)
             return record
-        if self.settings.return_to_neutral and not face_lost:
-            self.robot.start_move(self.neutral)
+        moving_back = (self.settings.return_to_neutral and not face_lost
+                       and self._between_trials(lambda: self.robot.start_move(self.neutral)))
         t0 = time.monotonic()
         if ok and self.settings.mode == MODE_BABBLE:
             self.optimizer.tell_scores(params, scores)        # each of the babble's optimizers values it
@@ -350,9 +352,20 @@ class OptimizationRun:
         else:
             self.optimizer.mark_failed(params)
         self._last_tell = time.monotonic() - t0
-        if self.settings.return_to_neutral:
-            self._wait_neutral()
+        if moving_back:
+            self._between_trials(self._wait_neutral)
         return record
+
+    def _between_trials(self, action):
+        """`action()` on the robot between two trials (the one before is on disk and told);
+        True once done. A fault on the way ends the run, or pauses it until cleared when it
+        was told to (False: the action was cut short, the next trial starts from the face)."""
+        try:
+            action()
+            return True
+        except RobotFault as e:
+            self._after_robot_failure(e)
+            return False
 
     def _after_robot_failure(self, error):
         """A robot that is gone, faulted or taken: end the run, or pause until a

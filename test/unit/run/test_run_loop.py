@@ -409,6 +409,37 @@ def test_on_robot_fault_pause_waits_for_the_clear_and_goes_on(tmp_path):
     assert trials[3]["failure_cause"] == "robot" and all(t["status"] == "ok" for t in trials[4:])
 
 
+class FaultOnTheWayBack(FaultOnce):
+    """The fault comes while the face returns to neutral after trial `fault_on`: no trial in flight."""
+
+    def move(self, values):
+        return InstantRobot.move(self, values)
+
+    def wait_idle(self):
+        if len(self.moves) == self.fault_on + 1 and not self.cleared:
+            raise RobotFault("the face does not follow the commands: x10 reads 90")
+        return super().wait_idle()
+
+
+def test_a_fault_on_the_way_back_to_neutral_pauses_a_paused_run_between_trials(tmp_path):
+    robot = FaultOnTheWayBack(ROBOT.neutral, 3)
+    run, log, _ = make_run(tmp_path, 8, robot=robot, on_robot_fault="pause")
+    told = []
+    real_tell = run.optimizer.tell
+    run.optimizer.tell = lambda p, y: (told.append(list(p)), real_tell(p, y))
+    run.run()
+    trials = read_trials(log.run_dir)[0]
+    assert robot.cleared == 1 and [t["status"] for t in trials] == ["ok"] * 8
+    assert trials[3]["params"] in told                 # the trial before the fault was paid for and told
+
+
+def test_a_fault_on_the_way_back_to_neutral_ends_an_aborting_run_with_the_trial_before_kept(tmp_path):
+    run, log, _ = make_run(tmp_path, 8, robot=FaultOnTheWayBack(ROBOT.neutral, 3))
+    with pytest.raises(RobotFault, match="does not follow"):
+        run.run()
+    assert [t["status"] for t in read_trials(log.run_dir)[0]] == ["ok"] * 4
+
+
 def test_a_pose_not_reached_is_a_robot_failure_never_told_and_the_run_goes_on(tmp_path):
     class Stuck(InstantRobot):
         def move(self, values):
