@@ -494,11 +494,12 @@ class OptimizeFaults(unittest.TestCase):
                         "the face was not brought back to neutral after the bridge was killed")
 
     def test_15_a_paused_run_waits_for_the_operator_and_goes_on(self):
-        """`on_robot_fault: pause` (a second optimizer, launched as a lab would). Echoed readings
-        fault the bridge mid-move and the operator clears it at once, while the face still
-        finishes the last step sent: the bridge waits for it to rest (located there, it would
-        fault it again). Then a controller Error the operator takes a while to clear: the run
-        waits, moving nothing. Both times the run goes on, to its last trial."""
+        """`on_robot_fault: pause` (a second optimizer, launched as a lab would). Readings that
+        echo the commands over a face that stands still fault the bridge mid-move, and the
+        operator clears it at once, as the face moves on to the last step sent: the bridge
+        waits for it to rest (located on the way, it would fault it again). Then a controller
+        Error the operator takes a while to clear: the run waits, moving nothing. Both times
+        the run goes on, to its last trial."""
         n_trials, root = 10, os.path.join(rospy.get_param("~runs_root"), "paused")
         since = time.monotonic()
         state = Latest("/borfeo/actuator_state", ActuatorState)

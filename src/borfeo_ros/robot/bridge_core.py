@@ -372,11 +372,18 @@ class BridgeCore:
             return True, "no fault"
         cleared, self.fault, self.emergency = self.fault, "", False
         if self.spec.feedback and not self.player.moving:
-            # Located anew from steady readings: at once when the face rests under the fault's
-            # stop, else once it does (a pneumatic face still finishing the last step sent
-            # would otherwise leave the pose it was located at, and trip the lag model again).
-            self._located = False
-            self._locate(now)
+            latest = self.feedback.latest if self.feedback.fresh(now) else None
+            if self._located and latest is not None and self.following.consistent(latest, now):
+                # Where the lag model says (at rest, or finishing the last step sent): still
+                # located, and the next move goes on from that step.
+                self.following.forgive()
+            else:
+                # Elsewhere (a face that froze and now moves on, a restarted controller): located
+                # anew from steady readings taken since the clear, once it rests (readings from
+                # under the fault may be an echo's; located on the way, the face would leave that
+                # pose and trip the lag model again).
+                self._located = False
+                self._recent_poses.clear()
         return True, "cleared: %s" % cleared
 
     # ---- feedback -----------------------------------------------------------

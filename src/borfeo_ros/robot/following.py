@@ -120,6 +120,10 @@ class FollowingCheck:
         self._predictions.clear()
         self.last = FollowingResult(0.0, [], list(self.model.state))
 
+    def forgive(self):
+        """The operator cleared the fault: the strikes so far no longer count (the model goes on)."""
+        self.strikes = 0
+
     def sent(self, pose, now):
         """A step went to the controller: the model follows it."""
         self.model.command(pose, now)

@@ -316,17 +316,35 @@ def test_a_cleared_fault_takes_the_next_command_at_once():
     assert face.run(2.0).arrival == "arrived" and face.core.fault == ""
 
 
-def test_a_fault_cleared_while_the_face_still_moves_is_located_once_it_rests():
-    """A fault stops the steps mid-move, but a pneumatic face goes on to the last step
-    sent; cleared at once, the bridge waits for it to rest instead of locating it on
-    the way (and then taking its own lag for a face that does not follow)."""
+def test_a_fault_cleared_while_the_face_finishes_the_last_step_takes_the_next_command_at_once():
+    """A fault stops the steps mid-move; the face goes on to the last step sent, as the lag
+    model says: cleared then, the face is still located, and the next move goes on from there."""
     face = PlantFace()
     face.run(0.5)
     face.move(pose_with(x10=250, x14=250), 0.3)
     face.run(0.25)
     face.core.controller_error("valve 3", face.now)
-    assert face.core.clear_fault(face.now + 0.05)[0]
-    status = face.run(0.1)
+    face.run(0.05)
+    assert face.core.clear_fault(face.now)[0]
+    face.move(pose_with(x32=80))
+    assert face.run(2.5).arrival == "arrived" and face.core.fault == ""
+
+
+def test_a_face_that_froze_and_moves_on_after_the_clear_is_located_once_it_rests():
+    """Echoed readings over a frozen face fault the bridge mid-move; when the echo stops, the
+    face moves on to the last step it was sent. Cleared at once, the bridge waits for it to
+    rest (refusing commands meanwhile) instead of locating it on the way and then taking
+    its travel for a face that does not follow."""
+    face = PlantFace()
+    face.run(0.5)
+    face.move(pose_with(x10=250, x14=250))
+    face.run(0.15)
+    face.echo = True                                # the face freezes on the way, 100 units short
+    assert "does not follow" in face.run(1.0).fault
+    face.echo = False
+    face.run(0.05)
+    assert face.core.clear_fault(face.now)[0]
+    status = face.run(0.05)
     assert status.arrival == "no_feedback" and "not located" in status.feedback_problem
     r = face.core.request(pose_with(x32=80), 0.0, face.now, "test")
     assert not r.ok and r.reason == "no_feedback" and "not located" in r.message
