@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""objective human, rating_timeout 10, min_raters 2: people's time is never lost.
+"""objective human, rating_timeout 15, min_raters 2: people's time is never lost.
 
 R1 rates trial 0 on /rate while the page counts down and says one more rater is
 needed; nobody else rates. Each trial closes as failed with failure_cause rating,
@@ -41,13 +41,13 @@ class RatingTimeout(unittest.TestCase):
             tablet.find_element("id", "submit-rating").click()
             shows(tablet, "countdown", lambda t: t.startswith("1 more rater needed, "), 10)
             first = seconds_left(text(tablet, "countdown"))
-            self.assertLessEqual(first, 10)
+            self.assertLessEqual(first, 15)
+            # It counts down while nobody rates (no event comes then), still on trial 0.
+            shows(tablet, "countdown", lambda t: t.startswith("1 more rater needed, ") and seconds_left(t) < first, 5)
             shows(console, "run-ratings", lambda t: t.startswith("trial 0 awaits ratings: 1 of 2 raters, "
                                                                  "1 more rater needed, "), 10)
             tablet.save_screenshot(os.path.join(shots, "rate_countdown.png"))
             console.save_screenshot(os.path.join(shots, "console_countdown.png"))
-            # It counts down while nobody rates (no event comes then).
-            shows(tablet, "countdown", lambda t: t and seconds_left(t) < first, 10)
             shows(console, "last-error", lambda t: t.startswith("rating, trial 0, ") and "too few ratings" in t, 30)
             ended = states.wait_for(lambda m: m.state == "failed", timeout=120)
             self.assertIsNotNone(ended, "the run did not end after three unrated trials")
