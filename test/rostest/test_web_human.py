@@ -20,7 +20,7 @@ from actionlib_msgs.msg import GoalStatus
 from borfeo.msg import OptimizeAction, OptimizeGoal, RatingRequest
 from rostest_utils import Latest
 from test_web_preference import PreferenceObjective
-from web_helpers import call_json, open_page, text, wait_for
+from web_helpers import call_json, open_page, rate_on_page, text, wait_for
 
 N_TRIALS = 3
 PAGE_VALUES = [2, 7, 4]     # R1, through the form
@@ -60,10 +60,7 @@ class HumanObjective(unittest.TestCase):
                 self.refused(k, "R9", {"sadness": 8}, 400, "out_of_range")
                 self.refused(k, "R9", {"sadness": 2.5}, 400, "out_of_range")
                 self.refused(k, "R9", {"joy": 4}, 400, "unknown_emotion")
-                # R1 rates on the page, as a person would: a tap on the number, then send.
-                box = tablet.find_element("id", "rate-sadness-%d" % PAGE_VALUES[k])
-                box.find_element("xpath", "..").click()
-                tablet.find_element("id", "submit-rating").click()
+                rate_on_page(tablet, k, "sadness", PAGE_VALUES[k])      # R1 rates on the page, as a person would
                 wait_for(tablet, lambda d: "counted" in text(d, "rating-msg"), message=text(tablet, "rating-msg"))
                 self.assertIn("one rating per rater", self.refused(k, "R1", {"sadness": 1}, 409, "duplicate"))
                 status, body = post_rating(k, "R2", {"sadness": API_VALUES[k]})

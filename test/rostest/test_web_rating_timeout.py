@@ -16,7 +16,7 @@ import rostest
 
 from borfeo.msg import RatingRequest, RunState
 from rostest_utils import Latest
-from web_helpers import open_page, screenshots_dir, shows, text
+from web_helpers import open_page, rate_on_page, screenshots_dir, shows, text
 
 
 def seconds_left(countdown):
@@ -37,8 +37,7 @@ class RatingTimeout(unittest.TestCase):
             self.assertIsNotNone(requests.wait_for(lambda m: m.awaiting and m.trial == 0, timeout=180),
                                  "trial 0 never awaited ratings")
             shows(tablet, "countdown", lambda t: t.startswith("2 more raters needed, "), 10)
-            tablet.find_element("id", "rate-sadness-6").find_element("xpath", "..").click()
-            tablet.find_element("id", "submit-rating").click()
+            rate_on_page(tablet, 0, "sadness", 6)
             shows(tablet, "countdown", lambda t: t.startswith("1 more rater needed, "), 10)
             first = seconds_left(text(tablet, "countdown"))
             self.assertLessEqual(first, 15)

@@ -12,7 +12,8 @@ import rospy
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.dirname(os.path.abspath(__file__))), "unit"))
 from web_browser import decoded_qr, new_browser, shows, text, wait_for  # noqa: E402  (test/unit/web_browser.py)
 
-__all__ = ["call_json", "console_url", "decoded_qr", "open_page", "screenshots_dir", "shows", "text", "wait_for"]
+__all__ = ["call_json", "console_url", "decoded_qr", "open_page", "rate_on_page", "screenshots_dir", "shows", "text",
+           "wait_for"]
 
 
 def console_url(path="/", timeout=60.0, token=None, node="/web_node"):
@@ -51,3 +52,14 @@ def screenshots_dir():
     path = os.path.join(rospy.get_param("~runs_root"), "screenshots")
     os.makedirs(path, exist_ok=True)
     return path
+
+
+def rate_on_page(tablet, trial, emotion, value):
+    """A person's rating on /rate: once the trial's form shows, a tap on the number, then send
+    (a busy machine may paint the countdown before the form takes taps)."""
+    wait_for(tablet, lambda d: d.find_element("id", "rating-form").is_displayed()
+             and text(d, "trial-title") == "Trial %d" % trial, message=text(tablet, "trial-title"))
+    number = tablet.find_element("id", "rate-%s-%d" % (emotion, value)).find_element("xpath", "..")
+    wait_for(tablet, lambda d: number.is_displayed() and number.is_enabled(), message="the number takes no tap")
+    number.click()
+    tablet.find_element("id", "submit-rating").click()
