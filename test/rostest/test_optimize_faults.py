@@ -550,5 +550,6 @@ class OptimizeFaults(unittest.TestCase):
         self.assert_no_jumps(since)
         self.faults_tried.append(("paused for 2 faults, cleared", len(trials), len(trials) - len(failed)))
 
+
 if __name__ == "__main__":
     rostest.rosrun("borfeo", "optimize_faults", OptimizeFaults)
