@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
-# Every test: catkin_lint, then `catkin_make run_tests` (pytest on the core,
-# every rostest, every launch file check); the verdict is catkin_test_results,
-# since run_tests itself exits 0 when tests fail.
+# Every test: catkin_lint, then what `catkin_make run_tests` runs (pytest on the
+# core, every rostest, every launch file check); the verdict is catkin_test_results,
+# since the test targets themselves exit 0 when tests fail.
 set -uo pipefail
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # shellcheck disable=SC1091
@@ -21,14 +21,28 @@ rm -rf "$RESULTS"
 # package registry; about a minute, most of it waiting on the network, so it
 # runs beside the catkin tests). See test/noetic/test_python38.py.
 echo "== Noetic: Python 3.8 code check and requirements resolution (in the background, log below)"
-# Its results wait outside $RESULTS: run_tests clears that folder when it starts.
+# Its results wait outside $RESULTS until the end.
 NOETIC_OUT="$(mktemp -d /tmp/borfeo-noetic.XXXXXX)"
 "$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
   --junitxml="$NOETIC_OUT/pytest-noetic.xml" >"$NOETIC_OUT/log" 2>&1 &
 noetic_pid=$!
 
-echo "== catkin_make run_tests"
-(cd "$WS" && catkin_make run_tests -j1) || fail "catkin_make run_tests (build)"
+# What `catkin_make run_tests` runs, in two streams: the rostests and launch checks, which mostly
+# wait on real-time ROS traffic, and beside them the core's pytest (CPU-bound, two workers) at a
+# lower priority, so it takes the cores the rostests leave idle and their timing stays theirs.
+# The per-type targets do not clear $RESULTS (run_tests would).
+echo "== catkin_make tests (build)"
+(cd "$WS" && catkin_make tests -j1) || fail "catkin_make tests (build)"
+CORE_LOG="$(mktemp /tmp/borfeo-pytest-core.XXXXXX)"
+echo "== pytest on the core (beside the rostests, at nice 10; its log follows them)"
+(cd "$WS/build" && nice -n 10 make run_tests_borfeo_pytest) >"$CORE_LOG" 2>&1 &
+core_pid=$!
+echo "== rostests and launch checks"
+(cd "$WS/build" && make run_tests_borfeo_rostest run_tests_borfeo_roslaunch-check) || fail "rostests (make)"
+wait "$core_pid" || fail "pytest on the core (make)"
+echo "== pytest on the core (log)"
+grep -v -E '^(\[ *[0-9]+%\]|Scanning dependencies|Built target)' "$CORE_LOG"
+rm -f "$CORE_LOG"
 
 # The optional py-feat backend runs in its own venv (torch 2.14.1 + torchvision,
 # ~6 GB); BORFEO_SKIP_PYFEAT=1 leaves it out of a quick local run.
