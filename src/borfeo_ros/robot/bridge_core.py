@@ -256,11 +256,14 @@ class BridgeCore:
     def _start(self, values, duration, now, source):
         """Plan the move from the last step sent while the face follows it (moving,
         or at rest where the lag model expects it); from the measured pose when the
-        face is elsewhere (a controller that restarted, an actuator that sagged)."""
+        face is elsewhere (a controller that restarted, an actuator that sagged).
+        Elsewhere is what both medians say: two outliers on one axis (a glitch beside
+        a spike) move the short one, and a ramp planned from them would be a jump."""
         start = None
         if (not self.player.moving and self.spec.feedback and self._located and self.feedback.fresh(now)
-                and not self.following.consistent(self.feedback.measured, now)):
-            start = safe_start(self.robot, self.feedback.measured)
+                and not self.following.consistent(self.feedback.measured, now)
+                and not self.following.consistent(self.feedback.held, now)):
+            start = safe_start(self.robot, self.feedback.held)
         seconds = self.player.start(values, duration, start)
         self._gate_since = None
         self.move_id += 1

@@ -89,6 +89,24 @@ def test_one_outlier_reading_just_before_a_move_moves_nothing():
     assert face.core.fault == "" and face.core.status(face.now).arrival == "arrived"
 
 
+@pytest.mark.parametrize("gap", [0, 1])
+def test_two_outliers_in_one_short_median_just_before_a_move_move_nothing(gap):
+    """A wire glitch beside one of the plant's spikes, on one axis (seen in CI: x14 read 208,
+    2, 246 at rest at 2): the short median reads the outlier. The move still starts from the
+    last step sent, not from the outlier."""
+    face = PlantFace()
+    face.run(1.0)
+    face.glitches = [(14, 208)]
+    face.run(0.05 * (1 + gap))
+    face.glitches = [(14, 246)]
+    face.run(0.05)
+    assert face.core.feedback.measured[13] > 150       # the case: the short median is off
+    face.move(pose_with(x14=180, x10=180))
+    face.run(2.0)
+    assert step_against_the_face(face.sent[0]) <= MAX_STEP + 10
+    assert face.core.fault == "" and face.core.status(face.now).arrival == "arrived"
+
+
 @pytest.mark.parametrize("spikes, excursion", [(2, False), (3, True)])
 def test_a_face_that_holds_is_judged_past_two_spikes_in_a_row(spikes, excursion):
     """Spikes one reading in 500 on 35 axes at 20 Hz: two in one short median happen
