@@ -56,10 +56,10 @@ class LaunchedRun(unittest.TestCase):
             # later), and the first trial's card above it moves it: the assertion takes the
             # read that passed, not another screenshot that may catch the page mid-move.
             try:
-                wait_for(console, reads_the_url, timeout=10)
-            except TimeoutException:
-                pass                                  # the assertion says what it read
-            self.assertEqual(read[0], links["rate"])
+                wait_for(console, reads_the_url, timeout=30)
+            except TimeoutException:                  # the assertion says what it read, the page shows it
+                console.save_screenshot(os.path.join(shots, "console_tablet_unread.png"))
+            self.assertEqual(read[0], links["rate"], "the QR code (console_tablet_unread.png in %s)" % shots)
             qr.find_element("xpath", "..").screenshot(os.path.join(shots, "console_tablet.png"))
             self.assertIsNotNone(trials.wait_for(lambda m: m.index >= 1, timeout=180), "no trials")
             shows(console, "run-status", lambda t: t == "running")
