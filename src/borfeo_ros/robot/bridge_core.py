@@ -492,12 +492,14 @@ class BridgeCore:
 
     def _gate_open(self, now):
         """A hand-over's incoming antagonist starts once the outgoing ones measure released
-        (open loop: once the lag model says they are); too long a wait is a fault."""
+        (open loop: once the lag model says they are); too long a wait is a fault.
+        Released is what both medians say: two low outliers move the short one."""
         if self._gate_since is None:
             self._gate_since = now
         threshold = self.spec.handover_threshold
         if self.spec.feedback:
-            pose = self.feedback.measured if self.feedback.fresh(now) else None
+            pose = [max(m, h) for m, h in zip(self.feedback.measured, self.feedback.held)] \
+                if self.feedback.fresh(now) else None
         else:
             pose = self.following.model.predict(now)
         held = [a for a in self.player.gate if pose is None or pose[a - 1] > threshold]

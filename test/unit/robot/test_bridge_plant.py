@@ -151,7 +151,7 @@ def test_ordinary_moves_on_the_pneumatic_face_never_trip_the_checks(error):
         point = [rng.randint(lo, hi) for lo, hi in SPACE.bounds]
         n = len(face.sent)
         face.move(SPACE.to_values(point))
-        status = face.run(2.5)
+        status = face.run(3.0)      # the slowest, with hand-overs at tau +20%: 2.55 s
         assert face.core.fault == "", face.core.fault
         assert status.arrival == "arrived", (status.arrival, status.off_axes)
         assert step_against_the_face(face.sent[n]) <= MAX_STEP + 10
@@ -239,6 +239,20 @@ def test_an_antagonist_hand_over_waits_until_the_outgoing_muscle_measures_releas
     face.run(3.0)
     both = [min(p[7], p[8]) for _, p in face.face] + [min(p[11], p[12]) for _, p in face.face]
     assert max(both) <= ROBOT.controller.handover_threshold + 3
+    assert face.plant.pose()[8] > 240 and face.core.fault == ""
+
+
+def test_two_outliers_that_read_the_outgoing_muscle_released_do_not_start_the_incoming_one():
+    face = PlantFace(start=pose_with(x8=255), on_start="hold")
+    face.run(1.0)
+    face.move(pose_with(x9=255), 0.3)
+    while not face.core.player.gate:               # x8 ramped down; x9 waits for its release
+        face.run(0.05)
+    assert face.plant.pose()[7] > 3 * ROBOT.controller.handover_threshold      # still well up
+    face.glitches = [(8, 0), (8, 0)]
+    face.run(3.0)
+    first = next((face_then for _, sent, face_then in face.sent if sent[8] > 0))
+    assert first[7] <= ROBOT.controller.handover_threshold + 5      # x9's first step: x8 released
     assert face.plant.pose()[8] > 240 and face.core.fault == ""
 
 
