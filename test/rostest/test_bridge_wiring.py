@@ -278,9 +278,10 @@ class BridgeWiring(unittest.TestCase):
                 k += 1
                 time.sleep(1.0 / hz)
             end = time.monotonic()
-            # The output flowed to the end of the stream...
+            # The output flowed to the end of the stream (the last command is most often 13
+            # units away, one tick: it may go out a tick before the stream's last sleep ends)...
             self.assertIsNotNone(self.rc.seen(lambda m: True, 5))
-            self.assertTrue(self.rc.wait_for(lambda m: self.rc.history[-1][0] >= end, 5) is not None,
+            self.assertTrue(self.rc.wait_for(lambda m: self.rc.history[-1][0] >= end - 2.0 / rate, 5) is not None,
                             "rc/command stopped before the command stream did")
             # ...and most of the controller's ticks while it flowed carried a
             # step (the stream never starves it): counted over the span the steps
