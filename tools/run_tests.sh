@@ -16,21 +16,20 @@ echo "== catkin_lint"
 catkin_lint -W2 --strict "$WS/src/borfeo" || fail "catkin_lint"
 
 rm -rf "$RESULTS"
+mkdir -p "$RESULTS/borfeo"   # the test targets below add to it; none clears it (run_tests would)
 # Noetic (Python 3.8) without a Noetic machine: vermin -t=3.8- over the code,
 # and requirements-noetic*.txt resolved for cp38 manylinux wheels (needs the
 # package registry; about a minute, most of it waiting on the network, so it
 # runs beside the catkin tests). See test/noetic/test_python38.py.
 echo "== Noetic: Python 3.8 code check and requirements resolution (in the background, log below)"
-# Its results wait outside $RESULTS until the end.
-NOETIC_OUT="$(mktemp -d /tmp/borfeo-noetic.XXXXXX)"
+NOETIC_LOG="$(mktemp /tmp/borfeo-noetic.XXXXXX)"
 "$BORFEO_VENV/bin/python" -m pytest "$REPO/test/noetic" -q -p no:cacheprovider \
-  --junitxml="$NOETIC_OUT/pytest-noetic.xml" >"$NOETIC_OUT/log" 2>&1 &
+  --junitxml="$RESULTS/borfeo/pytest-noetic.xml" >"$NOETIC_LOG" 2>&1 &
 noetic_pid=$!
 
 # What `catkin_make run_tests` runs, in two streams: the rostests and launch checks, which mostly
 # wait on real-time ROS traffic, and beside them the core's pytest (CPU-bound, two workers) at a
 # lower priority, so it takes the cores the rostests leave idle and their timing stays theirs.
-# The per-type targets do not clear $RESULTS (run_tests would).
 echo "== catkin_make tests (build)"
 (cd "$WS" && catkin_make tests -j1) || fail "catkin_make tests (build)"
 CORE_LOG="$(mktemp /tmp/borfeo-pytest-core.XXXXXX)"
@@ -48,7 +47,6 @@ rm -f "$CORE_LOG"
 # ~6 GB); BORFEO_SKIP_PYFEAT=1 leaves it out of a quick local run.
 if [ "${BORFEO_SKIP_PYFEAT:-0}" != 1 ]; then
   echo "== py-feat backend (its own venv, .venv-pyfeat)"
-  mkdir -p "$RESULTS/borfeo"
   if ! bash "$REPO/tools/setup_pyfeat.sh"; then
     fail "py-feat set-up"
   elif ! BORFEO_REQUIRE_PYFEAT=1 "${BORFEO_PYFEAT_VENV:-$REPO/.venv-pyfeat}/bin/python" -m pytest \
@@ -59,15 +57,13 @@ fi
 
 echo "== Noetic: Python 3.8 code check and requirements resolution (started before the catkin tests)"
 wait "$noetic_pid" || fail "Noetic checks"
-cat "$NOETIC_OUT/log"
-mkdir -p "$RESULTS/borfeo"
-cp "$NOETIC_OUT/pytest-noetic.xml" "$RESULTS/borfeo/" 2>/dev/null || fail "Noetic checks (no results file)"
-rm -rf "$NOETIC_OUT"
+cat "$NOETIC_LOG"
+rm -f "$NOETIC_LOG"
+[ -f "$RESULTS/borfeo/pytest-noetic.xml" ] || fail "Noetic checks (no results file)"
 
 # The Python linter (ruff.toml): src/, test/, tools/, benchmarks/, and nodes/ and scripts/
 # by name (no .py extension). Its verdict reaches the summary as a JUnit file.
 echo "== ruff"
-mkdir -p "$RESULTS/borfeo"
 linted='src test tools benchmarks nodes/* scripts/*'   # expanded (globs too) inside $REPO
 # shellcheck disable=SC2086
 (cd "$REPO" && "$BORFEO_VENV/bin/ruff" check $linted) || fail "ruff"
