@@ -38,6 +38,7 @@ from borfeo.srv import SetExpression
 from borfeo_ros.robot import nikola_protocol
 from borfeo_ros.robot.bridge_core import HOLD_FACTOR
 from borfeo_ros.robot.commissioning import load_commissioning
+from borfeo_ros.robot.feedback import median_pose
 from borfeo_ros.robot.motion import max_steps_per_tick
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.simface import FaceRenderer
@@ -112,7 +113,7 @@ def pose_read_lately(feedback, seconds=0.5):
     with feedback.lock:
         poses = [measured_pose(m) for t, m in feedback.history if t >= now - seconds]
     poses = [p for p in poses if p]
-    return [int(v) for v in np.median(poses, axis=0)] if poses else None
+    return median_pose(poses) if poses else None
 
 
 class OptimizeFaults(unittest.TestCase):
