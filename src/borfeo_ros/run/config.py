@@ -21,6 +21,7 @@ from .objective import (
     OBJECTIVES,
     PREFERENCE_OBJECTIVES,
     RATED_OBJECTIVES,
+    RECOMPUTABLE,
     VECTOR_OBJECTIVES,
     objective_range,
     parse_mix,
@@ -214,8 +215,9 @@ class RunConfig:
     preflight_timeout: float = _setting(5.0, "s each check before the first trial may take")
 
     # ---- checks -------------------------------------------------------------
-    def validate(self):
-        """Raise RunConfigError for a bad value; return warnings (strings)."""
+    def validate(self, n_prior=0):
+        """Raise RunConfigError for a bad value; return warnings (strings), the budget's for a run
+        that starts from `n_prior` earlier trials."""
         problems, warnings = [], []
         if self.mode not in MODES:
             problems.append("mode must be one of %s, got %r" % (", ".join(MODES), self.mode))
@@ -272,7 +274,7 @@ class RunConfig:
             problems.append("human_weight must be within 0..1, got %r" % (self.human_weight,))
         if problems:
             raise RunConfigError("; ".join(problems))
-        return warnings + self.budget_warnings(self.planned_seeds)
+        return warnings + self.budget_warnings(self.planned_seeds, n_prior)
 
     def _vector_problems(self):
         """objective mix/imitate: its target parses (the run's emotion is then the vector's);
@@ -357,27 +359,52 @@ class RunConfig:
             return len(TARGETS) if self.seed_with_prototype else 0
         return int(self.seed_with_prototype and self.emotion not in ("", "neutral"))
 
-    def model_trials(self, n_seeds):
-        """The trials the model proposes: the budget less the seeds, the initial and the confirm trials."""
-        return max(0, self.n_trials - n_seeds - self.n_initial - self.confirm_trials)
+    @property
+    def warm_start_used(self) -> str:
+        """How the run starts from earlier trials: ~warm_start, but told where the objective is not
+        computed from the seven scores (people's ratings: no self-model of them)."""
+        return self.warm_start if self.objective in RECOMPUTABLE else "told"
 
-    def budget_warnings(self, n_seeds):
-        """What a budget this short gives up, with `n_seeds` seed trials first."""
+    def initial_trials(self, n_prior=0):
+        """The space-filling trials the run films: n_initial from a cold start. `n_prior` earlier trials
+        told count against them; with their self-model as the prior mean there are none (the model
+        guides from the first trial after the seeds)."""
+        if not n_prior:
+            return self.n_initial
+        return 0 if self.warm_start_used == "prior_mean" else max(0, self.n_initial - n_prior)
+
+    def confirm_trials(self, n_prior=0):
+        """The confirm phase's length: confirm_top, or 0 when the budget would leave no model-guided
+        trial before it (a short test run), with `n_prior` earlier trials to start from. A preference
+        run's best is the preference model's incumbent, refitted to every answer: it has none."""
+        if self.babble or self.objective in PREFERENCE_OBJECTIVES:
+            return 0
+        k = max(0, self.confirm_top)
+        return k if self.n_trials - k > self.initial_trials(n_prior) else 0
+
+    def model_trials(self, n_seeds, n_prior=0):
+        """The trials the model proposes: the budget less the seeds, the initial and the confirm trials."""
+        return max(0, self.n_trials - n_seeds - self.initial_trials(n_prior) - self.confirm_trials(n_prior))
+
+    def budget_warnings(self, n_seeds, n_prior=0):
+        """What a budget this short gives up, with `n_seeds` seed trials first and `n_prior` earlier
+        trials to start from."""
         warnings = []
         if self.babble or self.objective in PREFERENCE_OBJECTIVES:
             return warnings                # no GP phases (a preference run has neither n_initial nor confirm)
-        if self.confirm_top and not self.confirm_trials and self.n_initial < self.n_trials:
+        initial, confirm = self.initial_trials(n_prior), self.confirm_trials(n_prior)
+        if self.confirm_top and not confirm and initial < self.n_trials:
             warnings.append("confirm_top %d: no confirm phase, %d trials leave none for the model after the %d "
-                            "initial ones" % (self.confirm_top, self.n_trials, self.n_initial))
-        if self.n_initial >= self.n_trials:
+                            "initial ones" % (self.confirm_top, self.n_trials, initial))
+        if initial >= self.n_trials:
             warnings.append("n_initial %d >= n_trials %d: every trial is a space-filling one, the model is "
-                            "never used (a random search)" % (self.n_initial, self.n_trials))
-        elif not self.model_trials(n_seeds):
+                            "never used (a random search)" % (initial, self.n_trials))
+        elif not self.model_trials(n_seeds, n_prior):
             warnings.append("n_trials %d: %d seed, %d initial and %d confirm trials leave none for the model, "
                             "which is never used (a random search%s); the run does not change the expression "
                             "library unless save is always"
-                            % (self.n_trials, n_seeds, self.n_initial, self.confirm_trials,
-                               ", whose confirm phase re-films space-filling trials" if self.confirm_trials else ""))
+                            % (self.n_trials, n_seeds, initial, confirm,
+                               ", whose confirm phase re-films space-filling trials" if confirm else ""))
         return warnings
 
     def optimizer_options(self):
@@ -399,16 +426,6 @@ class RunConfig:
         if self.objective_warp != "auto":
             return self.objective_warp
         return "logit" if self.objective in OBJECTIVES + VECTOR_OBJECTIVES else "none"
-
-    @property
-    def confirm_trials(self):
-        """The confirm phase's length: confirm_top, or 0 when the budget would
-        leave no model-guided trial before it (a short test run). A preference run's best is the
-        preference model's incumbent, refitted to every answer: it has none."""
-        if self.babble or self.objective in PREFERENCE_OBJECTIVES:
-            return 0
-        k = max(0, self.confirm_top)
-        return k if self.n_trials - k > self.n_initial else 0
 
     # ---- building -------------------------------------------------------------
     @classmethod

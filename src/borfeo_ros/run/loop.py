@@ -92,7 +92,7 @@ class RunSettings:
     objective_vector: Any = None
     # The last confirm_top trials of the budget re-film the best candidates by the
     # model's posterior mean (phase "confirm", confirm.py); 0: none. A run's is
-    # RunConfig.confirm_trials, its confirm_top less what the budget cannot afford.
+    # RunConfig.confirm_trials(), its confirm_top less what the budget cannot afford.
     confirm_top: int = 0
     # babble: no target; a trial's objective is babble.babble_objective (the highest of six scores).
     mode: str = _run_config_default("mode")
@@ -104,13 +104,14 @@ class RunSettings:
             raise ValueError("confirm_top must be in [0, n_trials), got %r" % (self.confirm_top,))
 
     @classmethod
-    def from_config(cls, cfg: RunConfig, objective_model=None) -> "RunSettings":
-        """The settings of a run of `cfg`; `objective_model` the loaded model of objective human_model."""
+    def from_config(cls, cfg: RunConfig, objective_model=None, n_prior=0) -> "RunSettings":
+        """The settings of a run of `cfg` that starts from `n_prior` earlier trials; `objective_model`
+        the loaded model of objective human_model."""
         values = {f.name: getattr(cfg, f.name) for f in dataclasses.fields(cls)
                   if f.name in RunConfig.__dataclass_fields__}
         # People's ratings are turned into an objective by the rating scale's own objective.
         values["objective"] = cfg.human_objective if cfg.objective in RATED_OBJECTIVES else cfg.objective
-        values.update(objective_model=objective_model, confirm_top=cfg.confirm_trials,
+        values.update(objective_model=objective_model, confirm_top=cfg.confirm_trials(n_prior),
                       objective_vector=cfg.objective_vector)
         return cls(**values)
 

@@ -139,6 +139,8 @@ def objective_range(kind="target", human_objective="target"):
 # Objectives that need a model of people's ratings (`~human_model:=FILE`,
 # run.human_model.load_human_model), not only the scores.
 MODEL_OBJECTIVES = ("human_model",)
+# Objectives computed from the seven scores (human_model with its model, mix and imitate with their vector).
+RECOMPUTABLE = OBJECTIVES + VECTOR_OBJECTIVES + MODEL_OBJECTIVES
 
 
 def model_objective_value(scores, emotion, model):

@@ -34,14 +34,12 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import yaml
 
-from .objective import MODEL_OBJECTIVES, OBJECTIVES, VECTOR_OBJECTIVES, objective_value
+from .objective import RECOMPUTABLE, objective_value
 from .trial_log import RUN, read_trials
 from .trial_record import logged_scores
 
 # run.yaml keys a run must share with this one (when this one's settings name them).
 MATCH_KEYS = ("space", "antagonists", "face_lock")
-# Objectives computed from the seven scores (human_model with its model, mix and imitate with their vector).
-RECOMPUTABLE = OBJECTIVES + VECTOR_OBJECTIVES + MODEL_OBJECTIVES
 
 Mismatch = Tuple[str, object, object]     # (key, that run's value, this run's)
 

@@ -43,7 +43,7 @@ from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInval
 from .preference_optimizer import PreferenceProposer
 from .prior_check import PRIOR_CHECK, PRIOR_DROPPED, PriorWatch
 from .prior_mean import self_model_prior
-from .prior_runs import RECOMPUTABLE, PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
+from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
 from .ratings_collector import RatedScorer
 from .results import best_record, library_decision, save_to_library, summary_text
 from .self_model import SelfModel
@@ -89,6 +89,7 @@ class Plan:
     run_dir: str = ""          # resume: the run to continue
     stored: Any = None         # resume: its run.yaml
     prior: Any = None          # ~prior: the earlier runs' trials (PriorTrials)
+    earlier_trials: int = 0    # how many the phases are planned with (earlier_trials_planned)
 
 
 @dataclass
@@ -169,10 +170,12 @@ def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
     return seeds
 
 
-def warm_start_used(cfg: RunConfig) -> str:
-    """How the run starts from the earlier trials: ~warm_start, but told where the objective is not
-    computed from the seven scores (people's ratings: no self-model of them)."""
-    return cfg.warm_start if cfg.objective in RECOMPUTABLE else "told"
+def earlier_trials_planned(prior, stored) -> int:
+    """How many earlier trials the run's phases are planned with: a new run's `prior`; a resumed
+    run's as its run.yaml (`stored`) says, also when it dropped them since (a changed face)."""
+    if stored is not None:
+        return int((stored.get("prior_trials") or {}).get("trials") or 0)
+    return len(prior) if prior is not None else 0
 
 
 def photo_profile(cfg: RunConfig, score_photo) -> RunConfig:
@@ -263,7 +266,11 @@ class Runner:
             run_dir, stored, cfg = "", None, photo_profile(asked, score_photo)
         warnings = cfg.validate()
         model = self.human_model(cfg, scorer)
-        return Plan(cfg, warnings, model, run_dir, stored, self.prior_trials(cfg, run_dir, stored, scorer, model))
+        prior = self.prior_trials(cfg, run_dir, stored, scorer, model)
+        earlier = earlier_trials_planned(prior, stored)
+        if earlier:
+            warnings = cfg.validate(earlier)      # the budget of a run that starts from them
+        return Plan(cfg, warnings, model, run_dir, stored, prior, earlier)
 
     def resume_dir(self, path: str) -> str:
         """The real path of a run to resume; refused outside the runs root unless allowed."""
@@ -334,7 +341,7 @@ class Runner:
         library = self.library_at(os.path.dirname(log.run_dir))
         space = ParameterSpace(self.robot, cfg.space, cfg.antagonists)
         seeds = seeds_for(cfg, library, space, plan.prior)
-        for w in cfg.budget_warnings(len(seeds)):
+        for w in cfg.budget_warnings(len(seeds), plan.earlier_trials):
             if w not in plan.warnings:       # those counted the prototype alone; an earlier best is a seed too
                 self.logger.warning("optimizer: %s", w)
         if cfg.babble:
@@ -360,9 +367,9 @@ class Runner:
                                    cfg.rating_timeout or None, trial=lambda: loop.trial_in_progress,
                                    images=lambda j: loop.state.trials_by_index()[j].get("image") or "",
                                    should_stop=should_stop)
-        loop = OptimizationRun(RunSettings.from_config(cfg, plan.model), space, optimizer, robot, score, log,
-                               self.robot.neutral, seeds=seeds, logger=self.logger, should_stop=should_stop,
-                               on_trial=on_trial)
+        settings = RunSettings.from_config(cfg, plan.model, plan.earlier_trials)
+        loop = OptimizationRun(settings, space, optimizer, robot, score, log, self.robot.neutral, seeds=seeds,
+                               logger=self.logger, should_stop=should_stop, on_trial=on_trial)
         if earlier:
             loop.restore(earlier)
             for t in earlier if watch is not None else ():
@@ -377,7 +384,8 @@ class Runner:
             target = cfg.emotion if cfg.objective not in VECTOR_OBJECTIVES else "%s (objective %s)" % (
                 cfg.emotion, cfg.objective)
             self.logger.info("optimizing %s: %d trials (%d initial) in the %s space (%d dims), run %s",
-                             target, cfg.n_trials, cfg.n_initial, space.name, space.n_dims, log.run_dir)
+                             target, cfg.n_trials, cfg.initial_trials(plan.earlier_trials), space.name, space.n_dims,
+                             log.run_dir)
         started = time.monotonic()
         outcome, message = "done", ""
         try:
@@ -404,7 +412,7 @@ class Runner:
         runs = prior.used_runs()
         of = "%d trials of %d earlier run%s%s" % (len(prior), runs, "" if runs == 1 else "s", "" if available == len(
             prior) else " (%d available; ~prior_max_trials %d)" % (available, cfg.prior_max_trials))
-        told = warm_start_used(cfg) == "told"
+        told = cfg.warm_start_used == "told"
         if told:
             optimizer.warm_start(prior.xs, prior.ys, prior.hidden)
             self.logger.info("warm start: %s told to the model first", of)
@@ -464,7 +472,7 @@ class Runner:
                       started=time.strftime("%Y-%m-%dT%H:%M:%S%z"), face_box_locked=face_box)
         if plan.prior is not None and (plan.prior.runs or plan.cfg.prior_source != PRIOR_NONE):
             # a cold start of prior auto too: no runs
-            stored["prior_trials"] = dict(plan.prior.record(), used_as=warm_start_used(plan.cfg))
+            stored["prior_trials"] = dict(plan.prior.record(), used_as=plan.cfg.warm_start_used)
         if plan.model is not None:
             stored["human_model_record"] = run_record(plan.model)
         return RunLog.open_new(self.runs_root, babble.MODE_BABBLE if plan.cfg.babble else plan.cfg.emotion,
@@ -479,7 +487,7 @@ class Runner:
             # the incumbent, and the runners-up ranked by their utility refitted to every answer
             ranked, chosen = loop.preference_best()
         else:
-            ranked, chosen = trials, loop.confirmed_best() if cfg.confirm_trials else None
+            ranked, chosen = trials, loop.confirmed_best() if loop.settings.confirm_top else None
         record = best_record(ranked, cfg.emotion, cfg.top_k, cfg.min_distance, chosen)
         result = RunResult(outcome, message, log.run_dir, len(trials), best=record, best_trial=loop.state.best
                            if cfg.objective not in PREFERENCE_OBJECTIVES or chosen is None else chosen[0])

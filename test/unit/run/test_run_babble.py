@@ -189,7 +189,7 @@ def test_the_logged_objective_is_the_highest_of_the_six_emotions():
 def test_settings_of_a_babble_run():
     cfg = RunConfig(mode="babble", n_trials=20)
     assert cfg.validate() == []                      # no budget warnings: nothing is modelled
-    assert cfg.planned_seeds == len(TARGETS) and cfg.confirm_trials == 0
+    assert cfg.planned_seeds == len(TARGETS) and cfg.confirm_trials() == 0
     for bad, says in ((dict(emotion="fear"), "no target emotion"), (dict(prior="/runs/fear_1"), "tells no model"),
                       (dict(objective="human"), "is for an emotion run")):
         with pytest.raises(RunConfigError, match=says):

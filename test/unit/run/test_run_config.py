@@ -47,7 +47,7 @@ def test_more_initial_points_than_trials_is_a_warning_that_says_the_model_is_not
 ])
 def test_a_budget_that_leaves_the_model_no_trial_says_so(n_trials, n_initial, seeds, warned):
     cfg = RunConfig(emotion="sadness", n_trials=n_trials, n_initial=n_initial)
-    assert cfg.confirm_trials == 3 and cfg.model_trials(seeds) == max(0, n_trials - seeds - n_initial - 3)
+    assert cfg.confirm_trials() == 3 and cfg.model_trials(seeds) == max(0, n_trials - seeds - n_initial - 3)
     said = [w for w in cfg.budget_warnings(seeds) if "leave none for the model" in w]
     assert bool(said) == warned
     if warned:
@@ -159,9 +159,9 @@ def test_the_scorers_objectives_are_warped_on_their_own_range_and_ratings_are_no
 
 
 def test_a_budget_too_short_for_a_confirm_phase_has_none_and_says_so():
-    assert RunConfig(emotion="fear", n_trials=30, n_initial=10, confirm_top=3).confirm_trials == 3
+    assert RunConfig(emotion="fear", n_trials=30, n_initial=10, confirm_top=3).confirm_trials() == 3
     short = RunConfig(emotion="fear", n_trials=3, n_initial=1, confirm_top=3)
-    assert short.confirm_trials == 0
+    assert short.confirm_trials() == 0
     assert any("no confirm phase" in w for w in short.validate())
     with pytest.raises(RunConfigError, match="confirm_top must be 0 or more"):
         RunConfig(emotion="fear", confirm_top=-1).validate()

@@ -181,7 +181,7 @@ def runner_preference_run(root, n_trials, choose, **settings):
     runner = Runner(RunConfig(settle=0.0, robot_retry_wait=0.0, n_trials=n_trials, objective="preference",
                               **settings), ROBOT, str(root), library_at)
     plan = runner.prepare("sadness")
-    assert plan.cfg.confirm_trials == 0 and not plan.prior
+    assert plan.cfg.confirm_trials() == 0 and not plan.prior
     collector = ComparisonCollector()
     rater = AnswerEveryPair(collector, choose)
     events = RunEvents()

@@ -327,8 +327,9 @@ def test_a_run_on_a_changed_face_drops_the_earlier_trials_and_goes_on_from_its_o
     # 2 + 5 initial points: space-filling ones come next, as in a cold start.
     assert [t["phase"] for t in trials] == ["seed", "seed", "model"] + ["initial"] * 4
     assert [t.get("seed") for t in trials[:2]] == ["prototype", "prior_best"]
-    # a resume does not tell the dropped trials again
-    assert len(make_runner(tmp_path, **settings).prepare(resume_dir=result.run_dir, scorer=SCORER).prior) == 0
+    # a resume does not tell the dropped trials again, and plans its phases as the run began them
+    resumed = make_runner(tmp_path, **settings).prepare(resume_dir=result.run_dir, scorer=SCORER)
+    assert len(resumed.prior) == 0 and resumed.earlier_trials == 10
 
 
 @pytest.mark.parametrize("warm_start", ["told", "prior_mean"])
@@ -357,10 +358,28 @@ def test_a_prior_mean_run_is_guided_from_its_first_own_trial_and_says_how_it_sta
                                       "prior mean"
 
 
+def test_a_short_prior_mean_run_has_no_initial_trials_so_it_keeps_its_confirm_phase(tmp_path, sadness_run, caplog):
+    # 7 trials less 2 confirm leave 5: all of them initial from a cold start, so a cold run has no confirm
+    # phase; from the earlier trials' self-model the model guides from the trial after the seeds.
+    settings = dict(n_trials=7, n_initial=5, confirm_top=2, warm_start="prior_mean")
+    cold = make_runner(tmp_path, **settings).prepare("sadness", scorer=SCORER)
+    assert any("no confirm phase" in w for w in cold.warnings)
+    runner = make_runner(tmp_path, prior=sadness_run.run_dir, **settings)
+    plan = runner.prepare("sadness", scorer=SCORER)
+    assert plan.earlier_trials == 10 and not plan.warnings
+    with caplog.at_level("INFO", logger="borfeo.run"):
+        result = run(runner, plan)
+    trials, _ = read_trials(result.run_dir)
+    assert [t["phase"] for t in trials] == ["seed", "seed", "model", "model", "model", "confirm", "confirm"]
+    assert "optimizing sadness: 7 trials (0 initial)" in caplog.text
+    assert "no confirm phase" not in caplog.text
+    with open(os.path.join(result.run_dir, "best.yaml")) as f:
+        assert yaml.safe_load(f)["rule"]["rule"] == "confirmed"
+
+
 def test_a_rated_objective_starts_from_told_trials_whatever_warm_start_says():
-    from borfeo_ros.run.runner import warm_start_used
-    assert warm_start_used(RunConfig(emotion="fear", warm_start="prior_mean")) == "prior_mean"
-    assert warm_start_used(RunConfig(emotion="fear", warm_start="prior_mean", objective="human")) == "told"
+    assert RunConfig(emotion="fear", warm_start="prior_mean").warm_start_used == "prior_mean"
+    assert RunConfig(emotion="fear", warm_start="prior_mean", objective="human").warm_start_used == "told"
     with pytest.raises(RunConfigError, match="warm_start must be one of told, prior_mean, got 'mean'"):
         RunConfig(emotion="fear", warm_start="mean").validate()
 
