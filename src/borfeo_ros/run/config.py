@@ -197,7 +197,8 @@ class RunConfig:
     top_k: int = _setting(5, "dissimilar best expressions saved at the end")
     min_distance: float = _setting(60.0, "actuator-space distance between two saved expressions")
     save: str = _setting("better", "the expression library: better (a finished run whose best the model "
-                                   "proposed and the confirm phase re-filmed, and that beats the saved one) | "
+                                   "proposed, or the earlier trials' best (seed prior_best), the confirm phase "
+                                   "re-filmed, and that beats the saved one) | "
                                    "always (any run's best) | never; a seed trial (the prototype, an earlier "
                                    "best) among the runners-up is not saved again")
     save_as: str = _setting("", "save the best under this name instead of borfeo_<emotion>")

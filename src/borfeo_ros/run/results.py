@@ -67,9 +67,15 @@ def origin(trials, trial):
     return found
 
 
+# The seed that re-films the earlier trials' best for this run's objective (runner.seeds_for): a pose
+# the library does not hold for it, found by earlier searches and measured again on today's face.
+PRIOR_BEST_SEED = "prior_best"
+
+
 def earned_problem(record):
     """'' when the run earned its best a place in the library: the model guided the search,
-    proposed the best's pose, and the confirm phase re-filmed it; else why not."""
+    proposed the best's pose (or it is the earlier trials' best, seed prior_best), and the
+    confirm phase re-filmed it; else why not."""
     if not record.get("model_trials"):
         return "the model proposed none of the run's trials (a random search)"
     if (record.get("rule") or {}).get("rule") == RULE_PREFERENCE:
@@ -78,7 +84,7 @@ def earned_problem(record):
     if (record.get("rule") or {}).get("rule") != RULE_CONFIRMED:
         return "the best was not confirmed by re-filming (confirm_top 0, or a budget too short for the confirm phase)"
     came = record.get("origin") or {}
-    if came.get("phase") != "model":
+    if came.get("phase") != "model" and came.get("seed") != PRIOR_BEST_SEED:
         what = ("the %s seed" % came["seed"] if came.get("seed") else
                 "a space-filling trial" if came.get("phase") == "initial" else "a %s trial" % came.get("phase", "?"))
         return "the confirmed best is trial %s's pose, %s, not one the model proposed" % (came.get("index", "?"), what)

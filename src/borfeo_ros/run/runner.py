@@ -45,7 +45,7 @@ from .prior_check import PRIOR_CHECK, PRIOR_DROPPED, PriorWatch
 from .prior_mean import self_model_prior
 from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
 from .ratings_collector import RatedScorer
-from .results import best_record, library_decision, save_to_library, summary_text
+from .results import PRIOR_BEST_SEED, best_record, library_decision, save_to_library, summary_text
 from .self_model import SelfModel
 from .trial_log import RUN, RunLog, read_run_config
 
@@ -166,7 +166,7 @@ def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
         seeds.append(("earlier_best", library.get("borfeo_" + cfg.emotion)))
     best = prior.best_point() if cfg.seed_with_best and prior is not None and space is not None else None
     if best is not None and all(space.from_values(v) != best for _, v in seeds):
-        seeds.append(("prior_best", space.to_values(best)))
+        seeds.append((PRIOR_BEST_SEED, space.to_values(best)))
     return seeds
 
 

@@ -101,6 +101,19 @@ def test_only_a_best_the_model_proposed_and_the_confirm_phase_refilmed_is_saved(
     assert library_decision(lib, best, "done", "always", "m 1")[0]
 
 
+def test_the_earlier_trials_best_refilmed_and_confirmed_is_saved_as_the_runs_own(lib):
+    # a run after a babble: the prototype, the babble's best for sadness (seed prior_best), the model's trials
+    trials = trials_of(["seed", "seed", "model", "model", "confirm"], 1, 4)
+    trials[1]["seed"] = "prior_best"
+    best = earned(trials, 4)
+    assert best["origin"] == {"index": 1, "phase": "seed", "seed": "prior_best"}
+    ok, why = library_decision(lib, best, "done", "better", "m 1")
+    assert ok and "no borfeo_sadness saved yet" in why
+    trials[1]["seed"] = "earlier_best"            # the saved entry's own pose earns nothing new
+    ok, why = library_decision(lib, earned(trials, 4), "done", "better", "m 1")
+    assert not ok and "the earlier_best seed, not one the model proposed" in why
+
+
 def test_a_model_best_is_saved_without_the_prototype_among_its_runners_up(lib):
     trials = trials_of(["seed", "initial", "model", "model", "confirm"], 3, 4)
     trials[0]["objective"] = 0.8                  # the prototype is the second best trial
