@@ -79,12 +79,12 @@ def main(argv=None, out=None, graph_runs_root=None):
         print("self_model: %s" % why_none(training, root, len(dirs)), file=sys.stderr)
         return 2
     used = [r for r in training.runs if r["used"]]
-    print("used %d trials of %d runs:" % (len(training), len(used)), file=out)
+    print("used %d trials of %d run%s:" % (len(training), len(used), "" if len(used) == 1 else "s"), file=out)
     for r in used:
         extra = "".join(", %d %s" % (r[k], k.replace("_", " ")) for k in ("no_scores", "outside_space") if r.get(k))
         print("  %-40s %5d trials%s" % (os.path.basename(r["dir"]), r["used"], extra), file=out)
     if training.skipped:
-        print("skipped %d runs:" % len(training.skipped), file=out)
+        print("skipped %d run%s:" % (len(training.skipped), "" if len(training.skipped) == 1 else "s"), file=out)
         for r in training.skipped:
             print("  %-40s %s" % (os.path.basename(r["dir"]), r["skipped"]), file=out)
     started = time.perf_counter()
