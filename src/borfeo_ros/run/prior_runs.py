@@ -44,6 +44,12 @@ MATCH_KEYS = ("space", "antagonists", "face_lock")
 Mismatch = Tuple[str, object, object]     # (key, that run's value, this run's)
 
 
+def started_from_trials(stored) -> int:
+    """How many earlier trials a run's run.yaml (`stored`) says it started from (0: a cold start),
+    also when it dropped them since (a changed face)."""
+    return int(((stored or {}).get("prior_trials") or {}).get("trials") or 0)
+
+
 class PriorTrials:
     """What was loaded: points and values to tell, face-hiding poses, and per run a note.
 

@@ -43,7 +43,7 @@ from .ports import RobotUnavailable, RunCancelled, ScorerUnavailable, TrialInval
 from .preference_optimizer import PreferenceProposer
 from .prior_check import PRIOR_CHECK, PRIOR_DROPPED, PriorWatch
 from .prior_mean import self_model_prior
-from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, subsample
+from .prior_runs import PriorTrials, load_prior_trials, scan_runs, split_dirs, started_from_trials, subsample
 from .ratings_collector import RatedScorer
 from .results import PRIOR_BEST_SEED, best_record, library_decision, save_to_library, summary_text
 from .self_model import SelfModel
@@ -172,9 +172,9 @@ def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
 
 def earlier_trials_planned(prior, stored) -> int:
     """How many earlier trials the run's phases are planned with: a new run's `prior`; a resumed
-    run's as its run.yaml (`stored`) says, also when it dropped them since (a changed face)."""
+    run's as its run.yaml (`stored`) says."""
     if stored is not None:
-        return int((stored.get("prior_trials") or {}).get("trials") or 0)
+        return started_from_trials(stored)
     return len(prior) if prior is not None else 0
 
 
@@ -508,12 +508,7 @@ class Runner:
                                                     self.robot.controller.feedback))
         result.message = message or "%d trials; best %.3f" % (
             len(trials), record["objective"] if record else float("nan"))
-        events.writing_report(len(trials), record)
-        result.report = report(log.run_dir)
-        write_outcome(result)
-        events.ended(outcome, result.message, result.report, record)
-        self.logger.info("run %s: %s (%s)", outcome, result.message, log.run_dir)
-        return result
+        return self._report_and_end(result, record, events, report)
 
     def _finish_babble(self, loop, log, elapsed, outcome, message, events, scorer, report):
         """A babble run's end: no best.yaml and no library (no target); reached.yaml (per emotion
@@ -529,9 +524,16 @@ class Runner:
         ok = sum(1 for t in trials if t.get("status") == "ok")
         result.message = message or "%d trials (%d ok); highest: %s" % (len(trials), ok, ", ".join(
             "%s %.3f" % (e, r["score"]) for e, r in result.reached.items() if e in babble.TARGETS) or "none")
-        events.writing_report(len(trials), None)
-        result.report = report(log.run_dir)
+        return self._report_and_end(result, None, events, report)
+
+    def _report_and_end(self, result, record, events, report):
+        """outcome.yaml, then the report (whose pages show how the run ended), then outcome.yaml
+        again with the report's path; the events and the log say the run ended."""
+        events.writing_report(result.trials_done, record)
         write_outcome(result)
-        events.ended(outcome, result.message, result.report, None)
-        self.logger.info("run %s: %s (%s)", outcome, result.message, log.run_dir)
+        result.report = report(result.run_dir)
+        if result.report:
+            write_outcome(result)
+        events.ended(result.outcome, result.message, result.report, record)
+        self.logger.info("run %s: %s (%s)", result.outcome, result.message, result.run_dir)
         return result

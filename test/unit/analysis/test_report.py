@@ -397,3 +397,15 @@ def test_runs_root_names_the_folder_the_index_lists(tmp_path):
     assert R.main([a, "--no-model"]) == 0
     assert [r[0] for r in rows_of(index)] == [os.path.basename(a)]
     assert R.main([a, "--no-model", "--runs-root", str(tmp_path / "nowhere")]) == 2
+
+
+@pytest.mark.parametrize("meta, initial", [
+    ({"emotion": "fear", "n_initial": 7}, 7),                                          # a cold start
+    ({"emotion": "fear", "n_initial": 7, "warm_start": "prior_mean", "prior_trials": {"trials": 40}}, 0),
+    ({"emotion": "fear", "n_initial": 7, "warm_start": "told", "prior_trials": {"trials": 3}}, 4),
+    ({"emotion": "fear", "n_initial": 7, "warm_start": "prior_mean", "prior_trials": {"trials": 0}}, 7),
+    ({"emotion": "fear", "n_initial": 7, "n_trials": "many"}, 7),                     # unreadable: as stored
+])
+def test_the_optimizer_row_counts_the_initial_points_the_run_planned(meta, initial):
+    from borfeo_ros.analysis.reports.report_run import planned_initial
+    assert planned_initial(meta) == initial

@@ -153,6 +153,21 @@ def test_a_finished_run_is_done_exit_0_and_says_so_in_outcome_yaml(tmp_path):
     assert stored["scorer"] == {"backend": "analytic", "version": "1"} and stored["robot"]["sha256"] == ROBOT.sha256
 
 
+def test_a_finished_runs_own_report_shows_how_it_ended(tmp_path):
+    from borfeo_ros.analysis.reports.report import write_report
+
+    def report(run_dir):           # what the node's report does, in process
+        out = os.path.join(run_dir, "report")
+        write_report([run_dir], out_dir=out, robot_file=NIKOLA, with_model=False)
+        return os.path.join(out, "index.html")
+
+    result = run(make_runner(tmp_path, n_trials=6), report=report)
+    with open(os.path.join(result.run_dir, "report", os.path.basename(result.run_dir) + ".html")) as f:
+        page = f.read()
+    assert "no outcome.yaml" not in page and "done: 6 trials; best %.3f" % result.best["objective"] in page
+    assert outcome_file(result)["report"] == os.path.join(result.run_dir, "report", "index.html")
+
+
 def test_a_run_whose_robot_stops_answering_failed_exit_1_with_the_reason(tmp_path):
     runner = make_runner(tmp_path, robot_retries=0)
     result = run(runner, robot=InstantRobot(ROBOT.neutral, fail_after=4))

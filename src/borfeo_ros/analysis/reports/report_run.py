@@ -10,6 +10,8 @@ import numpy as np
 import yaml
 
 from borfeo_ros.analysis.run_folders import RunFolderError, load_run
+from borfeo_ros.run.config import RunConfig, RunConfigError
+from borfeo_ros.run.prior_runs import started_from_trials
 from borfeo_ros.run.trial_record import (
     DEFAULT_MIN_DISTANCE,
     DEFAULT_TOP_K,
@@ -232,9 +234,19 @@ def summary(run):
         robot=robot.get("name"), robot_sha256=robot.get("sha256"),
         space=run.meta.get("space"), antagonists=run.meta.get("antagonists"),
         objective=run.meta.get("objective", "target"), seed=run.meta.get("seed"),
-        n_initial=run.meta.get("n_initial"), kappa=run.meta.get("kappa"),
+        n_initial=planned_initial(run.meta), kappa=run.meta.get("kappa"),
         acquisition=run.meta.get("acquisition", "ucb"), acquisition_name=acquisition_name(run.meta),
         optimizer=optimizer_description(run.meta))
+
+
+def planned_initial(meta):
+    """The space-filling trials the run planned (RunConfig.initial_trials: none when a self-model of
+    earlier trials was the prior mean); run.yaml's n_initial when its settings cannot be read."""
+    try:
+        cfg = RunConfig.from_stored(meta)
+    except (RunConfigError, TypeError, ValueError):
+        return meta.get("n_initial")
+    return cfg.initial_trials(started_from_trials(meta))
 
 
 def run_started(run):
