@@ -105,7 +105,10 @@ class BridgePneumatic(unittest.TestCase):
         self.assertFalse(refused.success)
         self.assertEqual(refused.refused, "emergency")
         self.assertTrue(self.clear().success)
-        self.assertIsNotNone(self.state.wait_for(lambda m: not m.emergency_stop and not m.fault, 3))
+        # located: at once where the lag model says; after a reading off it (one of the plant's
+        # outliers at the clear) from steady readings, as the clear's reply says
+        self.assertIsNotNone(self.state.wait_for(
+            lambda m: not m.emergency_stop and not m.fault and not m.feedback_problem, 3))
         self.go(pose_with(x32=60))
         self.go(list(ROBOT.neutral))
 

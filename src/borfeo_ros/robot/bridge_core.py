@@ -374,6 +374,7 @@ class BridgeCore:
         if not self.fault:
             return True, "no fault"
         cleared, self.fault, self.emergency = self.fault, "", False
+        said = "cleared: %s" % cleared
         if self.spec.feedback and not self.player.moving:
             latest = self.feedback.latest if self.feedback.fresh(now) else None
             if self._located and latest is not None and self.following.consistent(latest, now):
@@ -387,7 +388,8 @@ class BridgeCore:
                 # pose and trip the lag model again).
                 self._located = False
                 self._recent_poses.clear()
-        return True, "cleared: %s" % cleared
+                said += "; the face is located anew from steady readings before it takes a command"
+        return True, said
 
     # ---- feedback -----------------------------------------------------------
     def on_feedback(self, values, now):

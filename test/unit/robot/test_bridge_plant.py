@@ -348,6 +348,23 @@ def test_a_cleared_fault_takes_the_next_command_at_once():
     assert face.run(2.0).arrival == "arrived" and face.core.fault == ""
 
 
+def test_an_outlier_at_the_clear_costs_a_locating_not_a_jump_and_the_reply_says_so():
+    face = PlantFace()
+    face.run(0.5)
+    face.core.emergency_neutral(face.now)
+    face.run(1.0)
+    face.glitches = [(14, 250)]                     # the reading the clear judges the face on
+    face.run(0.05)
+    ok, said = face.core.clear_fault(face.now)
+    assert ok and "located anew from steady readings" in said
+    assert not face.core.request(pose_with(x32=80), 0.0, face.now, "test").ok
+    assert face.run(0.5).feedback_problem == ""     # a face at rest is located again at once
+    before = len(face.sent)
+    face.move(pose_with(x32=80))
+    assert face.run(2.0).arrival == "arrived" and face.core.fault == ""
+    assert step_against_the_face(face.sent[before]) <= MAX_STEP + 10      # planned from where the face is
+
+
 def test_a_fault_cleared_while_the_face_finishes_the_last_step_takes_the_next_command_at_once():
     """A fault stops the steps mid-move; the face goes on to the last step sent, as the lag
     model says: cleared then, the face is still located, and the next move goes on from there."""
