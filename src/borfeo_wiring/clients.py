@@ -264,13 +264,14 @@ class ScorerClient:
         except ImageDecodeError:
             return None
 
-    def lock_face(self, not_before):
-        """Lock the face box on the neutral frames from `not_before` on:
-        (box, px it moved since the last lock or None). ScorerUnavailable when
+    def lock_face(self, not_before, keep_box=None):
+        """Lock the face box on the neutral frames from `not_before` on, `keep_box` (a box locked before)
+        when they agree with it: (box, px it moved since the last lock or None). ScorerUnavailable when
         the scorer refuses (no steady face at neutral) or cannot lock."""
         try:
             rospy.wait_for_service(self.lock_proxy.resolved_name, min(2.0, self.timeout))
-            resp = self.lock_proxy(lock=True, n_frames=0, not_before=rospy.Time.from_sec(not_before))
+            resp = self.lock_proxy(lock=True, n_frames=0, not_before=rospy.Time.from_sec(not_before),
+                                   keep_box=list(keep_box or []))
         except (rospy.ROSException, rospy.ServiceException) as e:
             raise ScorerUnavailable("face lock: %s" % e)
         if not resp.success:
@@ -291,11 +292,12 @@ class ScorerClient:
 
     def face_at_neutral(self, not_before):
         """The run loop's look at neutral: locked, the lock is checked anew on
-        the neutral frames (re-locked, and the shift logged); else one score."""
+        the neutral frames (the box kept within the detector's jitter, so the run's
+        scores stay of one crop; else re-locked, and the shift logged); else one score."""
         if self.locked_box is None:
             return self(not_before).face_found
         try:
-            box, moved = self.lock_face(not_before)
+            box, moved = self.lock_face(not_before, keep_box=self.locked_box)
         except ScorerUnavailable as e:
             rospy.logwarn("look at neutral: %s", e)
             return False

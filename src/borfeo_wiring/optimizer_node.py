@@ -26,7 +26,7 @@ from borfeo.msg import EmotionScores, OptimizeAction, OptimizeFeedback, Optimize
 from borfeo_ros.emotions import EMOTIONS
 from borfeo_ros.run.config import RunConfig, RunConfigError, nonempty
 from borfeo_ros.run.ports import ScorerUnavailable
-from borfeo_ros.run.runner import EXIT, SETUP_ERRORS, Runner, ScorerIdentity, outcome_of
+from borfeo_ros.run.runner import EXIT, SETUP_ERRORS, Runner, ScorerIdentity, face_box_to_keep, outcome_of
 from borfeo_wiring.clients import BridgeClient, ScorerClient
 from borfeo_wiring.launch_check import roslaunch_argv
 from borfeo_wiring.params import load_library, load_robot_param, runs_root
@@ -128,9 +128,9 @@ class OptimizerNode:
         self.scorer.wait_ready(timeout=max(timeout, 15.0))
         self.scorer.wait_frames(cfg.n_frames, timeout)
 
-    def preflight(self, cfg):
-        """With the face: the scorer finds it at neutral (and locks its box when the head is fixed).
-        Returns the locked box, or None."""
+    def preflight(self, cfg, keep_box=None):
+        """With the face: the scorer finds it at neutral (and locks its box when the head is fixed,
+        `keep_box` when the neutral frames agree with it). Returns the locked box, or None."""
         arrival = self.bridge.move(list(self.robot.neutral))
         try:
             score = self.scorer(arrival.stamp + cfg.settle)
@@ -141,8 +141,14 @@ class OptimizerNode:
                                     "frames the whole face" % (score.message or "no face"))
         if not (cfg.face_lock == "on" or (cfg.face_lock == "auto" and self.robot.head_fixed)):
             return None
-        face_box, _ = self.scorer.lock_face(arrival.stamp + cfg.settle)
-        rospy.loginfo("pre-flight: face box locked at %s for the run (the head does not move)", face_box)
+        face_box, _ = self.scorer.lock_face(arrival.stamp + cfg.settle, keep_box)
+        why = ""
+        if keep_box and list(face_box) == list(keep_box):
+            why = "; the earlier trials' box, which today's neutral agrees with"
+        elif keep_box:
+            why = "; the earlier trials' %s disagrees with today's neutral: their scores are of another crop" % (
+                list(keep_box),)
+        rospy.loginfo("pre-flight: face box locked at %s for the run (the head does not move)%s", face_box, why)
         return face_box
 
     # ---- a run ------------------------------------------------------------------
@@ -165,7 +171,7 @@ class OptimizerNode:
             self.check_setup(cfg)
             self.bridge.take_face("%s (%s run)" % (rospy.get_name(), "babble" if cfg.babble else cfg.emotion))
             try:
-                face_box = self.preflight(cfg)
+                face_box = self.preflight(cfg, face_box_to_keep(plan))
                 self.scorer.n_frames = cfg.n_frames          # a resumed run's own
                 return self.runner.run(plan, self.bridge, self.scorer, lambda: should_stop() or cancel.is_set(),
                                        on_trial, events=self.status, face_box=face_box,

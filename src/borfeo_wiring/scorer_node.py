@@ -140,7 +140,7 @@ class ScorerNode:
             with self.model_lock, self.lock.detecting():
                 results = [self.backend.score(img) for img in images]
             with self.model_lock:
-                box, moved = self.lock.relock(results, images)
+                box, moved = self.lock.relock(results, images, keep=list(req.keep_box) or None)
         except (ImageDecodeError, FaceLockError) as e:
             return LockFaceBoxResponse(success=False, moved=-1.0, message="no lock: %s" % e)
         rospy.loginfo("scorer_node: face box locked at %s%s", box,

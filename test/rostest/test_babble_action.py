@@ -75,7 +75,10 @@ class BabbleThenWarmStart(unittest.TestCase):
 
         state, result = self.run_goal(emotion="fear", n_trials=3, n_initial=1, seed=1)
         self.assertEqual(state, GoalStatus.SUCCEEDED, result.message)
-        told = yaml_of(result.run_dir, "run.yaml")["prior_trials"]
+        run = yaml_of(result.run_dir, "run.yaml")
+        # its scores are of the babble's crop: the face box the babble locked (today's neutral agrees)
+        self.assertEqual(run["face_box_locked"], yaml_of(babble_dir, "run.yaml")["face_box_locked"])
+        told = run["prior_trials"]
         self.assertEqual(told["runs"], [{"dir": babble_dir, "used": len(ok), "mode": "babble"}])
         self.assertEqual(told["trials"], len(ok))
         # the default warm start: a self-model of the babble trials is the model's prior mean, and the

@@ -64,6 +64,7 @@ class PriorTrials:
         self.hidden: List[List[int]] = []
         self.runs: List[Dict] = []
         self.available: Optional[int] = None     # trials loaded before subsample (None: not subsampled)
+        self.face_boxes: Dict[str, List[int]] = {}   # run dir -> the face box its trials were scored in
 
     def __len__(self):
         return len(self.xs)
@@ -82,6 +83,15 @@ class PriorTrials:
         """How many runs gave at least one told trial."""
         return sum(1 for r in self.runs if r.get("told", r.get("used")))
 
+    def face_box(self) -> Optional[List[int]]:
+        """The locked face box most of the told trials were scored in (None: none was locked)."""
+        counts: Dict[Tuple[int, ...], int] = {}
+        for d in self.dirs:
+            box = self.face_boxes.get(d)
+            if box:
+                counts[tuple(box)] = counts.get(tuple(box), 0) + 1
+        return list(max(counts, key=counts.get)) if counts else None
+
     def skipped_runs(self) -> List[Dict]:
         """The notes of the runs left out, each with why ('skipped')."""
         return [r for r in self.runs if r.get("skipped")]
@@ -93,6 +103,7 @@ class PriorTrials:
         for name in ("xs", "ys", "scores", "dirs"):
             setattr(out, name, [getattr(self, name)[i] for i in keep])
         out.hidden = list(self.hidden)
+        out.face_boxes = dict(self.face_boxes)
         out.available = len(self) if self.available is None else self.available
         told = {}
         for d in out.dirs:
@@ -281,6 +292,9 @@ def load_prior_trials(run_dirs, emotion, robot_sha256, space, settings=None, str
             elif t.get("failure_cause") == "pose":
                 out.hidden.append(x)
         note = {"dir": d, "used": used}
+        box = cfg.get("face_box_locked")
+        if isinstance(box, list) and len(box) == 4 and all(isinstance(v, int) for v in box):
+            out.face_boxes[d] = box
         if cfg.get("mode") == "babble":
             note["mode"] = "babble"           # a babble run (no emotion): every trial is for any emotion
         elif cfg.get("emotion") and cfg.get("emotion") != emotion:

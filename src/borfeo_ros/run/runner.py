@@ -178,6 +178,16 @@ def earlier_trials_planned(prior, stored) -> int:
     return len(prior) if prior is not None else 0
 
 
+def face_box_to_keep(plan) -> Optional[list]:
+    """The locked face box a run should score in when today's neutral agrees with it: a resumed
+    run's own, else the one most of the earlier trials it starts from were scored in (None: none),
+    so that their scores and the run's are of the same crop."""
+    if plan.stored is not None:
+        box = plan.stored.get("face_box_locked")
+        return list(box) if box else None
+    return plan.prior.face_box() if plan.prior is not None else None
+
+
 def photo_profile(cfg: RunConfig, score_photo) -> RunConfig:
     """objective imitate photo:=FILE: `cfg` with the photo's seven scores (score_photo(path)) as its
     profile; refused when the file is missing, unreadable or shows no face, or a profile is given too."""

@@ -34,6 +34,12 @@ from .result import no_face_result
 CHECK_SIZE = 32               # px side of the grey crops compared
 MIN_SIMILARITY = 0.5          # correlation with the neutral crop
 CONTRAST_RANGE = (0.5, 2.0)   # contrast relative to the neutral crop
+# A box locked before on the same camera is kept when today's lock is within this share of the
+# face's side of it: the detector's jitter. Locked on 5 neutral frames of the simulated camera,
+# 30 times, the box moved up to 5.1% (two modes, 272 and 288 px wide); the scores follow the
+# crop (one frame's happiness: 0.34 in one, 0.14 in the other), so runs that share the scores
+# of their trials must share the box.
+KEEP_SHIFT = 0.08
 
 
 class FaceLockError(RuntimeError):
@@ -65,6 +71,14 @@ def lock_box(results: Sequence, min_found: Optional[int] = None, max_shift: floa
         raise FaceLockError("the face boxes on the neutral frames disagree by %.0f px (more than %.0f%% of "
                             "the %.0f px face): is the head moving?" % (worst, 100 * max_shift, side))
     return [int(round(v)) for v in med]
+
+
+def boxes_agree(box, other, share=KEEP_SHIFT):
+    """Whether two [x, y, w, h] boxes have centres and sides within `share` of the first's side."""
+    a, b = np.asarray(box, dtype=float), np.asarray(other, dtype=float)
+    side = float(max(a[2], a[3]))
+    shift = max(np.max(np.abs((a[:2] + a[2:] / 2.0) - (b[:2] + b[2:] / 2.0))), np.max(np.abs(a[2:] - b[2:])))
+    return bool(shift <= share * side)
 
 
 def _grey_crop(bgr, box):
@@ -164,11 +178,14 @@ class FaceBoxLock:
                 return no_face_result(self.backend.name, self.backend.version, why)
         return self.backend.score(bgr)
 
-    def relock(self, results, neutral_frames, max_shift=0.15):
+    def relock(self, results, neutral_frames, max_shift=0.15, keep=None):
         """Lock again on a fresh look at neutral: (box, moved px; None when
-        nothing was locked before). Refused (FaceLockError) when the neutral
-        frames do not show one steady face."""
+        nothing was locked before). `keep`, a box locked before on this camera,
+        is locked instead when the look agrees with it (boxes_agree). Refused
+        (FaceLockError) when the neutral frames do not show one steady face."""
         box = lock_box(results, max_shift=max_shift)
+        if keep and boxes_agree(box, keep):
+            box = [int(v) for v in keep]
         before = self.box
         self.lock(box, neutral_frames)
         if before is None:

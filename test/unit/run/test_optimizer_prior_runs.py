@@ -243,3 +243,15 @@ def test_subsample_of_no_more_trials_than_the_cap_or_cap_0_keeps_them_all(tmp_pa
     assert subsample(prior, 30, SPACE) is prior and prior.record()["available"] == 30
     assert len(subsample(prior, 0, SPACE)) == 30
     assert len(subsample(prior, 1, SPACE, seed=5)) == 1
+
+
+def test_the_face_box_to_keep_is_the_one_most_earlier_trials_were_scored_in(tmp_path):
+    ok = [{"params": p, "objective": 0.3, "status": "ok", "scores": scores_of(0.3)} for p in pts(5, seed=3)]
+    a = make_run(tmp_path, "babble_1", trials=ok[:3], face_box_locked=[190, 84, 272, 272])
+    b = make_run(tmp_path, "fear_2", trials=ok[3:], face_box_locked=[176, 76, 288, 288])
+    c = make_run(tmp_path, "fear_3", trials=ok[:1])                      # an unlocked run
+    prior = load_prior_trials([a, b, c], "fear", ROBOT.sha256, SPACE, SETTINGS)
+    assert prior.face_box() == [190, 84, 272, 272]
+    assert [set(r) for r in prior.record()["runs"]] == [{"dir", "used"}] * 3     # run.yaml's record as before
+    assert subsample(prior, 2, SPACE, seed=0).face_box() in ([190, 84, 272, 272], [176, 76, 288, 288])
+    assert load_prior_trials([c], "fear", ROBOT.sha256, SPACE, SETTINGS).face_box() is None

@@ -392,6 +392,19 @@ def test_a_short_prior_mean_run_has_no_initial_trials_so_it_keeps_its_confirm_ph
         assert yaml.safe_load(f)["rule"]["rule"] == "confirmed"
 
 
+def test_a_run_keeps_the_face_box_of_the_trials_it_compares_its_scores_with():
+    from borfeo_ros.run.prior_runs import PriorTrials
+    from borfeo_ros.run.runner import Plan, face_box_to_keep
+    cfg = RunConfig(emotion="fear")
+    prior = PriorTrials()
+    prior.dirs, prior.face_boxes = ["/runs/babble_1"] * 3, {"/runs/babble_1": [190, 84, 272, 272]}
+    assert face_box_to_keep(Plan(cfg, [], prior=prior)) == [190, 84, 272, 272]
+    resumed = Plan(cfg, [], run_dir="/runs/fear_2", stored={"face_box_locked": [176, 76, 288, 288]}, prior=prior)
+    assert face_box_to_keep(resumed) == [176, 76, 288, 288]            # its own trials' crop
+    assert face_box_to_keep(Plan(cfg, [], run_dir="/runs/fear_3", stored={"face_box_locked": None})) is None
+    assert face_box_to_keep(Plan(cfg, [], prior=PriorTrials())) is None
+
+
 def test_a_rated_objective_starts_from_told_trials_whatever_warm_start_says():
     assert RunConfig(emotion="fear", warm_start="prior_mean").warm_start_used == "prior_mean"
     assert RunConfig(emotion="fear", warm_start="prior_mean", objective="human").warm_start_used == "told"

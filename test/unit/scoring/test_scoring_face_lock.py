@@ -7,7 +7,7 @@ import pytest
 from borfeo_ros.robot.robot_file import load_robot
 from borfeo_ros.robot.space import ParameterSpace
 from borfeo_ros.scoring import make_backend
-from borfeo_ros.scoring.face_lock import FaceBoxLock, FaceLockError, lock_box
+from borfeo_ros.scoring.face_lock import FaceBoxLock, FaceLockError, boxes_agree, lock_box
 from borfeo_ros.scoring.result import EmotionResult
 from borfeo_ros.simface import FaceRenderer
 from helpers import NIKOLA
@@ -27,6 +27,23 @@ def test_lock_box_takes_the_median_and_refuses_unsteady_or_missing_faces():
         lock_box([res((100, 80, 200, 200)), res((100, 80, 200, 200)), res((300, 80, 200, 200))])
     with pytest.raises(FaceLockError):
         lock_box([])
+
+
+class BoxBackend:
+    """A backend that takes a fixed face box, for the lock's bookkeeping alone."""
+    name, version, face_box = "t", "0", None
+
+
+def test_a_relock_keeps_an_earlier_box_within_the_detectors_jitter_and_not_beyond():
+    earlier = [190, 84, 272, 272]
+    jittered = [res((176, 76, 288, 288))] * 3          # the other mode of the simulated camera's lock
+    assert boxes_agree(jittered[0].face_box, earlier) and not boxes_agree((150, 84, 272, 272), earlier)
+    lock = FaceBoxLock(BoxBackend())
+    assert lock.relock(jittered, (), keep=earlier) == (earlier, None)
+    assert lock.backend.face_box == earlier
+    moved = [res((150, 84, 272, 272))] * 3              # the camera moved by 15% of the face
+    assert lock.relock(moved, (), keep=earlier) == ([150, 84, 272, 272], 40.0)
+    assert lock.relock(jittered, ()) == ([176, 76, 288, 288], 26.0)    # nothing to keep: what it sees
 
 
 @pytest.fixture(scope="module")
