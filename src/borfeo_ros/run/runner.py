@@ -89,7 +89,14 @@ class Plan:
     run_dir: str = ""          # resume: the run to continue
     stored: Any = None         # resume: its run.yaml
     prior: Any = None          # ~prior: the earlier runs' trials (PriorTrials)
-    earlier_trials: int = 0    # how many the phases are planned with (earlier_trials_planned)
+
+    @property
+    def earlier_trials(self) -> int:
+        """How many earlier trials the run's phases are planned with: a new run's prior; a resumed
+        run's as its run.yaml says (also when it dropped them since, on a changed face)."""
+        if self.stored is not None:
+            return started_from_trials(self.stored)
+        return len(self.prior) if self.prior is not None else 0
 
 
 @dataclass
@@ -168,14 +175,6 @@ def seeds_for(cfg: RunConfig, library, space=None, prior=None) -> list:
     if best is not None and all(space.from_values(v) != best for _, v in seeds):
         seeds.append((PRIOR_BEST_SEED, space.to_values(best)))
     return seeds
-
-
-def earlier_trials_planned(prior, stored) -> int:
-    """How many earlier trials the run's phases are planned with: a new run's `prior`; a resumed
-    run's as its run.yaml (`stored`) says."""
-    if stored is not None:
-        return started_from_trials(stored)
-    return len(prior) if prior is not None else 0
 
 
 def face_box_to_keep(plan) -> Optional[list]:
@@ -276,11 +275,10 @@ class Runner:
             run_dir, stored, cfg = "", None, photo_profile(asked, score_photo)
         warnings = cfg.validate()
         model = self.human_model(cfg, scorer)
-        prior = self.prior_trials(cfg, run_dir, stored, scorer, model)
-        earlier = earlier_trials_planned(prior, stored)
-        if earlier:
-            warnings = cfg.validate(earlier)      # the budget of a run that starts from them
-        return Plan(cfg, warnings, model, run_dir, stored, prior, earlier)
+        plan = Plan(cfg, warnings, model, run_dir, stored, self.prior_trials(cfg, run_dir, stored, scorer, model))
+        if plan.earlier_trials:
+            plan.warnings = cfg.validate(plan.earlier_trials)      # the budget of a run that starts from them
+        return plan
 
     def resume_dir(self, path: str) -> str:
         """The real path of a run to resume; refused outside the runs root unless allowed."""
